@@ -1,0 +1,142 @@
+// The icewatch-scenario/1 format (DESIGN.md section 7): a simulated site with its ground truth.
+// Read strictly: a missing or malformed field is an error naming its JSON path.
+#pragma once
+
+#include <chrono>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace icewatch::sim {
+
+using Clock = std::chrono::system_clock;
+
+// A piecewise-linear curve [[x, y], ...], x increasing.
+using Curve = std::vector<std::pair<double, double>>;
+double Interpolate(const Curve& curve, double x);  // clamps outside the range
+
+struct GeoOrigin {
+  double lat_deg = 0.0;
+  double lon_deg = 0.0;
+  double h_m = 0.0;
+};
+
+struct SensorSpec {
+  int width = 1920;
+  int height = 1080;
+  double pixel_um = 2.9;
+};
+
+struct LensSpec {
+  Curve zoom_curve_mm;
+  Curve k1;
+  Curve k2;
+};
+
+struct PtzMechanicsSpec {
+  double pan_speed_dps = 0.0;
+  double tilt_speed_dps = 0.0;
+  double zoom_full_range_s = 0.0;
+  double settle_s = 0.0;
+  double repeatability_deg = 0.0;
+  double backlash_deg = 0.0;
+  double report_resolution_deg = 0.0;
+  double tilt_min_deg = 0.0;
+  double tilt_max_deg = 90.0;
+};
+
+struct WindSpec {
+  double jitter_deg = 0.0;
+  double period_s = 1.0;
+};
+
+// The camera's true installation errors: unknown to the measuring side.
+struct CameraTruth {
+  double pan_zero_azimuth_deg = 0.0;
+  double tilt_offset_deg = 0.0;
+  double roll_deg = 0.0;
+  double focal_scale = 1.0;
+  Eigen::Vector2d principal_offset_px = Eigen::Vector2d::Zero();
+};
+
+struct ScenarioCamera {
+  std::string id;
+  Eigen::Vector3d enu = Eigen::Vector3d::Zero();  // optical centre, RTK
+  SensorSpec sensor;
+  LensSpec lens;
+  PtzMechanicsSpec ptz;
+  WindSpec wind;
+  unsigned seed = 0;
+  CameraTruth truth;
+};
+
+struct Gcp {
+  std::string id;
+  Eigen::Vector3d enu = Eigen::Vector3d::Zero();
+};
+
+struct Landmark {
+  std::string kind;
+  Eigen::Vector3d enu = Eigen::Vector3d::Zero();
+  double height_m = 0.0;
+  double width_m = 0.0;
+};
+
+struct Appearance {
+  double sun_azimuth_deg = 180.0;
+  double sun_elevation_deg = 20.0;
+  double fog_visibility_m = 10000.0;
+  double noise_sigma = 0.0;
+  int jpeg_quality = 90;
+  bool glare = false;
+};
+
+enum class IceSurface { kClear, kGrey, kSnow };
+
+using Ring = std::vector<Eigen::Vector2d>;  // [e, n] vertices, not closed
+using Polygon = std::vector<Ring>;          // exterior (CCW) then holes (CW)
+
+struct IceEpoch {
+  Clock::time_point from;
+  std::string from_iso;
+  IceSurface surface = IceSurface::kGrey;
+  std::vector<Polygon> polygons;
+  double truth_area_m2 = 0.0;
+  Appearance appearance;  // the scenario's appearance with this epoch's overrides applied
+};
+
+struct Scenario {
+  std::string name;
+  GeoOrigin origin;
+  double surface_up_m = 0.0;
+  Ring reservoir;  // shoreline, CCW
+  std::optional<double> reservoir_area_m2;
+  std::vector<ScenarioCamera> cameras;
+  std::vector<Gcp> gcps;
+  std::vector<Landmark> landmarks;
+  Appearance appearance;
+  std::vector<IceEpoch> ice;  // sorted by from
+
+  const ScenarioCamera* FindCamera(const std::string& id) const;
+  // The ice epoch in force at t (the last whose from <= t); nullptr before the first.
+  const IceEpoch* IceAt(Clock::time_point t) const;
+};
+
+// Thrown for any problem with a scenario file; what() names the file and the JSON path.
+class ScenarioError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+Scenario LoadScenario(const std::string& path);
+Scenario ParseScenario(const std::string& json_text, const std::string& source_name);
+
+// ISO 8601 UTC ("2026-12-05T00:00:00Z", fractional seconds allowed) <-> time point.
+Clock::time_point ParseIsoTime(const std::string& iso);
+std::string FormatIsoTime(Clock::time_point t);
+
+}  // namespace icewatch::sim

@@ -1,0 +1,23 @@
+// The icewatch CLI's subcommands. Each returns the process exit code: 0 ok, 1 failure,
+// 2 bad input (the message on stderr names the argument). JSON goes to stdout.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace icewatch::cli {
+
+using Argv = std::vector<std::string>;
+
+struct Command {
+  const char* name;
+  const char* summary;
+  int (*run)(const Argv& args);
+};
+
+// Explicit registry: add a line in commands.cc for each new subcommand.
+const std::vector<Command>& AllCommands();
+
+int RunVersion(const Argv& args);
+
+}  // namespace icewatch::cli
