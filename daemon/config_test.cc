@@ -1,0 +1,88 @@
+#include "daemon/config.h"
+
+#include <gtest/gtest.h>
+
+namespace icewatch::daemon {
+namespace {
+
+const char* kGood = R"({
+  "format": "icewatchd-config/1",
+  "site": {"origin": {"lat_deg": 41.2, "lon_deg": 116.6, "h_m": 1450},
+           "surface": {"up_m": 0.0},
+           "shoreline_enu": [[0,0],[100,0],[100,50],[0,50]]},
+  "cameras": [
+    {"id": "a", "driver": "fake", "position": {"enu": [0, -10, 8]},
+     "lens": {"width_px": 1920, "height_px": 1080, "pixel_um": 2.9,
+              "zoom_curve_mm": [[0, 4.8], [1, 120]]}},
+    {"id": "b", "driver": "onvif", "url": "http://127.0.0.1:1/onvif", "password_file": "b.pass",
+     "position": {"wgs84": {"lat_deg": 41.2001, "lon_deg": 116.6, "h_m": 1458}},
+     "lens": {"width_px": 1920, "height_px": 1080, "pixel_um": 2.9,
+              "zoom_curve_mm": [[0, 4.8], [1, 120]]}}],
+  "patrols": [{"name": "hourly", "schedule": {"interval_s": 3600, "times_of_day": ["06:30"]},
+               "stations": [{"name": "s1", "cameras": {"a": {"pan_deg": 10, "tilt_deg": 20, "zoom": 0.1},
+                                                       "b": {"preset": "3"}}}]}],
+  "storage": {"database": "icewatch.db", "image_dir": "images"},
+  "api": {"port": 0}
+})";
+
+TEST(DaemonConfigTest, ParsesGoodConfig) {
+  std::vector<ConfigIssue> issues;
+  Config cfg = ParseConfig(kGood, "good.json", "/etc/icewatch", &issues);
+  ASSERT_TRUE(issues.empty()) << issues[0].ToString();
+  ASSERT_EQ(cfg.cameras.size(), 2u);
+  EXPECT_EQ(cfg.cameras[1].password_file, "/etc/icewatch/b.pass");
+  EXPECT_NEAR(cfg.cameras[1].position_enu.y(), 11.1, 0.2);  // 0.0001 deg of latitude
+  EXPECT_NEAR(cfg.cameras[1].position_enu.z(), 8.0, 0.01);
+  EXPECT_NEAR(cfg.site.reservoir_area_m2, 5000.0, 1e-9);
+  EXPECT_EQ(cfg.patrols[0].schedule.times_of_day_min, std::vector<int>{390});
+  EXPECT_EQ(cfg.patrols[0].stations[0].targets.at("b").preset, "3");
+  EXPECT_EQ(cfg.storage.database, "/etc/icewatch/icewatch.db");
+  EXPECT_EQ(cfg.api.bind, "127.0.0.1");
+}
+
+TEST(DaemonConfigTest, CollectsEveryErrorWithPathValueAndExpectation) {
+  nlohmann::json j = nlohmann::json::parse(kGood);
+  j["cameras"][0]["lens"]["pixel_um"] = "wide";
+  j["cameras"][1]["password"] = "hunter2";
+  j["cameras"][1]["id"] = "a";
+  j["patrols"][0]["schedule"]["times_of_day"][0] = "25:00";
+  j["patrols"][0]["stations"][0]["cameras"]["c"] = {{"preset", "1"}};
+  j["api"]["port"] = 70000;
+  j["api"]["bnid"] = "0.0.0.0";
+  std::vector<ConfigIssue> issues;
+  ParseConfig(j.dump(), "bad.json", "", &issues);
+  std::string all;
+  for (const auto& i : issues) all += i.ToString() + "\n";
+  EXPECT_EQ(issues.size(), 8u) << all;  // the renamed camera also orphans a station target
+  EXPECT_NE(all.find("$.cameras[0].lens.pixel_um: got \"wide\", expected a number"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.cameras[1].id: got \"a\", expected a unique camera id"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.patrols[0].schedule.times_of_day[0]: got \"25:00\""), std::string::npos) << all;
+  EXPECT_NE(all.find("$.patrols[0].stations[0].cameras.c"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.api.port: got 70000, expected an integer in [0, 65535]"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.api.bnid"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.cameras[1].password"), std::string::npos) << all;
+  EXPECT_EQ(all.find("hunter2"), std::string::npos) << "secret leaked: " << all;
+}
+
+TEST(DaemonConfigTest, ReportsMissingSectionsAndBadJson) {
+  std::vector<ConfigIssue> issues;
+  ParseConfig("{}", "empty.json", "", &issues);
+  ASSERT_EQ(issues.size(), 4u);  // site, cameras, patrols, storage
+  EXPECT_EQ(issues[0].path, "$.site");
+  issues.clear();
+  ParseConfig("{\"site\": ", "trunc.json", "", &issues);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_NE(issues[0].expected.find("valid JSON"), std::string::npos);
+}
+
+TEST(DaemonConfigTest, ClockwiseShorelineIsRejected) {
+  nlohmann::json j = nlohmann::json::parse(kGood);
+  j["site"]["shoreline_enu"] = {{0, 0}, {0, 50}, {100, 50}, {100, 0}};
+  std::vector<ConfigIssue> issues;
+  ParseConfig(j.dump(), "cw.json", "", &issues);
+  ASSERT_EQ(issues.size(), 1u);
+  EXPECT_EQ(issues[0].path, "$.site.shoreline_enu");
+}
+
+}  // namespace
+}  // namespace icewatch::daemon
