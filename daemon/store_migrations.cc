@@ -1,0 +1,72 @@
+#include "daemon/store_migrations.h"
+
+namespace icewatch::daemon {
+
+const std::vector<const char*>& StoreMigrations() {
+  static const std::vector<const char*> migrations = {
+      // 1: the initial schema. Times are ISO 8601 UTC text plus unix milliseconds for ranges.
+      R"sql(
+CREATE TABLE patrol_runs (
+  id INTEGER PRIMARY KEY,
+  patrol TEXT NOT NULL,
+  trigger TEXT NOT NULL,
+  started TEXT NOT NULL,
+  started_ms INTEGER NOT NULL,
+  finished TEXT,
+  status TEXT NOT NULL,
+  stations_ok INTEGER NOT NULL DEFAULT 0,
+  stations_failed INTEGER NOT NULL DEFAULT 0,
+  duration_s REAL,
+  detail TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX patrol_runs_by_patrol ON patrol_runs(patrol, started_ms);
+CREATE TABLE measurements (
+  id INTEGER PRIMARY KEY,
+  time TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  patrol TEXT NOT NULL,
+  patrol_run_id INTEGER REFERENCES patrol_runs(id) ON DELETE SET NULL,
+  area_m2 REAL,
+  area_sigma_m2 REAL,
+  ice_fraction REAL,
+  reservoir_area_m2 REAL NOT NULL,
+  coverage REAL NOT NULL,
+  method TEXT NOT NULL,
+  quality TEXT NOT NULL,
+  stations_ok INTEGER NOT NULL,
+  stations_total INTEGER NOT NULL
+);
+CREATE INDEX measurements_by_time ON measurements(time_ms);
+CREATE TABLE boundaries (
+  measurement_id INTEGER PRIMARY KEY REFERENCES measurements(id) ON DELETE CASCADE,
+  geojson TEXT NOT NULL
+);
+CREATE TABLE observations (
+  id INTEGER PRIMARY KEY,
+  measurement_id INTEGER NOT NULL REFERENCES measurements(id) ON DELETE CASCADE,
+  camera_id TEXT NOT NULL,
+  station TEXT NOT NULL,
+  status TEXT NOT NULL,
+  time TEXT NOT NULL,
+  reported_pan_deg REAL, reported_tilt_deg REAL, reported_zoom REAL,
+  refined_pan_deg REAL, refined_tilt_deg REAL, refined_zoom REAL,
+  frame_file TEXT NOT NULL DEFAULT '',
+  overlay_file TEXT NOT NULL DEFAULT '',
+  segmentation_json TEXT NOT NULL DEFAULT '{}'
+);
+CREATE INDEX observations_by_measurement ON observations(measurement_id);
+CREATE TABLE camera_events (
+  id INTEGER PRIMARY KEY,
+  time TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  camera_id TEXT NOT NULL,
+  kind TEXT NOT NULL,
+  detail TEXT NOT NULL DEFAULT ''
+);
+CREATE INDEX camera_events_by_camera ON camera_events(camera_id, time_ms);
+)sql",
+  };
+  return migrations;
+}
+
+}  // namespace icewatch::daemon
