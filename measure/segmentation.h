@@ -1,0 +1,80 @@
+// Ice / water classification inside the reservoir region of one frame (DESIGN.md section 1).
+// Classical, per-frame adaptive: colour + brightness + local texture features, a two-cluster
+// split inside the ROI that is kept only when the clusters really differ (open water or full
+// ice cover must come out as one class), then morphology and small-component removal.
+#pragma once
+
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace icewatch::measure {
+
+// Mask codes (CV_8U) used by the segmentation, the edge extraction and the CLI.
+enum SegLabel : unsigned char { kSegOutside = 0, kSegWater = 1, kSegIce = 2 };
+
+struct SegmentationOptions {
+  // Features are computed on a copy scaled so that its width is at most this (speed); the mask
+  // is returned at full resolution. 0 keeps the full resolution.
+  int work_width = 640;
+  // Half size of the local texture window in work pixels.
+  int texture_radius = 3;
+  // Two clusters are kept only if their mean brightness differs by at least this many Lab L
+  // units (0..100) scaled by the local contrast, or their texture/colour separation is strong.
+  double min_split_contrast_l = 9.0;
+  // Minimum Fisher separation (difference of means over pooled std) along the split axis.
+  double min_split_fisher = 1.6;
+  // Minimum share of the ROI in the smaller cluster for a split to be kept.
+  double min_cluster_fraction = 0.01;
+  // Single-class frames: the ROI is ice when its median L is at least this (snow / grey ice is
+  // much brighter than open water under the same sky), else water.
+  double single_class_ice_min_l = 62.0;
+  // Glare: pixels this much brighter (L units) than the water cluster with high saturation or
+  // strong sparkle texture are water (sun glint), not ice.
+  double glare_l_margin = 25.0;
+  // Morphological opening/closing radius (work pixels) and the minimum component area as a
+  // share of the ROI (smaller islands are absorbed by their surroundings).
+  int morph_radius = 2;
+  double min_component_fraction = 0.002;
+  // Rows are split into this many bands for the per-row contrast normalisation (fog/distance).
+  int row_bands = 8;
+  // Deterministic clustering.
+  int kmeans_attempts = 3;
+  unsigned seed = 12345;
+
+  // Throws std::invalid_argument naming the field and value.
+  void Check() const;
+};
+
+struct SegmentationStats {
+  long roi_pixels = 0;
+  long ice_pixels = 0;
+  long water_pixels = 0;
+  long undecided_pixels = 0;  // inside the ROI but neither class (removed or ambiguous)
+  double ice_fraction = 0.0;  // ice / (ice + water); 0 with an empty ROI
+  bool split = false;         // two classes found (false: the ROI is one class)
+  std::string decision;       // short reason for the decision, for logs and JSON
+  double ice_mean_l = 0.0;    // mean Lab L (0..100) of each class; 0 if absent
+  double water_mean_l = 0.0;
+  double fisher = 0.0;        // separation of the two clusters before the decision
+  double seconds = 0.0;       // wall time of the call
+};
+
+struct SegmentationResult {
+  cv::Mat1b mask;  // same size as the frame, SegLabel codes
+  SegmentationStats stats;
+};
+
+// frame_bgr: CV_8UC3. roi: CV_8U, same size, nonzero = reservoir surface (empty Mat: the whole
+// frame). Throws std::invalid_argument on mismatched or empty inputs.
+SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi,
+                              const SegmentationOptions& options = {});
+
+// Share of the pixels where both masks are inside (non-zero) on which they agree.
+double MaskAgreement(const cv::Mat1b& a, const cv::Mat1b& b);
+// Intersection over union of (a == label) and (b == label), over pixels where valid != 0 (empty
+// valid: all pixels). 1 when both are empty.
+double LabelIoU(const cv::Mat1b& a, const cv::Mat1b& b, unsigned char label_a,
+                unsigned char label_b, const cv::Mat& valid = cv::Mat());
+
+}  // namespace icewatch::measure

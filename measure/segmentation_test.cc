@@ -1,0 +1,115 @@
+#include "measure/segmentation.h"
+
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace icewatch::measure {
+namespace {
+
+const std::string kImages = std::string(ICEWATCH_SHARED_DIR) + "/ice-images/";
+
+// A synthetic lake: dark rippled water, a bright grainy ice sheet below row `edge_row`.
+cv::Mat SyntheticFrame(int edge_row, bool with_ice, unsigned seed) {
+  cv::Mat img(240, 320, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 6.0);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      const bool ice = with_ice && r >= edge_row + 8 * std::sin(c * 0.05);
+      const double ripple = 8 * std::sin(r * 1.3 + 0.2 * c);
+      double g = ice ? 190 + noise(rng) : 70 + ripple + noise(rng);
+      const double b = ice ? g + 5 : g + 25;
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(b), cv::saturate_cast<uchar>(g),
+                                          cv::saturate_cast<uchar>(g - 5));
+    }
+  }
+  return img;
+}
+
+TEST(SegmentationOptions, CheckNamesBadField) {
+  SegmentationOptions o;
+  o.morph_radius = -1;
+  try {
+    o.Check();
+    FAIL() << "expected invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("morph_radius"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Segmentation, RejectsMismatchedRoi) {
+  const cv::Mat img = SyntheticFrame(120, true, 1);
+  EXPECT_THROW(SegmentIce(img, cv::Mat1b(10, 10, 255)), std::invalid_argument);
+  EXPECT_THROW(SegmentIce(cv::Mat(), cv::Mat()), std::invalid_argument);
+}
+
+TEST(Segmentation, SyntheticIceAndWater) {
+  const cv::Mat img = SyntheticFrame(120, true, 2);
+  cv::Mat1b roi(img.size(), 0);
+  roi(cv::Rect(10, 10, 300, 220)).setTo(255);
+  const auto res = SegmentIce(img, roi);
+  EXPECT_TRUE(res.stats.split);
+  // Truth: ice below the sine edge.
+  long wrong = 0, total = 0;
+  for (int r = 10; r < 230; ++r) {
+    for (int c = 10; c < 310; ++c) {
+      const bool ice = r >= 120 + 8 * std::sin(c * 0.05);
+      wrong += (res.mask(r, c) == kSegIce) != ice;
+      ++total;
+    }
+  }
+  EXPECT_LT(static_cast<double>(wrong) / total, 0.01);
+  EXPECT_EQ(res.mask(0, 0), kSegOutside);
+  EXPECT_EQ(res.stats.roi_pixels, 300 * 220);
+}
+
+TEST(Segmentation, AllWaterAndAllIceAreOneClass) {
+  const cv::Mat water = SyntheticFrame(0, false, 3);
+  const auto w = SegmentIce(water, cv::Mat());
+  EXPECT_FALSE(w.stats.split);
+  EXPECT_LT(w.stats.ice_fraction, 0.01);
+  const cv::Mat ice = SyntheticFrame(-100, true, 4);
+  const auto i = SegmentIce(ice, cv::Mat());
+  EXPECT_GT(i.stats.ice_fraction, 0.99);
+}
+
+TEST(Segmentation, RealOpenWaterHasNoIce) {
+  const cv::Mat img = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water.jpg");
+  const cv::Mat roi = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water_roi.png", 0);
+  ASSERT_FALSE(img.empty());
+  ASSERT_FALSE(roi.empty());
+  const auto res = SegmentIce(img, roi);
+  EXPECT_LT(res.stats.ice_fraction, 0.02);
+  EXPECT_GT(res.stats.water_pixels, 0.95 * res.stats.roi_pixels);
+}
+
+// The RIce-Net output is not ground truth (a model's blocky prediction): the checks are loose.
+// Measured: ice fraction 0.627 (RIce-Net 0.665), agreement 0.94. The bands leave room for tuning
+// but catch a flipped or collapsed classification (agreement would drop below ~0.4).
+TEST(Segmentation, RealMilwaukeeShoreIce) {
+  const std::string base = kImages + "usgs-milwaukee-river-2024-01-13";
+  const cv::Mat img = cv::imread(base + ".jpg");
+  const cv::Mat roi = cv::imread(base + "_roi.png", 0);
+  const cv::Mat1b ref = cv::imread(base + "_ricenet-prediction_idx.png", 0);
+  ASSERT_FALSE(img.empty());
+  ASSERT_FALSE(ref.empty());
+  const auto res = SegmentIce(img, roi);
+  EXPECT_GT(res.stats.ice_fraction, 0.50);
+  EXPECT_LT(res.stats.ice_fraction, 0.80);
+  EXPECT_GT(MaskAgreement(res.mask, ref), 0.85);
+}
+
+TEST(Segmentation, IoUAndAgreementHelpers) {
+  cv::Mat1b a(4, 4, static_cast<uchar>(1)), b(4, 4, static_cast<uchar>(1));
+  a(cv::Rect(0, 0, 2, 4)).setTo(2);
+  b(cv::Rect(0, 0, 1, 4)).setTo(2);
+  EXPECT_DOUBLE_EQ(LabelIoU(a, b, 2, 2), 0.5);
+  EXPECT_DOUBLE_EQ(MaskAgreement(a, b), 12.0 / 16.0);
+}
+
+}  // namespace
+}  // namespace icewatch::measure
