@@ -1,0 +1,100 @@
+// The REST API's logic without HTTP types: plain request structs in, JSON out, ApiError on
+// failure. rest_server.cc is the only HTTP-aware layer.
+#pragma once
+
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "daemon/errors.h"
+#include "daemon/metrics.h"
+#include "daemon/store.h"
+
+namespace icewatch::daemon {
+
+struct CameraView {
+  std::string id;
+  std::string driver;
+  bool online = false;
+  std::string move_status = "unknown";
+  std::optional<drivers::PtzPosition> position;
+  std::optional<Clock::time_point> last_status_at;
+  std::optional<Clock::time_point> last_frame_at;
+  std::uint64_t errors = 0;
+  std::uint64_t reconnects = 0;
+  double backoff_s = 0.0;
+  std::string last_error;
+};
+
+struct PatrolView {
+  std::string name;
+  nlohmann::json schedule;
+  int stations = 0;
+  bool running = false;
+  std::optional<Clock::time_point> next_run;
+};
+
+enum class TriggerResult { kStarted, kBusy, kUnknown, kShuttingDown };
+
+// What the API needs from the running daemon (implemented by the runtime, faked in tests).
+class RuntimeView {
+ public:
+  virtual ~RuntimeView() = default;
+  virtual std::vector<CameraView> Cameras() = 0;
+  virtual std::vector<PatrolView> Patrols() = 0;
+  virtual TriggerResult TriggerPatrol(const std::string& name) = 0;
+};
+
+// Raw query strings as they arrived; ValidateHistoryQuery turns them into a HistoryQuery.
+struct RawHistoryQuery {
+  std::optional<std::string> from;
+  std::optional<std::string> to;
+  std::optional<std::string> limit;
+};
+
+struct HistoryQuery {
+  std::optional<Clock::time_point> from;
+  std::optional<Clock::time_point> to;
+  int limit = 100;
+};
+
+constexpr int kMaxHistoryLimit = 10000;
+HistoryQuery ValidateHistoryQuery(const RawHistoryQuery& raw);
+// Path ids: positive decimal integers; ApiError naming `what` otherwise.
+std::int64_t ValidateId(const std::string& text, const std::string& what);
+
+class ApiService {
+ public:
+  ApiService(Store* store, RuntimeView* runtime, Metrics* metrics);
+
+  // Token for write endpoints ("" disables them). Swapped on reload.
+  void SetToken(std::string token);
+  // Throws kUnauthorized / kForbidden / kWritesDisabled. authorization: the raw header value.
+  void Authorize(const std::optional<std::string>& authorization) const;
+
+  nlohmann::json Latest();
+  nlohmann::json History(const HistoryQuery& query);
+  std::string BoundaryGeoJson(std::int64_t measurement_id);
+  nlohmann::json Cameras();
+  nlohmann::json Patrols();
+  nlohmann::json RunPatrol(const std::string& name);
+  // The overlay image's file path (exists at the time of the call).
+  std::string OverlayPath(std::int64_t observation_id);
+  nlohmann::json Ready(bool* ready);
+  std::string MetricsText();
+
+  static nlohmann::json MeasurementJson(const MeasurementRecord& m);
+
+ private:
+  Store* store_;
+  RuntimeView* runtime_;
+  Metrics* metrics_;
+  mutable std::mutex token_mutex_;
+  std::string token_;
+};
+
+}  // namespace icewatch::daemon

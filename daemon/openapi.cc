@@ -1,0 +1,159 @@
+// The OpenAPI 3.0 description of the REST API; error responses come from the one error table.
+#include "daemon/errors.h"
+#include "daemon/rest_server.h"
+
+namespace icewatch::daemon {
+
+namespace {
+
+using Json = nlohmann::json;
+
+Json Ref(const std::string& name) { return {{"$ref", "#/components/schemas/" + name}}; }
+
+Json JsonResponse(const std::string& description, const Json& schema) {
+  return {{"description", description}, {"content", {{"application/json", {{"schema", schema}}}}}};
+}
+
+// The error responses an operation can give, by table entry.
+Json WithErrors(Json responses, const std::vector<ErrorCode>& codes) {
+  for (ErrorCode c : codes) {
+    const ErrorInfo& e = Info(c);
+    std::string status = std::to_string(e.http_status);
+    std::string text = std::string(e.slug) + ": " + e.message;
+    if (responses.contains(status)) {
+      responses[status]["description"] =
+          responses[status]["description"].get<std::string>() + "; " + text;
+    } else {
+      responses[status] = JsonResponse(text, Ref("Error"));
+    }
+  }
+  return responses;
+}
+
+Json IdParam(const std::string& description) {
+  return {{"name", "id"},
+          {"in", "path"},
+          {"required", true},
+          {"description", description},
+          {"schema", {{"type", "integer"}, {"minimum", 1}}}};
+}
+
+}  // namespace
+
+Json OpenApiDocument() {
+  const std::vector<ErrorCode> common = {ErrorCode::kStorageError, ErrorCode::kInternal};
+  Json error_slugs = Json::array();
+  for (const auto& e : ErrorTable()) error_slugs.push_back(e.slug);
+  Json num_or_null = {{"type", "number"}, {"nullable", true}};
+
+  Json schemas = {
+      {"Error",
+       {{"type", "object"},
+        {"required", {"error"}},
+        {"properties",
+         {{"error",
+           {{"type", "object"},
+            {"required", {"code", "slug", "message"}},
+            {"properties",
+             {{"code", {{"type", "integer"}}},
+              {"slug", {{"type", "string"}, {"enum", error_slugs}}},
+              {"message", {{"type", "string"}}},
+              {"detail", {{"type", "string"}}}}}}}}}}},
+      {"Measurement",
+       {{"type", "object"},
+        {"required", {"id", "time", "area_m2", "area_sigma_m2", "ice_fraction",
+                      "reservoir_area_m2", "coverage", "method", "patrol", "boundary_url"}},
+        {"properties",
+         {{"id", {{"type", "integer"}}},
+          {"time", {{"type", "string"}, {"format", "date-time"}}},
+          {"area_m2", num_or_null},
+          {"area_sigma_m2", num_or_null},
+          {"ice_fraction", num_or_null},
+          {"reservoir_area_m2", {{"type", "number"}}},
+          {"coverage", {{"type", "number"}, {"minimum", 0}, {"maximum", 1},
+                        {"description", "share of the reservoir observed by this patrol"}}},
+          {"method", {{"type", "string"}}},
+          {"quality", {{"type", "string"}, {"enum", {"ok", "partial", "failed"}}}},
+          {"patrol", {{"type", "string"}}},
+          {"stations_ok", {{"type", "integer"}}},
+          {"stations_total", {{"type", "integer"}}},
+          {"boundary_url", {{"type", "string"}}}}}}},
+      {"History",
+       {{"type", "object"},
+        {"properties",
+         {{"count", {{"type", "integer"}}},
+          {"items", {{"type", "array"}, {"items", Ref("Measurement")}}}}}}},
+      {"Object", {{"type", "object"}}},
+  };
+
+  Json paths;
+  paths["/api/v1/ice/latest"]["get"] = {
+      {"summary", "The latest ice measurement"},
+      {"responses", WithErrors({{"200", JsonResponse("latest measurement", Ref("Measurement"))}},
+                               {ErrorCode::kNoMeasurement, ErrorCode::kStorageError,
+                                ErrorCode::kInternal})}};
+  paths["/api/v1/ice"]["get"] = {
+      {"summary", "Measurement history, newest first"},
+      {"parameters",
+       {{{"name", "from"}, {"in", "query"}, {"schema", {{"type", "string"}, {"format", "date-time"}}}},
+        {{"name", "to"}, {"in", "query"}, {"schema", {{"type", "string"}, {"format", "date-time"}}}},
+        {{"name", "limit"},
+         {"in", "query"},
+         {"schema", {{"type", "integer"}, {"minimum", 1}, {"maximum", kMaxHistoryLimit},
+                     {"default", 100}}}}}},
+      {"responses", WithErrors({{"200", JsonResponse("history", Ref("History"))}},
+                               {ErrorCode::kBadParameter, ErrorCode::kStorageError,
+                                ErrorCode::kInternal})}};
+  paths["/api/v1/ice/{id}/boundary.geojson"]["get"] = {
+      {"summary", "Ice boundary polygons of a measurement (RFC 7946, WGS84)"},
+      {"parameters", {IdParam("measurement id")}},
+      {"responses",
+       WithErrors({{"200", {{"description", "FeatureCollection"},
+                            {"content", {{"application/geo+json", {{"schema", Ref("Object")}}}}}}}},
+                  {ErrorCode::kBadParameter, ErrorCode::kMeasurementNotFound,
+                   ErrorCode::kStorageError})}};
+  paths["/api/v1/cameras"]["get"] = {
+      {"summary", "Camera health: online, last status and frame, errors, reconnects"},
+      {"responses", WithErrors({{"200", JsonResponse("cameras", Ref("Object"))}}, common)}};
+  paths["/api/v1/patrols"]["get"] = {
+      {"summary", "Patrols with schedule, last and next run"},
+      {"responses", WithErrors({{"200", JsonResponse("patrols", Ref("Object"))}}, common)}};
+  paths["/api/v1/patrols/{name}/run"]["post"] = {
+      {"summary", "Start a patrol now"},
+      {"security", {{{"bearer", Json::array()}}}},
+      {"parameters",
+       {{{"name", "name"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}}},
+      {"responses",
+       WithErrors({{"202", JsonResponse("started", Ref("Object"))}},
+                  {ErrorCode::kUnauthorized, ErrorCode::kForbidden, ErrorCode::kWritesDisabled,
+                   ErrorCode::kUnknownPatrol, ErrorCode::kPatrolBusy, ErrorCode::kShuttingDown})}};
+  paths["/api/v1/observations/{id}/overlay.jpg"]["get"] = {
+      {"summary", "A camera frame with the detected ice edge drawn"},
+      {"parameters", {IdParam("observation id")}},
+      {"responses",
+       WithErrors({{"200", {{"description", "JPEG image"},
+                            {"content", {{"image/jpeg", {{"schema", {{"type", "string"},
+                                                                     {"format", "binary"}}}}}}}}}},
+                  {ErrorCode::kBadParameter, ErrorCode::kObservationNotFound,
+                   ErrorCode::kOverlayGone})}};
+  paths["/healthz"]["get"] = {{"summary", "Process alive"},
+                              {"responses", {{"200", JsonResponse("alive", Ref("Object"))}}}};
+  paths["/readyz"]["get"] = {
+      {"summary", "Ready: database answers and at least one camera is online"},
+      {"responses", {{"200", JsonResponse("ready", Ref("Object"))},
+                     {"503", JsonResponse("not ready", Ref("Object"))}}}};
+  paths["/metrics"]["get"] = {
+      {"summary", "Prometheus text exposition"},
+      {"responses", {{"200", {{"description", "metrics"},
+                              {"content", {{"text/plain", {{"schema", {{"type", "string"}}}}}}}}}}}};
+
+  return {{"openapi", "3.0.3"},
+          {"info", {{"title", "icewatchd"}, {"version", "1"},
+                    {"description", "Reservoir ice area from two PTZ cameras"}}},
+          {"paths", paths},
+          {"components",
+           {{"schemas", schemas},
+            {"securitySchemes", {{"bearer", {{"type", "http"}, {"scheme", "bearer"}}}}}}}};
+}
+
+}  // namespace icewatch::daemon
