@@ -1,0 +1,25 @@
+#include "drivers/vendor_http.h"
+
+namespace icewatch::drivers {
+
+std::string VendorRequest(http::HttpClient& client, const http::HttpRequest& request,
+                          const std::string& operation,
+                          std::string (*describe)(const std::string& body)) {
+  const http::HttpResponse r = client.Perform(request, operation);
+  if (r.status >= 200 && r.status < 300) return r.body;
+  std::string detail = request.method + " " + request.url + ": ";
+  std::string described = describe != nullptr ? describe(r.body) : std::string();
+  detail += described.empty() ? http::DescribeHttpError(r)
+                              : "HTTP " + std::to_string(r.status) + ": " + described;
+  const std::string code = "HTTP " + std::to_string(r.status);
+  if (r.status == 401 || r.status == 403) {
+    throw DriverError(ErrorKind::kAuth, client.camera_id(), operation,
+                      "camera refused the credentials: " + detail, code);
+  }
+  if (r.status == 404 || r.status == 405 || r.status == 501) {
+    throw DriverError(ErrorKind::kUnsupported, client.camera_id(), operation, detail, code);
+  }
+  throw DriverError(ErrorKind::kFault, client.camera_id(), operation, detail, code);
+}
+
+}  // namespace icewatch::drivers
