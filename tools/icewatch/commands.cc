@@ -5,6 +5,10 @@ namespace icewatch::cli {
 const std::vector<Command>& AllCommands() {
   static const std::vector<Command> commands = {
       {"version", "print the version", RunVersion},
+      {"range", "monocular (mono) or stereo (stereo) ranging formulas", RunRange},
+      {"pitch-sensitivity", "monocular range vs depression: CSV and PNG", RunPitchSensitivity},
+      {"geo", "WGS84 <-> ENU conversions and RTK baselines", RunGeo},
+      {"measure-image", "segment ice/water in one image: JSON, mask, overlay", RunMeasureImage},
   };
   return commands;
 }

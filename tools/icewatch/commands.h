@@ -19,5 +19,9 @@ struct Command {
 const std::vector<Command>& AllCommands();
 
 int RunVersion(const Argv& args);
+int RunRange(const Argv& args);
+int RunPitchSensitivity(const Argv& args);
+int RunGeo(const Argv& args);
+int RunMeasureImage(const Argv& args);
 
 }  // namespace icewatch::cli
