@@ -1,0 +1,291 @@
+#include "measure/registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include <Eigen/Dense>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+
+namespace icewatch::measure {
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+void Require(bool ok, const char* field, double value, const char* what) {
+  if (!ok) {
+    throw std::invalid_argument(std::string("RegistrationOptions.") + field + " = " +
+                                std::to_string(value) + ": " + what);
+  }
+}
+
+double Wrap180(double deg) {
+  deg = std::fmod(deg + 180.0, 360.0);
+  if (deg < 0) deg += 360.0;
+  return deg - 180.0;
+}
+
+// ECC on a pyramid. Template = frame, input = keyframe, so the mask (keyframe coordinates) is
+// the input mask as OpenCV expects; the result maps frame pixels to keyframe pixels.
+bool EccPyramid(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& mask,
+                const RegistrationOptions& o, cv::Matx23f& frame_to_key, double& rho,
+                std::string& failure) {
+  std::vector<cv::Mat> key_pyr{keyframe}, frame_pyr{frame}, mask_pyr{mask};
+  for (int l = 1; l <= o.pyramid_levels; ++l) {
+    cv::Mat k, f, m;
+    cv::pyrDown(key_pyr.back(), k);
+    cv::pyrDown(frame_pyr.back(), f);
+    cv::resize(mask_pyr.back(), m, k.size(), 0, 0, cv::INTER_NEAREST);
+    if (k.cols < 32 || k.rows < 32) break;
+    key_pyr.push_back(k);
+    frame_pyr.push_back(f);
+    mask_pyr.push_back(m);
+  }
+  cv::Mat warp = cv::Mat::eye(2, 3, CV_32F);
+  const int top = static_cast<int>(key_pyr.size()) - 1;
+  for (int l = top; l >= o.finest_level && l >= 0; --l) {
+    if (l != top) {
+      warp.at<float>(0, 2) *= 2.f;
+      warp.at<float>(1, 2) *= 2.f;
+    }
+    try {
+      rho = cv::findTransformECC(
+          frame_pyr[static_cast<size_t>(l)], key_pyr[static_cast<size_t>(l)], warp,
+          cv::MOTION_EUCLIDEAN,
+          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, o.max_iterations, o.eps),
+          mask_pyr[static_cast<size_t>(l)], 5);
+    } catch (const cv::Exception& e) {
+      failure = std::string("ECC did not converge at pyramid level ") + std::to_string(l);
+      return false;
+    }
+  }
+  // Finished above full resolution: scale the translation back up.
+  for (int l = o.finest_level; l > 0; --l) {
+    warp.at<float>(0, 2) *= 2.f;
+    warp.at<float>(1, 2) *= 2.f;
+  }
+  frame_to_key = cv::Matx23f(warp);
+  return true;
+}
+
+bool OrbFallback(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& mask,
+                 const RegistrationOptions& o, cv::Matx23d& key_to_frame, int& inliers,
+                 double& ratio, std::string& failure) {
+  auto orb = cv::ORB::create(2000);
+  std::vector<cv::KeyPoint> kk, kf;
+  cv::Mat dk, df;
+  orb->detectAndCompute(keyframe, mask, kk, dk);
+  orb->detectAndCompute(frame, cv::noArray(), kf, df);
+  if (kk.size() < 8 || kf.size() < 8) {
+    failure = "too few ORB features";
+    return false;
+  }
+  cv::BFMatcher matcher(cv::NORM_HAMMING, true);
+  std::vector<cv::DMatch> matches;
+  matcher.match(dk, df, matches);
+  std::vector<cv::Point2f> pk, pf;
+  for (const auto& m : matches) {
+    pk.push_back(kk[static_cast<size_t>(m.queryIdx)].pt);
+    pf.push_back(kf[static_cast<size_t>(m.trainIdx)].pt);
+  }
+  if (pk.size() < 8) {
+    failure = "too few ORB matches";
+    return false;
+  }
+  std::vector<unsigned char> in;
+  cv::Mat a = cv::estimateAffinePartial2D(pk, pf, in, cv::RANSAC, 1.5, 2000, 0.995, 10);
+  inliers = static_cast<int>(std::count(in.begin(), in.end(), 1));
+  ratio = static_cast<double>(inliers) / static_cast<double>(pk.size());
+  if (a.empty() || inliers < o.min_inliers) {
+    failure = "too few RANSAC inliers (" + std::to_string(inliers) + ")";
+    return false;
+  }
+  // Drop the similarity's scale: the zoom is the same, so the motion is Euclidean.
+  const double s = std::hypot(a.at<double>(0, 0), a.at<double>(1, 0));
+  key_to_frame = cv::Matx23d(a.at<double>(0, 0) / s, a.at<double>(0, 1) / s, a.at<double>(0, 2),
+                             a.at<double>(1, 0) / s, a.at<double>(1, 1) / s, a.at<double>(1, 2));
+  return true;
+}
+
+Eigen::Vector3d Ray(const PinholeIntrinsics& k, double u, double v) {
+  return Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0).normalized();
+}
+
+}  // namespace
+
+void RegistrationOptions::Check() const {
+  Require(pyramid_levels >= 0 && pyramid_levels <= 6, "pyramid_levels", pyramid_levels,
+          "must be in [0, 6]");
+  Require(finest_level >= 0 && finest_level <= pyramid_levels, "finest_level", finest_level,
+          "must be in [0, pyramid_levels]");
+  Require(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
+  Require(eps > 0, "eps", eps, "must be > 0");
+  Require(min_correlation > 0 && min_correlation < 1, "min_correlation", min_correlation,
+          "must be in (0, 1)");
+  Require(max_correction_deg > 0, "max_correction_deg", max_correction_deg, "must be > 0");
+  Require(min_mask_fraction >= 0 && min_mask_fraction < 1, "min_mask_fraction",
+          min_mask_fraction, "must be in [0, 1)");
+  Require(min_inliers >= 3, "min_inliers", min_inliers, "must be >= 3");
+}
+
+Eigen::Matrix3d EnuFromCamera(const Pointing& p) {
+  const double az = p.azimuth_deg * kDeg, dep = p.depression_deg * kDeg, roll = p.roll_deg * kDeg;
+  const Eigen::Vector3d fwd(std::sin(az) * std::cos(dep), std::cos(az) * std::cos(dep),
+                            -std::sin(dep));
+  const Eigen::Vector3d right0(std::cos(az), -std::sin(az), 0.0);
+  const Eigen::Vector3d down0 = fwd.cross(right0);
+  // Positive roll: the right axis dips (towards down).
+  const Eigen::Vector3d right = std::cos(roll) * right0 + std::sin(roll) * down0;
+  const Eigen::Vector3d down = -std::sin(roll) * right0 + std::cos(roll) * down0;
+  Eigen::Matrix3d r;
+  r.col(0) = right;
+  r.col(1) = down;
+  r.col(2) = fwd;
+  return r;
+}
+
+Pointing PointingFromRotation(const Eigen::Matrix3d& r) {
+  const Eigen::Vector3d fwd = r.col(2);
+  Pointing p;
+  const double az = std::atan2(fwd.x(), fwd.y());
+  p.azimuth_deg = az / kDeg;
+  p.depression_deg = std::asin(std::clamp(-fwd.z(), -1.0, 1.0)) / kDeg;
+  const Eigen::Vector3d right0(std::cos(az), -std::sin(az), 0.0);
+  const Eigen::Vector3d down0 = fwd.cross(right0);
+  p.roll_deg = std::atan2(r.col(0).dot(down0), r.col(0).dot(right0)) / kDeg;
+  return p;
+}
+
+ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
+                                const cv::Mat& land_mask, const PinholeIntrinsics& k,
+                                const RegistrationOptions& options) {
+  options.Check();
+  if (keyframe.empty() || keyframe.type() != CV_8U || frame.type() != CV_8U ||
+      frame.size() != keyframe.size()) {
+    throw std::invalid_argument("EstimateImageMotion: keyframe and frame must be CV_8U, same size");
+  }
+  if (!land_mask.empty() && (land_mask.size() != keyframe.size() || land_mask.type() != CV_8U)) {
+    throw std::invalid_argument("EstimateImageMotion: land mask must be CV_8U of the frame size");
+  }
+  ImageMotion m;
+  const cv::Mat mask = land_mask.empty() ? cv::Mat(keyframe.size(), CV_8U, cv::Scalar(255))
+                                         : cv::Mat(land_mask != 0);
+  const double frac = static_cast<double>(cv::countNonZero(mask)) / mask.total();
+  if (frac < options.min_mask_fraction) {
+    m.failure = "land mask covers " + std::to_string(100 * frac) + " % of the frame";
+    return m;
+  }
+  cv::Matx23f f2k;
+  double rho = 0;
+  std::string failure;
+  if (EccPyramid(keyframe, frame, mask, options, f2k, rho, failure) &&
+      rho >= options.min_correlation) {
+    cv::Mat inv;
+    cv::invertAffineTransform(cv::Mat(cv::Matx23d(f2k)), inv);
+    m.keyframe_to_frame = cv::Matx23d(inv);
+    m.correlation = rho;
+    m.method = "ecc";
+    m.ok = true;
+  } else {
+    if (failure.empty()) failure = "ECC correlation " + std::to_string(rho) + " too low";
+    m.failure = failure;
+    int inliers = 0;
+    double ratio = 0;
+    cv::Matx23d k2f;
+    if (options.feature_fallback &&
+        OrbFallback(keyframe, frame, mask, options, k2f, inliers, ratio, failure)) {
+      m.keyframe_to_frame = k2f;
+      m.inliers = inliers;
+      m.correlation = ratio;
+      m.method = "orb";
+      m.ok = true;
+      m.failure.clear();
+    } else if (options.feature_fallback) {
+      m.failure += "; fallback: " + failure;
+    }
+  }
+  const cv::Matx23d& w = m.keyframe_to_frame;
+  m.dx_px = w(0, 0) * k.cx + w(0, 1) * k.cy + w(0, 2) - k.cx;
+  m.dy_px = w(1, 0) * k.cx + w(1, 1) * k.cy + w(1, 2) - k.cy;
+  m.rotation_deg = std::atan2(w(1, 0), w(0, 0)) / kDeg;
+  return m;
+}
+
+PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIntrinsics& k,
+                                      const Pointing& keyframe_pointing,
+                                      const Pointing& frame_reported,
+                                      const RegistrationOptions& options) {
+  options.Check();
+  if (!(k.fx > 0 && k.fy > 0)) throw std::invalid_argument("MotionToPoseCorrection: fx, fy must be > 0");
+  PoseCorrection c;
+  c.motion = motion;
+  if (!motion.ok) {
+    c.reason = "registration failed: " + motion.failure;
+    return c;
+  }
+  // Ray pairs over a grid around the principal point: key-camera ray -> frame-camera ray.
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  const double span_u = k.cx, span_v = k.cy;
+  for (int i = -2; i <= 2; ++i) {
+    for (int j = -2; j <= 2; ++j) {
+      const double u = k.cx + 0.4 * i * span_u, v = k.cy + 0.4 * j * span_v;
+      const cv::Matx23d& w = motion.keyframe_to_frame;
+      const double u2 = w(0, 0) * u + w(0, 1) * v + w(0, 2);
+      const double v2 = w(1, 0) * u + w(1, 1) * v + w(1, 2);
+      h += Ray(k, u, v) * Ray(k, u2, v2).transpose();
+    }
+  }
+  // Kabsch: frame_from_key = argmin sum |r_frame - R r_key|^2.
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
+  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  const Eigen::Matrix3d frame_from_key = svd.matrixV() * d * svd.matrixU().transpose();
+  // r_frame = R_frame^T R_key r_key  =>  R_frame = R_key frame_from_key^T.
+  const Eigen::Matrix3d enu_from_frame = EnuFromCamera(keyframe_pointing) * frame_from_key.transpose();
+  c.refined = PointingFromRotation(enu_from_frame);
+  c.dpan_deg = Wrap180(c.refined.azimuth_deg - frame_reported.azimuth_deg);
+  c.dtilt_deg = c.refined.depression_deg - frame_reported.depression_deg;
+  c.droll_deg = Wrap180(c.refined.roll_deg - frame_reported.roll_deg);
+  c.quality = std::clamp(motion.correlation, 0.0, 1.0);
+  const double worst = std::max({std::abs(c.dpan_deg), std::abs(c.dtilt_deg), std::abs(c.droll_deg)});
+  if (worst > options.max_correction_deg) {
+    c.reason = "implausible correction " + std::to_string(worst) + " deg > max_correction_deg " +
+               std::to_string(options.max_correction_deg);
+    return c;
+  }
+  c.accepted = true;
+  c.reason = "ok";
+  return c;
+}
+
+void KeyframeStore::Set(const std::string& station, const std::string& camera, Keyframe keyframe) {
+  if (keyframe.gray.empty() || keyframe.gray.type() != CV_8U) {
+    throw std::invalid_argument("KeyframeStore::Set: keyframe for station '" + station +
+                                "', camera '" + camera + "' must be a CV_8U grey image");
+  }
+  frames_[{station, camera}] = std::move(keyframe);
+}
+
+const KeyframeStore::Keyframe* KeyframeStore::Find(const std::string& station,
+                                                   const std::string& camera) const {
+  auto it = frames_.find({station, camera});
+  return it == frames_.end() ? nullptr : &it->second;
+}
+
+std::optional<PoseCorrection> KeyframeStore::Refine(const std::string& station,
+                                                    const std::string& camera,
+                                                    const cv::Mat& frame_gray,
+                                                    const Pointing& reported,
+                                                    const RegistrationOptions& options) const {
+  const Keyframe* kf = Find(station, camera);
+  if (!kf) return std::nullopt;
+  const ImageMotion m = EstimateImageMotion(kf->gray, frame_gray, kf->land_mask, kf->intrinsics, options);
+  return MotionToPoseCorrection(m, kf->intrinsics, kf->pointing, reported, options);
+}
+
+}  // namespace icewatch::measure

@@ -1,0 +1,107 @@
+// Pose refinement by image registration (DESIGN.md section 3, "Consequence"): a new frame of a
+// patrol station is registered to that station's reference keyframe on static land regions, and
+// the image motion becomes corrections of pan, tilt and roll.
+//
+// Image motion: ECC (cv::findTransformECC, MOTION_EUCLIDEAN) coarse to fine on an image pyramid,
+// ORB features + RANSAC as the fallback when ECC fails. Motion to pose: the warp is turned into
+// pairs of camera rays (keyframe pixel -> frame pixel), the relative rotation is solved exactly
+// (Kabsch), and the new camera rotation is decomposed into azimuth, depression and roll with the
+// DESIGN.md section 2 convention (azimuth about up, depression about the camera's right axis,
+// roll about the optical axis). No small-angle pan ~ dx / fx / cos(depression) shortcut.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+namespace icewatch::measure {
+
+struct RegistrationOptions {
+  int pyramid_levels = 3;       // ECC levels below full resolution (each halves the size)
+  int finest_level = 0;         // 0: finish at full resolution; 1: at half resolution (faster)
+  int max_iterations = 60;      // ECC iterations per level
+  double eps = 1e-6;            // ECC convergence threshold
+  double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
+  double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
+  double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame
+  bool feature_fallback = true;     // ORB + RANSAC when ECC fails
+  int min_inliers = 25;             // fallback: fewer RANSAC inliers is a rejection
+  void Check() const;               // throws std::invalid_argument naming the field
+};
+
+// Pinhole intrinsics of the frame (undistorted coordinates; keep corrections near the centre).
+struct PinholeIntrinsics {
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;
+};
+
+// Camera pointing, degrees: azimuth (clockwise from north), depression (down positive), roll.
+struct Pointing {
+  double azimuth_deg = 0.0;
+  double depression_deg = 0.0;
+  double roll_deg = 0.0;
+};
+
+struct ImageMotion {
+  bool ok = false;
+  cv::Matx23d keyframe_to_frame = cv::Matx23d(1, 0, 0, 0, 1, 0);  // frame pixel = W * key pixel
+  double dx_px = 0.0, dy_px = 0.0;  // motion of the principal point (frame - keyframe)
+  double rotation_deg = 0.0;        // in-image rotation of the content (+u towards +v > 0)
+  double correlation = 0.0;         // ECC correlation (or inlier ratio for features)
+  int inliers = 0;                  // features only
+  std::string method;               // "ecc" or "orb"
+  std::string failure;              // why not ok
+};
+
+struct PoseCorrection {
+  bool accepted = false;
+  std::string reason;        // rejection reason, or "ok"
+  double dpan_deg = 0.0;     // add to the reported pan (= azimuth change)
+  double dtilt_deg = 0.0;    // add to the reported tilt (= depression change)
+  double droll_deg = 0.0;
+  Pointing refined;          // the frame's pointing after the correction
+  double quality = 0.0;      // 0..1
+  ImageMotion motion;
+};
+
+// World-from-camera rotation (ENU from OpenCV camera axes) for a pointing, and back.
+Eigen::Matrix3d EnuFromCamera(const Pointing& p);
+Pointing PointingFromRotation(const Eigen::Matrix3d& enu_from_cam);
+
+// Estimates the motion of `frame` relative to `keyframe` (both CV_8U grey, same size) on the
+// pixels where land_mask (keyframe coordinates, CV_8U, nonzero = static land) is set.
+ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
+                                const cv::Mat& land_mask, const PinholeIntrinsics& k,
+                                const RegistrationOptions& options = {});
+
+// The frame's pointing from the keyframe's (known) pointing and the image motion.
+// frame_reported: what the head reports for the new frame (the correction is relative to it).
+PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIntrinsics& k,
+                                      const Pointing& keyframe_pointing,
+                                      const Pointing& frame_reported,
+                                      const RegistrationOptions& options = {});
+
+// Reference keyframes per (station, camera): set once (calibration or the first good patrol),
+// then every new frame is refined against it.
+class KeyframeStore {
+ public:
+  struct Keyframe {
+    cv::Mat gray;        // CV_8U
+    cv::Mat land_mask;   // CV_8U
+    Pointing pointing;   // its (refined) pointing
+    PinholeIntrinsics intrinsics;
+  };
+  void Set(const std::string& station, const std::string& camera, Keyframe keyframe);
+  const Keyframe* Find(const std::string& station, const std::string& camera) const;
+  // Registers `frame_gray` to the stored keyframe; nullopt if there is none.
+  std::optional<PoseCorrection> Refine(const std::string& station, const std::string& camera,
+                                       const cv::Mat& frame_gray, const Pointing& reported,
+                                       const RegistrationOptions& options = {}) const;
+
+ private:
+  std::map<std::pair<std::string, std::string>, Keyframe> frames_;
+};
+
+}  // namespace icewatch::measure

@@ -1,0 +1,156 @@
+#include "measure/registration.h"
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace icewatch::measure {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A band-limited random texture as a sum of plane waves: an exact sub-pixel shift of it is just
+// another evaluation (interpolating a sampled texture would bias the reference motion).
+struct Waves {
+  std::vector<double> kx, ky, phase;
+  Waves(unsigned seed, double k_max, int n = 40) {
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    for (int i = 0; i < n; ++i) {
+      const double k = k_max * std::sqrt(u(rng)), a = 2 * M_PI * u(rng);
+      kx.push_back(k * std::cos(a));
+      ky.push_back(k * std::sin(a));
+      phase.push_back(2 * M_PI * u(rng));
+    }
+  }
+  double operator()(double x, double y) const {
+    double v = 0;
+    for (size_t i = 0; i < kx.size(); ++i) v += std::sin(kx[i] * x + ky[i] * y + phase[i]);
+    return 128 + 14 * v;
+  }
+};
+
+cv::Mat ShiftedWaves(const Waves& w, cv::Size size, double dx, double dy) {
+  cv::Mat1b out(size);
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) out(v, u) = cv::saturate_cast<uchar>(w(u - dx, v - dy));
+  }
+  return out;
+}
+
+// A camera looking at a textured sphere: the texture is a function of the ENU ray's azimuth and
+// elevation, so two pointings give exactly the images a rotating camera would see.
+cv::Mat RenderSphere(const Waves& w, const Pointing& p, const PinholeIntrinsics& k, cv::Size size) {
+  const Eigen::Matrix3d r = EnuFromCamera(p);
+  cv::Mat1b out(size);
+  for (int v = 0; v < size.height; ++v) {
+    for (int u = 0; u < size.width; ++u) {
+      const Eigen::Vector3d d = r * Eigen::Vector3d((u - k.cx) / k.fx, (v - k.cy) / k.fy, 1.0);
+      const double az = std::atan2(d.x(), d.y()) / kDeg;
+      const double el = std::atan2(d.z(), std::hypot(d.x(), d.y())) / kDeg;
+      out(v, u) = cv::saturate_cast<uchar>(w(az, el));
+    }
+  }
+  return out;
+}
+
+TEST(Registration, RotationConventions) {
+  const Eigen::Matrix3d r = EnuFromCamera({90.0, 0.0, 0.0});
+  EXPECT_NEAR(r.col(2).x(), 1.0, 1e-12);  // looking east
+  const Eigen::Matrix3d d = EnuFromCamera({0.0, 10.0, 0.0});
+  EXPECT_NEAR(d.col(2).z(), -std::sin(10 * kDeg), 1e-12);  // looking down
+  const Eigen::Matrix3d rl = EnuFromCamera({0.0, 0.0, 5.0});
+  EXPECT_LT(rl.col(0).z(), 0.0);  // positive roll: the right axis dips
+  const Pointing back = PointingFromRotation(EnuFromCamera({-33.0, 4.5, 1.25}));
+  EXPECT_NEAR(back.azimuth_deg, -33.0, 1e-9);
+  EXPECT_NEAR(back.depression_deg, 4.5, 1e-9);
+  EXPECT_NEAR(back.roll_deg, 1.25, 1e-9);
+}
+
+TEST(Registration, OptionsCheckNamesField) {
+  RegistrationOptions o;
+  o.finest_level = 5;
+  o.pyramid_levels = 2;
+  EXPECT_THROW(o.Check(), std::invalid_argument);
+}
+
+TEST(Registration, RecoversSubPixelShift) {
+  const Waves waves(7, 0.5);
+  const double dx = 3.3, dy = -1.7;
+  const cv::Mat key = ShiftedWaves(waves, {480, 320}, 0, 0);
+  const cv::Mat frame = ShiftedWaves(waves, {480, 320}, dx, dy);
+  const PinholeIntrinsics k{800, 800, 239.5, 159.5};
+  cv::Mat1b mask(key.size(), static_cast<uchar>(0));
+  mask(cv::Rect(20, 20, 440, 120)).setTo(255);  // "land" in the upper part only
+  const ImageMotion m = EstimateImageMotion(key, frame, mask, k);
+  ASSERT_TRUE(m.ok) << m.failure;
+  EXPECT_EQ(m.method, "ecc");
+  EXPECT_NEAR(m.dx_px, dx, 0.03);
+  EXPECT_NEAR(m.dy_px, dy, 0.03);
+  EXPECT_NEAR(m.rotation_deg, 0.0, 0.01);
+  EXPECT_GT(m.correlation, 0.95);
+
+  // Features as the fallback: ECC is made to fail by an unreachable correlation.
+  RegistrationOptions o;
+  o.min_correlation = 0.99999;
+  const ImageMotion f = EstimateImageMotion(key, frame, cv::Mat(), k, o);
+  ASSERT_TRUE(f.ok) << f.failure;
+  EXPECT_EQ(f.method, "orb");
+  EXPECT_NEAR(f.dx_px, dx, 0.3);
+  EXPECT_NEAR(f.dy_px, dy, 0.3);
+}
+
+TEST(Registration, RecoversPanTiltRollOfRotatedCamera) {
+  const cv::Size size(640, 360);
+  const PinholeIntrinsics k{1200, 1200, 319.5, 179.5};
+  // Waves of >= 0.6 deg wavelength in azimuth/elevation: >= 12 px at this focal length.
+  const Waves tex(11, 2 * M_PI / 0.6);
+  // Steep and shallow depressions: the pan/roll coupling grows with depression.
+  for (double dep : {3.0, 25.0}) {
+    const Pointing key_true{20.0, dep, 0.3};
+    const Pointing frame_true{20.0 + 0.12, dep - 0.07, 0.3 + 0.05};
+    const cv::Mat key = RenderSphere(tex, key_true, k, size);
+    const cv::Mat frame = RenderSphere(tex, frame_true, k, size);
+    const Pointing reported{20.0, dep, 0.3};  // the head claims it did not move
+    const ImageMotion m = EstimateImageMotion(key, frame, cv::Mat(), k);
+    ASSERT_TRUE(m.ok) << m.failure;
+    const PoseCorrection c = MotionToPoseCorrection(m, k, key_true, reported);
+    ASSERT_TRUE(c.accepted) << c.reason;
+    EXPECT_NEAR(c.dpan_deg, 0.12, 0.003) << "depression " << dep;
+    EXPECT_NEAR(c.dtilt_deg, -0.07, 0.003) << "depression " << dep;
+    EXPECT_NEAR(c.droll_deg, 0.05, 0.003) << "depression " << dep;
+    EXPECT_GT(c.quality, 0.9);
+  }
+}
+
+TEST(Registration, RejectsImplausibleCorrection) {
+  ImageMotion m;
+  m.ok = true;
+  m.correlation = 0.99;
+  const PinholeIntrinsics k{1000, 1000, 320, 180};
+  m.keyframe_to_frame = cv::Matx23d(1, 0, -60, 0, 1, 0);  // 60 px at f = 1000: 3.4 deg
+  const PoseCorrection c = MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0});
+  EXPECT_FALSE(c.accepted);
+  EXPECT_NE(c.reason.find("implausible"), std::string::npos);
+  m.ok = false;
+  m.failure = "x";
+  EXPECT_FALSE(MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0}).accepted);
+}
+
+TEST(Registration, KeyframeStoreRefines) {
+  KeyframeStore store;
+  const cv::Mat key = ShiftedWaves(Waves(3, 0.4), {300, 200}, 0, 0);
+  const PinholeIntrinsics k{500, 500, 149.5, 99.5};
+  EXPECT_FALSE(store.Refine("s1", "cam-a", key, {}).has_value());
+  store.Set("s1", "cam-a", {key, cv::Mat(), {10, 2, 0}, k});
+  const auto c = store.Refine("s1", "cam-a", key, {10, 2, 0});
+  ASSERT_TRUE(c.has_value());
+  EXPECT_TRUE(c->accepted) << c->reason;
+  EXPECT_NEAR(c->dpan_deg, 0.0, 1e-3);
+}
+
+}  // namespace
+}  // namespace icewatch::measure
