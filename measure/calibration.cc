@@ -1,0 +1,391 @@
+#include "measure/calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+#include <Eigen/Dense>
+
+namespace icewatch::measure {
+
+namespace {
+
+constexpr int kPanZero = 0, kTiltOffset = 1, kRoll = 2, kCx = 3, kCy = 4, kFocal0 = 5;
+
+std::string Num(double v) { return std::to_string(v); }
+
+// Full parameter vector (angles in radians) -> calibration for one zoom group.
+struct Model {
+  Eigen::Vector3d center;
+  const LensDatasheet* lens;
+  std::vector<double> group_zoom;  // representative zoom per focal group
+
+  int GroupOf(double zoom) const {
+    int best = 0;
+    for (std::size_t g = 1; g < group_zoom.size(); ++g) {
+      if (std::abs(group_zoom[g] - zoom) < std::abs(group_zoom[best] - zoom)) {
+        best = static_cast<int>(g);
+      }
+    }
+    return best;
+  }
+
+  // Predicted pixel, or nullopt if behind the camera.
+  std::optional<Eigen::Vector2d> Predict(const Eigen::VectorXd& p, const GcpObservation& o) const {
+    CameraView view;
+    view.center_in_enu = center;
+    view.angles.azimuth_rad = p[kPanZero] + DegToRad(o.pan_deg);
+    view.angles.depression_rad = DegToRad(o.tilt_deg) + p[kTiltOffset];
+    view.angles.roll_rad = p[kRoll];
+    LensCalibration lc;
+    lc.principal_offset_px = Eigen::Vector2d(p[kCx], p[kCy]);
+    lc.focal_scale = p[kFocal0 + GroupOf(o.zoom)];
+    view.intrinsics = IntrinsicsAtZoom(*lens, lc, o.zoom);
+    const Projection pr = PixelFromEnuPoint(view, o.gcp_in_enu);
+    if (pr.status == ProjectStatus::kBehindCamera) return std::nullopt;
+    return pr.pixel;
+  }
+};
+
+}  // namespace
+
+void CalibrationOptions::Check() const {
+  if (max_iterations < 1) {
+    throw std::invalid_argument("CalibrationOptions.max_iterations: must be >= 1, got " +
+                                std::to_string(max_iterations));
+  }
+  if (!(zoom_group_tolerance >= 0.0)) {
+    throw std::invalid_argument("CalibrationOptions.zoom_group_tolerance: must be >= 0, got " +
+                                Num(zoom_group_tolerance));
+  }
+  if (!(pixel_sigma_px > 0.0)) {
+    throw std::invalid_argument("CalibrationOptions.pixel_sigma_px: must be > 0, got " +
+                                Num(pixel_sigma_px));
+  }
+  if (!(principal_prior_sigma_px > 0.0)) {
+    throw std::invalid_argument("CalibrationOptions.principal_prior_sigma_px: must be > 0, got " +
+                                Num(principal_prior_sigma_px));
+  }
+  if (!(focal_prior_sigma > 0.0)) {
+    throw std::invalid_argument("CalibrationOptions.focal_prior_sigma: must be > 0, got " +
+                                Num(focal_prior_sigma));
+  }
+}
+
+LensCalibration CameraCalibration::LensAt(double zoom) const {
+  LensCalibration lc;
+  lc.principal_offset_px = principal_offset_px;
+  lc.focal_scale = focal_scale_by_zoom.empty() ? 1.0 : InterpolateCurve(focal_scale_by_zoom, zoom);
+  return lc;
+}
+
+double CameraCalibration::StdError(const std::string& name) const {
+  for (std::size_t i = 0; i < parameter_names.size(); ++i) {
+    if (parameter_names[i] == name) return std_errors[i];
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+CameraView ViewFromCalibration(const Eigen::Vector3d& center_in_enu, const LensDatasheet& lens,
+                               const CameraCalibration& calibration, double pan_deg,
+                               double tilt_deg, double zoom) {
+  CameraView view;
+  view.center_in_enu = center_in_enu;
+  view.angles = ViewAnglesFromPtz(calibration.mount, pan_deg, tilt_deg);
+  view.intrinsics = IntrinsicsAtZoom(lens, calibration.LensAt(zoom), zoom);
+  return view;
+}
+
+Projection PredictPixel(const Eigen::Vector3d& center_in_enu, const LensDatasheet& lens,
+                        const CameraCalibration& calibration, double pan_deg, double tilt_deg,
+                        double zoom, const Eigen::Vector3d& point_in_enu) {
+  return PixelFromEnuPoint(
+      ViewFromCalibration(center_in_enu, lens, calibration, pan_deg, tilt_deg, zoom),
+      point_in_enu);
+}
+
+CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const LensDatasheet& lens,
+                                  const std::vector<GcpObservation>& obs,
+                                  const CalibrationOptions& options) {
+  options.Check();
+  lens.Check();
+  if (obs.size() < 3) {
+    throw std::invalid_argument("CalibrateCamera: needs at least 3 GCP observations, got " +
+                                std::to_string(obs.size()));
+  }
+  Model model{center_in_enu, &lens, {}};
+  // Zoom groups: sorted zooms split where the gap exceeds the tolerance.
+  std::vector<double> zooms;
+  for (const auto& o : obs) {
+    if (!std::isfinite(o.zoom) || o.zoom < 0.0 || o.zoom > 1.0) {
+      throw std::invalid_argument("CalibrateCamera: observation of " + o.gcp_id +
+                                  ": zoom must be in [0, 1], got " + Num(o.zoom));
+    }
+    zooms.push_back(o.zoom);
+  }
+  std::sort(zooms.begin(), zooms.end());
+  {
+    double sum = zooms[0];
+    int n = 1;
+    for (std::size_t i = 1; i <= zooms.size(); ++i) {
+      if (i == zooms.size() || zooms[i] - zooms[i - 1] > options.zoom_group_tolerance) {
+        model.group_zoom.push_back(sum / n);
+        if (i < zooms.size()) {
+          sum = zooms[i];
+          n = 1;
+        }
+      } else {
+        sum += zooms[i];
+        ++n;
+      }
+    }
+  }
+  const int n_groups = static_cast<int>(model.group_zoom.size());
+  const int n_params = kFocal0 + n_groups;
+  Eigen::VectorXd p = Eigen::VectorXd::Zero(n_params);
+  p[kPanZero] = DegToRad(options.initial_mount.pan_zero_azimuth_deg);
+  p[kTiltOffset] = DegToRad(options.initial_mount.tilt_offset_deg);
+  p[kRoll] = DegToRad(options.initial_mount.roll_deg);
+  for (int g = 0; g < n_groups; ++g) p[kFocal0 + g] = 1.0;
+
+  if (options.initial_from_data) {
+    // Each observation alone fixes the axis offsets to first order: median over observations.
+    std::vector<double> pan0, tilt0;
+    for (const auto& o : obs) {
+      const Intrinsics k = IntrinsicsAtZoom(lens, LensCalibration{}, o.zoom);
+      const Eigen::Vector3d d = o.gcp_in_enu - center_in_enu;
+      const double az = std::atan2(d.x(), d.y());
+      const double dep = std::atan2(-d.z(), d.head<2>().norm());
+      const Eigen::Vector2d x = Undistort(k, Eigen::Vector2d((o.pixel.x() - k.cx) / k.fx,
+                                                             (o.pixel.y() - k.cy) / k.fy));
+      pan0.push_back(std::remainder(az - std::atan(x.x()) - DegToRad(o.pan_deg), 2.0 * M_PI));
+      tilt0.push_back(dep - std::atan(x.y()) - DegToRad(o.tilt_deg));
+    }
+    auto median = [](std::vector<double> v) {
+      std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+      return v[v.size() / 2];
+    };
+    p[kPanZero] = median(pan0);
+    p[kTiltOffset] = median(tilt0);
+  }
+
+  std::vector<int> free;
+  free.push_back(kPanZero);
+  free.push_back(kTiltOffset);
+  if (options.solve_roll) free.push_back(kRoll);
+  if (options.solve_principal) {
+    free.push_back(kCx);
+    free.push_back(kCy);
+  }
+  if (options.solve_focal) {
+    for (int g = 0; g < n_groups; ++g) free.push_back(kFocal0 + g);
+  }
+  const int n_free = static_cast<int>(free.size());
+  const int n_obs_res = 2 * static_cast<int>(obs.size());
+  const int n_prior = (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0);
+  const int n_res = n_obs_res + n_prior;
+  if (n_obs_res < n_free) {
+    throw std::invalid_argument("CalibrateCamera: " + std::to_string(obs.size()) +
+                                " observations cannot determine " + std::to_string(n_free) +
+                                " parameters");
+  }
+
+  const double behind_penalty = 1e4;
+  auto residuals = [&](const Eigen::VectorXd& q) {
+    Eigen::VectorXd r(n_res);
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      const auto px = model.Predict(q, obs[i]);
+      if (px) {
+        r.segment<2>(2 * i) = (obs[i].pixel - *px) / options.pixel_sigma_px;
+      } else {
+        r.segment<2>(2 * i).setConstant(behind_penalty);
+      }
+    }
+    int k = n_obs_res;
+    if (options.solve_principal) {
+      r[k++] = q[kCx] / options.principal_prior_sigma_px;
+      r[k++] = q[kCy] / options.principal_prior_sigma_px;
+    }
+    if (options.solve_focal) {
+      for (int g = 0; g < n_groups; ++g) r[k++] = (q[kFocal0 + g] - 1.0) / options.focal_prior_sigma;
+    }
+    return r;
+  };
+  auto jacobian = [&](const Eigen::VectorXd& q) {
+    Eigen::MatrixXd jac(n_res, n_free);
+    for (int c = 0; c < n_free; ++c) {
+      const int idx = free[c];
+      const double h = idx <= kRoll ? 1e-7 : (idx <= kCy ? 1e-4 : 1e-7);
+      Eigen::VectorXd qp = q, qm = q;
+      qp[idx] += h;
+      qm[idx] -= h;
+      jac.col(c) = (residuals(qp) - residuals(qm)) / (2.0 * h);
+    }
+    return jac;
+  };
+
+  CameraCalibration out;
+  Eigen::VectorXd r = residuals(p);
+  double cost = r.squaredNorm();
+  double lambda = 1e-3;
+  Eigen::MatrixXd jtj;
+  for (out.iterations = 0; out.iterations < options.max_iterations; ++out.iterations) {
+    const Eigen::MatrixXd jac = jacobian(p);
+    jtj = jac.transpose() * jac;
+    const Eigen::VectorXd g = jac.transpose() * r;
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Eigen::MatrixXd a = jtj;
+      a.diagonal() += lambda * jtj.diagonal().cwiseMax(1e-12);
+      const Eigen::VectorXd delta = a.ldlt().solve(-g);
+      Eigen::VectorXd q = p;
+      for (int c = 0; c < n_free; ++c) q[free[c]] += delta[c];
+      const Eigen::VectorXd rq = residuals(q);
+      const double cq = rq.squaredNorm();
+      if (cq < cost) {
+        const double rel = (cost - cq) / std::max(cost, 1e-300);
+        p = q;
+        r = rq;
+        cost = cq;
+        lambda = std::max(lambda / 10.0, 1e-12);
+        improved = true;
+        if (rel < 1e-12 || delta.norm() < 1e-12) out.converged = true;
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) {
+      out.converged = true;  // no step lowers the cost: at the minimum to numerical precision
+      break;
+    }
+    if (out.converged) break;
+  }
+  jtj = jacobian(p).transpose() * jacobian(p);
+
+  // Outputs.
+  out.mount.pan_zero_azimuth_deg = RadToDeg(p[kPanZero]);
+  out.mount.pan_zero_azimuth_deg = std::fmod(out.mount.pan_zero_azimuth_deg + 360.0, 360.0);
+  out.mount.tilt_offset_deg = RadToDeg(p[kTiltOffset]);
+  out.mount.roll_deg = RadToDeg(p[kRoll]);
+  out.principal_offset_px = Eigen::Vector2d(p[kCx], p[kCy]);
+  for (int g = 0; g < n_groups; ++g) {
+    out.focal_scale_by_zoom.emplace_back(model.group_zoom[g], p[kFocal0 + g]);
+  }
+  const int dof = n_res - n_free;
+  const double chi2 = r.squaredNorm();
+  out.sigma0 = dof > 0 ? std::sqrt(chi2 / dof) : 1.0;
+  const Eigen::MatrixXd cov =
+      jtj.ldlt().solve(Eigen::MatrixXd::Identity(n_free, n_free)) * out.sigma0 * out.sigma0;
+  for (int c = 0; c < n_free; ++c) {
+    const int idx = free[c];
+    std::string name;
+    double value = p[idx], se = std::sqrt(std::max(0.0, cov(c, c)));
+    switch (idx) {
+      case kPanZero: name = "pan_zero_azimuth_deg"; value = out.mount.pan_zero_azimuth_deg;
+        se = RadToDeg(se); break;
+      case kTiltOffset: name = "tilt_offset_deg"; value = RadToDeg(value); se = RadToDeg(se); break;
+      case kRoll: name = "roll_deg"; value = RadToDeg(value); se = RadToDeg(se); break;
+      case kCx: name = "principal_offset_x_px"; break;
+      case kCy: name = "principal_offset_y_px"; break;
+      default: {
+        char buf[64];
+        std::snprintf(buf, sizeof(buf), "focal_scale@zoom=%.3f", model.group_zoom[idx - kFocal0]);
+        name = buf;
+      }
+    }
+    out.parameter_names.push_back(name);
+    out.values.push_back(value);
+    out.std_errors.push_back(se);
+  }
+  double sum_px2 = 0.0, sum_m2 = 0.0;
+  for (std::size_t i = 0; i < obs.size(); ++i) {
+    CalibrationResidual res;
+    res.gcp_id = obs[i].gcp_id;
+    res.zoom = obs[i].zoom;
+    res.residual_px = r.segment<2>(2 * i) * options.pixel_sigma_px;
+    res.residual_px_norm = res.residual_px.norm();
+    res.range_m = (obs[i].gcp_in_enu - center_in_enu).norm();
+    const double fx = IntrinsicsAtZoom(lens, out.LensAt(obs[i].zoom), obs[i].zoom).fx;
+    res.residual_m = res.residual_px_norm / fx * res.range_m;
+    sum_px2 += res.residual_px_norm * res.residual_px_norm;
+    sum_m2 += res.residual_m * res.residual_m;
+    out.residuals.push_back(res);
+  }
+  out.rms_px = std::sqrt(sum_px2 / obs.size());
+  out.rms_m = std::sqrt(sum_m2 / obs.size());
+  return out;
+}
+
+nlohmann::json CalibrationToJson(const CameraCalibration& c) {
+  nlohmann::json j;
+  j["pan_zero_azimuth_deg"] = c.mount.pan_zero_azimuth_deg;
+  j["tilt_offset_deg"] = c.mount.tilt_offset_deg;
+  j["roll_deg"] = c.mount.roll_deg;
+  j["principal_offset_px"] = {c.principal_offset_px.x(), c.principal_offset_px.y()};
+  nlohmann::json fs = nlohmann::json::array();
+  for (const auto& [z, s] : c.focal_scale_by_zoom) fs.push_back({z, s});
+  j["focal_scale_by_zoom"] = fs;
+  nlohmann::json params = nlohmann::json::array();
+  for (std::size_t i = 0; i < c.parameter_names.size(); ++i) {
+    params.push_back({{"name", c.parameter_names[i]},
+                      {"value", c.values[i]},
+                      {"std_error", c.std_errors[i]}});
+  }
+  j["parameters"] = params;
+  j["rms_px"] = c.rms_px;
+  j["rms_m"] = c.rms_m;
+  j["sigma0"] = c.sigma0;
+  j["iterations"] = c.iterations;
+  j["converged"] = c.converged;
+  nlohmann::json res = nlohmann::json::array();
+  for (const auto& r : c.residuals) {
+    res.push_back({{"gcp", r.gcp_id},
+                   {"zoom", r.zoom},
+                   {"residual_px", {r.residual_px.x(), r.residual_px.y()}},
+                   {"residual_px_norm", r.residual_px_norm},
+                   {"residual_m", r.residual_m},
+                   {"range_m", r.range_m}});
+  }
+  j["residuals"] = res;
+  return j;
+}
+
+CameraCalibration CalibrationFromJson(const nlohmann::json& j, const std::string& where) {
+  auto num = [&](const char* key) {
+    if (!j.contains(key) || !j[key].is_number()) {
+      throw std::invalid_argument(where + "." + key + ": missing or not a number");
+    }
+    return j[key].get<double>();
+  };
+  if (!j.is_object()) throw std::invalid_argument(where + ": must be an object");
+  CameraCalibration c;
+  c.mount.pan_zero_azimuth_deg = num("pan_zero_azimuth_deg");
+  c.mount.tilt_offset_deg = num("tilt_offset_deg");
+  c.mount.roll_deg = num("roll_deg");
+  const auto& po = j.value("principal_offset_px", nlohmann::json());
+  if (!po.is_array() || po.size() != 2 || !po[0].is_number() || !po[1].is_number()) {
+    throw std::invalid_argument(where + ".principal_offset_px: must be [x, y] numbers");
+  }
+  c.principal_offset_px = Eigen::Vector2d(po[0].get<double>(), po[1].get<double>());
+  const auto& fs = j.value("focal_scale_by_zoom", nlohmann::json());
+  if (!fs.is_array() || fs.empty()) {
+    throw std::invalid_argument(where + ".focal_scale_by_zoom: must be a non-empty [[zoom, s]...]");
+  }
+  for (std::size_t i = 0; i < fs.size(); ++i) {
+    const auto& e = fs[i];
+    if (!e.is_array() || e.size() != 2 || !e[0].is_number() || !e[1].is_number() ||
+        !(e[1].get<double>() > 0.0) || (i > 0 && e[0].get<double>() <= fs[i - 1][0].get<double>())) {
+      throw std::invalid_argument(where + ".focal_scale_by_zoom[" + std::to_string(i) +
+                                  "]: must be [zoom, scale > 0] with zoom increasing");
+    }
+    c.focal_scale_by_zoom.emplace_back(e[0].get<double>(), e[1].get<double>());
+  }
+  c.rms_px = j.value("rms_px", 0.0);
+  c.rms_m = j.value("rms_m", 0.0);
+  c.sigma0 = j.value("sigma0", 0.0);
+  c.converged = j.value("converged", true);
+  return c;
+}
+
+}  // namespace icewatch::measure
