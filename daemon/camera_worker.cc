@@ -1,0 +1,291 @@
+#include "daemon/camera_worker.h"
+
+#include <cmath>
+
+#include <spdlog/spdlog.h>
+
+namespace icewatch::daemon {
+
+namespace {
+using std::chrono::milliseconds;
+using SteadyClock = std::chrono::steady_clock;
+constexpr auto kHealthInterval = std::chrono::seconds(5);
+
+milliseconds Ms(double seconds) { return milliseconds(static_cast<long>(seconds * 1000.0)); }
+
+bool Same(const drivers::PtzPosition& a, const drivers::PtzPosition& b) {
+  return std::abs(a.pan_deg - b.pan_deg) < 0.01 && std::abs(a.tilt_deg - b.tilt_deg) < 0.01 &&
+         std::abs(a.zoom - b.zoom) < 0.001;
+}
+}  // namespace
+
+CameraWorker::CameraWorker(CameraConfig config, std::unique_ptr<drivers::PtzDriver> ptz,
+                           std::unique_ptr<drivers::FrameSource> frames, Metrics* metrics,
+                           CameraEventSink events, std::string unavailable_reason)
+    : config_(std::move(config)),
+      ptz_(std::move(ptz)),
+      frames_(std::move(frames)),
+      metrics_(metrics),
+      events_(std::move(events)) {
+  view_.id = config_.id;
+  view_.driver = config_.driver;
+  view_.last_error = std::move(unavailable_reason);
+  metrics_->Set("icewatch_camera_up", {{"camera", config_.id}}, 0);
+  metrics_->Add("icewatch_camera_reconnects_total", {{"camera", config_.id}}, 0);
+}
+
+CameraWorker::~CameraWorker() { Stop(); }
+
+void CameraWorker::Start() {
+  if (frames_) frames_->Start();
+  thread_ = std::thread([this] { Loop(); });
+}
+
+void CameraWorker::Stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  cv_.notify_all();
+  if (thread_.joinable()) thread_.join();
+  if (frames_) frames_->Stop();
+}
+
+std::future<StationCapture> CameraWorker::Visit(const std::string& station,
+                                                const StationTarget& target, double speed,
+                                                double dwell_s, const std::atomic<bool>* abort) {
+  auto task = std::make_shared<std::packaged_task<StationCapture()>>(
+      [this, station, target, speed, dwell_s, abort] {
+        return DoVisit(station, target, speed, dwell_s, abort);
+      });
+  std::future<StationCapture> result = task->get_future();
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) {
+      StationCapture c;
+      c.camera_id = config_.id;
+      c.station = station;
+      c.status = "aborted";
+      std::promise<StationCapture> p;
+      p.set_value(c);
+      return p.get_future();
+    }
+    jobs_.push_back([task] { (*task)(); });
+  }
+  cv_.notify_all();
+  return result;
+}
+
+CameraView CameraWorker::View() const {
+  std::lock_guard lock(mutex_);
+  CameraView v = view_;
+  v.backoff_s = backoff_s_;
+  return v;
+}
+
+void CameraWorker::Loop() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    cv_.wait_until(lock, next_poll_, [this] { return stopping_ || !jobs_.empty(); });
+    if (stopping_) break;
+    if (!jobs_.empty()) {
+      auto job = std::move(jobs_.front());
+      jobs_.pop_front();
+      lock.unlock();
+      job();
+      lock.lock();
+      continue;
+    }
+    lock.unlock();
+    PollHealth();
+    lock.lock();
+  }
+  // Pending visits answer "aborted" (their futures must not hang).
+  while (!jobs_.empty()) {
+    auto job = std::move(jobs_.front());
+    jobs_.pop_front();
+    lock.unlock();
+    job();
+    lock.lock();
+  }
+}
+
+void CameraWorker::RecordError(const std::string& operation, const std::exception& e) {
+  const auto* de = dynamic_cast<const drivers::DriverError*>(&e);
+  std::string kind = de ? drivers::ToString(de->kind()) : "error";
+  bool was_online = false;
+  {
+    std::lock_guard lock(mutex_);
+    was_online = view_.online;
+    view_.online = false;
+    view_.errors++;
+    view_.last_error = operation + ": " + e.what();
+  }
+  connected_ = false;
+  metrics_->Set("icewatch_camera_up", {{"camera", config_.id}}, 0);
+  metrics_->Add("icewatch_camera_errors_total", {{"camera", config_.id}, {"kind", kind}});
+  backoff_s_ = std::min(config_.timeouts.backoff_max_s, backoff_s_ <= 0 ? 1.0 : backoff_s_ * 2);
+  next_poll_ = SteadyClock::now() + Ms(backoff_s_);
+  spdlog::warn("[{}] {} failed ({}): {}; retry in {:.0f} s", config_.id, operation, kind,
+               e.what(), backoff_s_);
+  if (was_online && events_) {
+    events_({Clock::now(), config_.id, "offline", operation + ": " + e.what()});
+  }
+}
+
+void CameraWorker::RecordOnline(const drivers::PtzStatus& status) {
+  bool was_online = false;
+  {
+    std::lock_guard lock(mutex_);
+    was_online = view_.online;
+    view_.online = true;
+    view_.position = status.position;
+    view_.move_status = drivers::ToString(status.move_status);
+    view_.last_status_at = status.received_at;
+    if (frames_) {
+      auto h = frames_->Health();
+      view_.last_frame_at = h.last_frame_at;
+    }
+  }
+  backoff_s_ = 0;
+  metrics_->Set("icewatch_camera_up", {{"camera", config_.id}}, 1);
+  if (!was_online) {
+    spdlog::info("[{}] online at pan {:.2f} tilt {:.2f} zoom {:.3f}", config_.id,
+                 status.position.pan_deg, status.position.tilt_deg, status.position.zoom);
+    if (events_) events_({Clock::now(), config_.id, "online", ""});
+  }
+}
+
+bool CameraWorker::EnsureConnected() {
+  if (!ptz_) return false;
+  if (connected_) return true;
+  bool reconnect = false;
+  {
+    std::lock_guard lock(mutex_);
+    reconnect = view_.errors > 0;
+  }
+  try {
+    ptz_->Connect();
+    connected_ = true;
+    if (reconnect) {
+      std::lock_guard lock(mutex_);
+      view_.reconnects++;
+      metrics_->Add("icewatch_camera_reconnects_total", {{"camera", config_.id}});
+      spdlog::info("[{}] reconnected", config_.id);
+      if (events_) events_({Clock::now(), config_.id, "reconnect", ""});
+    }
+    return true;
+  } catch (const std::exception& e) {
+    RecordError("Connect", e);
+    return false;
+  }
+}
+
+void CameraWorker::PollHealth() {
+  next_poll_ = SteadyClock::now() + kHealthInterval;
+  if (!EnsureConnected()) {
+    if (!ptz_) next_poll_ = SteadyClock::now() + std::chrono::hours(1);
+    return;
+  }
+  try {
+    RecordOnline(ptz_->GetStatus());
+  } catch (const std::exception& e) {
+    RecordError("GetStatus", e);
+  }
+}
+
+bool CameraWorker::Sleep(milliseconds d, const std::atomic<bool>* abort) {
+  auto until = SteadyClock::now() + d;
+  std::unique_lock lock(mutex_);
+  while (SteadyClock::now() < until) {
+    if (stopping_ || (abort && abort->load())) return false;
+    cv_.wait_until(lock, std::min(until, SteadyClock::now() + milliseconds(50)));
+  }
+  return !stopping_ && !(abort && abort->load());
+}
+
+StationCapture CameraWorker::DoVisit(const std::string& station, const StationTarget& target,
+                                     double speed, double dwell_s,
+                                     const std::atomic<bool>* abort) {
+  StationCapture c;
+  c.camera_id = config_.id;
+  c.station = station;
+  auto fail = [&](const char* status, const std::string& detail) {
+    c.status = status;
+    c.detail = detail;
+    spdlog::warn("[{}] station {}: {}: {}", config_.id, station, status, detail);
+    return c;
+  };
+  {
+    std::lock_guard lock(mutex_);
+    if (stopping_) return fail("aborted", "daemon stopping");
+  }
+  if (abort && abort->load()) return fail("aborted", "patrol aborted");
+  if (!EnsureConnected()) {
+    std::lock_guard lock(mutex_);
+    c.status = "camera_down";
+    c.detail = view_.last_error;
+    return c;
+  }
+  const char* op = "AbsoluteMove";
+  try {
+    if (target.position) {
+      ptz_->AbsoluteMove(*target.position, speed);
+    } else {
+      op = "GotoPreset";
+      ptz_->GotoPreset(target.preset, speed);
+    }
+    // Wait until idle and steady: the reported position unchanged for steady_s.
+    op = "GetStatus";
+    const auto deadline = SteadyClock::now() + Ms(config_.timeouts.move_s);
+    const auto poll = std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(100));
+    const bool has_status = ptz_->capabilities().move_status;
+    std::optional<drivers::PtzPosition> last;
+    bool same = false;
+    SteadyClock::time_point same_since{};
+    while (true) {
+      drivers::PtzStatus s = ptz_->GetStatus();
+      RecordOnline(s);
+      const bool idle = !has_status || s.move_status == drivers::MoveStatus::kIdle;
+      if (idle && last && Same(*last, s.position)) {
+        if (!same) same_since = SteadyClock::now();
+        same = true;
+      } else {
+        same = false;
+      }
+      last = s.position;
+      if (idle && same && SteadyClock::now() - same_since >= Ms(config_.timeouts.steady_s)) {
+        c.steady_at = Clock::now();
+        break;
+      }
+      if (SteadyClock::now() > deadline) {
+        return fail("move_timeout", "not idle and steady within " +
+                                        std::to_string(config_.timeouts.move_s) + " s");
+      }
+      if (!Sleep(poll, abort)) return fail("aborted", "during the move");
+    }
+    if (dwell_s > 0 && !Sleep(Ms(dwell_s), abort)) return fail("aborted", "during the dwell");
+    if (!frames_) return fail("no_frame", "camera has no frame source");
+    auto frame = frames_->FrameAfter(c.steady_at, Ms(config_.timeouts.frame_s));
+    if (!frame) {
+      auto h = frames_->Health();
+      return fail("no_frame", "no frame newer than the steady moment within " +
+                                  std::to_string(config_.timeouts.frame_s) + " s" +
+                                  (h.last_error.empty() ? "" : " (" + h.last_error + ")"));
+    }
+    c.frame = std::move(frame);
+    {
+      std::lock_guard lock(mutex_);
+      view_.last_frame_at = c.frame->captured_at;
+    }
+    op = "GetStatus";
+    c.reported = ptz_->GetStatus().position;
+    next_poll_ = SteadyClock::now() + kHealthInterval;
+    return c;
+  } catch (const std::exception& e) {
+    RecordError(op, e);
+    return fail("camera_down", std::string(op) + ": " + e.what());
+  }
+}
+
+}  // namespace icewatch::daemon

@@ -1,0 +1,48 @@
+// Runs one patrol: both cameras station by station in step, frames -> measurement -> store.
+// A failed station is recorded and the patrol goes on; the measurement's coverage says how much
+// of the reservoir was seen.
+#pragma once
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "daemon/camera_worker.h"
+#include "daemon/config.h"
+#include "daemon/metrics.h"
+#include "daemon/station_measurer.h"
+#include "daemon/store.h"
+
+namespace icewatch::daemon {
+
+struct PatrolOutcome {
+  std::int64_t run_id = 0;
+  std::int64_t measurement_id = 0;  // 0 if none stored
+  std::string status;               // "ok", "partial", "failed", "aborted"
+  int stations_ok = 0;
+  int stations_failed = 0;
+  double duration_s = 0.0;
+  std::string detail;
+};
+
+class PatrolRunner {
+ public:
+  PatrolRunner(Store* store, Metrics* metrics, StationMeasurer* measurer)
+      : store_(store), metrics_(metrics), measurer_(measurer) {}
+
+  // abort: set by SIGTERM; the current station's waits are cut short and the patrol stops.
+  PatrolOutcome Run(const Config& config, const PatrolConfig& patrol,
+                    const std::map<std::string, CameraWorker*>& workers,
+                    const std::string& trigger, const std::atomic<bool>* abort);
+
+ private:
+  Store* store_;
+  Metrics* metrics_;
+  StationMeasurer* measurer_;
+};
+
+// The patrol's stations: explicit, or generated from the shoreline.
+std::vector<StationConfig> PatrolStations(const Config& config, const PatrolConfig& patrol);
+
+}  // namespace icewatch::daemon

@@ -1,0 +1,183 @@
+#include "daemon/patrol_runner.h"
+
+#include <unistd.h>
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "daemon/fake_camera.h"
+#include "daemon/station_planner.h"
+
+namespace icewatch::daemon {
+namespace {
+
+namespace fs = std::filesystem;
+
+Config TestConfig(const fs::path& dir) {
+  Config cfg;
+  cfg.site.lat_deg = 41.2;
+  cfg.site.lon_deg = 116.6;
+  cfg.site.shoreline_enu = {{-100, -100}, {100, -100}, {100, 100}, {-100, 100}};
+  cfg.site.reservoir_area_m2 = 40000;
+  for (const char* id : {"a", "b"}) {
+    CameraConfig c;
+    c.id = id;
+    c.driver = "fake";
+    c.position_enu = {std::string(id) == "a" ? -60.0 : 60.0, -120, 10};
+    c.lens.zoom_curve_mm = {{0, 4.8}, {1, 120}};
+    c.timeouts.steady_s = 0.05;
+    c.timeouts.move_s = 2;
+    c.timeouts.frame_s = 1;
+    cfg.cameras.push_back(c);
+  }
+  PatrolConfig p;
+  p.name = "test";
+  for (int i = 0; i < 3; ++i) {
+    StationConfig st;
+    st.name = "s" + std::to_string(i);
+    st.targets["a"].position = drivers::PtzPosition{10.0 * i, 10, 0.1};
+    st.targets["b"].position = drivers::PtzPosition{-10.0 * i, 10, 0.1};
+    p.stations.push_back(st);
+  }
+  cfg.patrols.push_back(p);
+  cfg.storage.database = (dir / "db.sqlite").string();
+  cfg.storage.image_dir = (dir / "images").string();
+  cfg.measurement.method = "fixed";
+  cfg.measurement.fixed_area_m2 = 12000;
+  return cfg;
+}
+
+class DaemonPatrolTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("icewatch_patrol_test_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    cfg_ = TestConfig(dir_);
+    store_ = std::make_unique<Store>(cfg_.storage.database);
+    measurer_ = MakeStationMeasurer(cfg_);
+  }
+  void TearDown() override {
+    for (auto& w : workers_) w->Stop();
+    fs::remove_all(dir_);
+  }
+  std::map<std::string, CameraWorker*> Workers(int b_fail_after_moves) {
+    std::map<std::string, CameraWorker*> out;
+    for (const auto& c : cfg_.cameras) {
+      FakeCameraOptions o;
+      o.move_ms = 60;
+      o.width = 160;
+      o.height = 90;
+      if (c.id == "b") o.fail_after_moves = b_fail_after_moves;
+      FakeCamera cam = MakeFakeCamera(c.id, o);
+      workers_.push_back(std::make_unique<CameraWorker>(
+          c, std::move(cam.ptz), std::move(cam.frames), &metrics_,
+          [this](const CameraEventRecord& e) { store_->InsertCameraEvent(e); }));
+      workers_.back()->Start();
+      out[c.id] = workers_.back().get();
+    }
+    return out;
+  }
+
+  fs::path dir_;
+  Config cfg_;
+  Metrics metrics_;
+  std::unique_ptr<Store> store_;
+  std::unique_ptr<StationMeasurer> measurer_;
+  std::vector<std::unique_ptr<CameraWorker>> workers_;
+};
+
+TEST_F(DaemonPatrolTest, FullPatrolStoresMeasurementObservationsAndOverlays) {
+  PatrolRunner runner(store_.get(), &metrics_, measurer_.get());
+  auto out = runner.Run(cfg_, cfg_.patrols[0], Workers(-1), "test", nullptr);
+  EXPECT_EQ(out.status, "ok");
+  EXPECT_EQ(out.stations_ok, 3);
+  auto m = store_->Latest();
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->id, out.measurement_id);
+  EXPECT_DOUBLE_EQ(*m->area_m2, 12000);
+  EXPECT_DOUBLE_EQ(m->coverage, 1.0);
+  EXPECT_EQ(m->quality, "ok");
+  auto obs = store_->Observations(m->id);
+  ASSERT_EQ(obs.size(), 6u);
+  for (const auto& o : obs) {
+    EXPECT_EQ(o.status, "ok");
+    ASSERT_TRUE(o.reported.has_value());
+    EXPECT_TRUE(fs::exists(o.overlay_file)) << o.overlay_file;
+  }
+  auto geo = nlohmann::json::parse(*store_->Boundary(m->id));
+  EXPECT_EQ(geo["type"], "FeatureCollection");
+  auto ring = geo["features"][0]["geometry"]["coordinates"][0];
+  ASSERT_EQ(ring.size(), 5u);  // closed
+  EXPECT_EQ(ring.front(), ring.back());
+  EXPECT_NEAR(ring[0][0].get<double>(), 116.6 - 100 / (111320 * std::cos(41.2 * M_PI / 180)), 2e-5);
+  EXPECT_NEAR(ring[0][1].get<double>(), 41.2 - 100 / 111034.0, 2e-5);
+  EXPECT_EQ(store_->LastRun("test")->status, "ok");
+  EXPECT_EQ(metrics_.Get("icewatch_camera_up", {{"camera", "a"}}), 1.0);
+}
+
+TEST_F(DaemonPatrolTest, CameraDownMidPatrolIsRecordedAndPatrolGoesOn) {
+  PatrolRunner runner(store_.get(), &metrics_, measurer_.get());
+  auto out = runner.Run(cfg_, cfg_.patrols[0], Workers(1), "test", nullptr);
+  EXPECT_EQ(out.status, "partial");
+  EXPECT_EQ(out.stations_ok, 1);
+  EXPECT_EQ(out.stations_failed, 2);
+  auto m = store_->Latest();
+  ASSERT_TRUE(m.has_value());
+  EXPECT_NEAR(m->coverage, 1.0 / 3.0, 1e-9);
+  EXPECT_EQ(m->quality, "partial");
+  int down = 0;
+  for (const auto& o : store_->Observations(m->id)) down += o.status == "camera_down";
+  EXPECT_EQ(down, 2);
+  EXPECT_EQ(metrics_.Get("icewatch_camera_up", {{"camera", "b"}}), 0.0);
+  auto events = store_->CameraEvents("b", 10);
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.front().kind, "offline");
+}
+
+TEST_F(DaemonPatrolTest, AbortStopsThePatrol) {
+  PatrolRunner runner(store_.get(), &metrics_, measurer_.get());
+  std::atomic<bool> abort{true};
+  auto out = runner.Run(cfg_, cfg_.patrols[0], Workers(-1), "test", &abort);
+  EXPECT_EQ(out.status, "aborted");
+  EXPECT_EQ(out.stations_ok, 0);
+}
+
+TEST(DaemonStationPlannerTest, OrdersToKeepTravelShort) {
+  std::vector<StationConfig> st(4);
+  const double pans[] = {90, 10, 60, 30};
+  for (int i = 0; i < 4; ++i) {
+    st[i].name = "p" + std::to_string(static_cast<int>(pans[i]));
+    st[i].targets["a"].position = drivers::PtzPosition{pans[i], 10, 0};
+  }
+  auto ordered = OrderStations(st, {{"a", drivers::PtzPosition{0, 10, 0}}});
+  std::vector<std::string> names;
+  for (const auto& s : ordered) names.push_back(s.name);
+  EXPECT_EQ(names, (std::vector<std::string>{"p10", "p30", "p60", "p90"}));
+}
+
+TEST(DaemonStationPlannerTest, GeneratedStationsAimBothCamerasAtTheSamePoint) {
+  Config cfg = TestConfig(fs::temp_directory_path());
+  cfg.cameras[0].mapping.pan_zero_azimuth_deg = 5;
+  auto st = GenerateStations(cfg.site, cfg.cameras, 0.05, 12);
+  ASSERT_FALSE(st.empty());
+  EXPECT_LE(st.size(), 12u);
+  for (const auto& s : st) {
+    const auto& a = *s.targets.at("a").position;
+    const auto& b = *s.targets.at("b").position;
+    // Rays from each camera at (pan + zero azimuth, depression) meet the water at one point.
+    auto ground = [&](const CameraConfig& c, const drivers::PtzPosition& p) {
+      double az = (p.pan_deg + c.mapping.pan_zero_azimuth_deg) * M_PI / 180;
+      double dist = c.position_enu.z() / std::tan(p.tilt_deg * M_PI / 180);
+      return Eigen::Vector2d(c.position_enu.x() + dist * std::sin(az),
+                             c.position_enu.y() + dist * std::cos(az));
+    };
+    EXPECT_LT((ground(cfg.cameras[0], a) - ground(cfg.cameras[1], b)).norm(), 1e-6) << s.name;
+    EXPECT_GE(a.zoom, 0.0);  // clamped to the widest angle for near points
+    EXPECT_LE(a.zoom, 1.0);
+  }
+}
+
+}  // namespace
+}  // namespace icewatch::daemon

@@ -1,0 +1,73 @@
+// The daemon's one seam to measure/: the frames and reported poses of every camera at every
+// station of a patrol, plus the site, in; one ice measurement out. Implementations live in
+// station_measurer.cc; the patrol runner knows only this interface.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "daemon/config.h"
+#include "drivers/frame_source.h"
+
+namespace icewatch::daemon {
+
+// One camera at one station, as the camera worker left it.
+struct StationCapture {
+  std::string camera_id;
+  std::string station;
+  std::string status = "ok";  // "ok" or the failure ("camera_down", "move_timeout", "no_frame")
+  std::string detail;
+  std::optional<drivers::Frame> frame;
+  std::optional<drivers::PtzPosition> reported;  // read back after the frame
+  drivers::Clock::time_point steady_at;                 // when the camera was idle and steady
+  bool ok() const { return status == "ok"; }
+};
+
+struct StationObservations {
+  std::string station;
+  std::vector<StationCapture> captures;  // one per camera targeted by the station
+};
+
+struct CameraObservationStats {
+  std::string camera_id;
+  std::string station;
+  std::optional<drivers::PtzPosition> refined;  // pose after registration, if done
+  nlohmann::json segmentation = nlohmann::json::object();  // e.g. ice/water pixel shares
+  cv::Mat overlay;                                         // frame with the edge drawn
+};
+
+using EnuRing = std::vector<Eigen::Vector2d>;      // [e, n], not closed
+using EnuPolygon = std::vector<EnuRing>;           // exterior (CCW), then holes
+
+struct IceMeasurement {
+  std::optional<double> area_m2;
+  std::optional<double> area_sigma_m2;
+  std::optional<double> ice_fraction;
+  double coverage = 0.0;  // share of the reservoir observed, 0..1
+  std::string method;
+  std::vector<EnuPolygon> polygons;
+  std::vector<CameraObservationStats> stats;
+  std::string note;  // why a value is missing, if one is
+};
+
+class StationMeasurer {
+ public:
+  virtual ~StationMeasurer() = default;
+  virtual IceMeasurement Measure(const std::vector<StationObservations>& stations,
+                                 const Config& config) = 0;
+};
+
+// measurement.method "fixed": reports fixed_area_m2 scaled by the stations covered (tests, dry
+// runs). "stereo": the measure/ pipeline.
+std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config);
+
+// Share of stations at which every targeted camera delivered a frame.
+double StationCoverage(const std::vector<StationObservations>& stations);
+
+}  // namespace icewatch::daemon

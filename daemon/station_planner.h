@@ -1,0 +1,24 @@
+// Stations generated from the shoreline: both cameras aim at the same ground points on a ring
+// inset from the shore, spaced by one frame width at the target ground sampling distance, each
+// zoomed so the pixel footprint at the point is about gsd_m.
+#pragma once
+
+#include <vector>
+
+#include "daemon/config.h"
+
+namespace icewatch::daemon {
+
+// Throws std::invalid_argument if the site or cameras cannot give any station.
+std::vector<StationConfig> GenerateStations(const SiteConfig& site,
+                                            const std::vector<CameraConfig>& cameras,
+                                            double gsd_m, int max_stations);
+
+// Orders stations to keep travel short: greedy nearest-next from the cameras' current
+// positions, the cost of a hop being the largest pan/tilt swing any camera makes. Preset-only
+// targets (position unknown) cost nothing and keep their order.
+std::vector<StationConfig> OrderStations(
+    const std::vector<StationConfig>& stations,
+    const std::map<std::string, drivers::PtzPosition>& start_positions);
+
+}  // namespace icewatch::daemon
