@@ -1,0 +1,355 @@
+#include "measure/edge_triangulation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+#include <Eigen/Dense>
+#include <opencv2/imgproc.hpp>
+
+#include "measure/stereo.h"
+
+namespace icewatch::measure {
+
+void ViewErrorModel::Check() const {
+  auto nonneg = [](double v, const char* name) {
+    if (!(v >= 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("ViewErrorModel.") + name + ": must be >= 0, got " +
+                                  std::to_string(v));
+    }
+  };
+  nonneg(bearing_deg, "bearing_deg");
+  nonneg(depression_deg, "depression_deg");
+  nonneg(col_px, "col_px");
+  nonneg(row_px, "row_px");
+  nonneg(height_m, "height_m");
+}
+
+void EdgeTriangulationOptions::Check() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("EdgeTriangulationOptions.") + name +
+                                  ": must be > 0, got " + std::to_string(v));
+    }
+  };
+  positive(search_sigmas, "search_sigmas");
+  positive(min_search_m, "min_search_m");
+  positive(max_search_m, "max_search_m");
+  positive(step_px, "step_px");
+  positive(mask_sigma_px, "mask_sigma_px");
+  positive(mask_sigma_along_rows_px, "mask_sigma_along_rows_px");
+  positive(max_mono_disagreement_sigmas, "max_mono_disagreement_sigmas");
+  if (!(min_gamma_deg >= 0.0 && min_gamma_deg < 90.0)) {
+    throw std::invalid_argument("EdgeTriangulationOptions.min_gamma_deg: must be in [0, 90), got " +
+                                std::to_string(min_gamma_deg));
+  }
+  if (max_search_m < min_search_m) {
+    throw std::invalid_argument("EdgeTriangulationOptions.max_search_m: below min_search_m");
+  }
+}
+
+Eigen::Matrix2d MonoPointCovariance(const CameraView& view, const ViewErrorModel& error,
+                                    const Eigen::Vector2d& point_en, double surface_up_m) {
+  const Eigen::Vector2d d = point_en - view.center_in_enu.head<2>();
+  const double r = std::max(d.norm(), 1e-6);
+  const Eigen::Vector2d u = d / r, n(-u.y(), u.x());
+  const double h = std::max(view.center_in_enu.z() - surface_up_m, 1e-6);
+  const double s_lat = LateralPrecision(r, DegToRad(error.bearing_deg), error.col_px,
+                                        view.intrinsics.fx);
+  const double s_rad = RadialPrecision(r, h, DegToRad(error.depression_deg), view.intrinsics.fy,
+                                       error.row_px, error.height_m);
+  return s_lat * s_lat * n * n.transpose() + s_rad * s_rad * u * u.transpose();
+}
+
+namespace {
+
+// The fix is A's bearing line crossed with B's image edge. Its information: A's lateral precision
+// across A's line of sight, plus one constraint from B, the offset of the ground point along the
+// direction that moves B's pixel across B's image edge (normal m_b): the edge location (col/row
+// px) and B's pointing errors (bearing x fx, depression x fy) projected on m_b.
+Eigen::Matrix2d StereoCovariance(const CameraView& view_a, const ViewErrorModel& error_a,
+                                 const CameraView& view_b, const ViewErrorModel& error_b,
+                                 const Eigen::Vector2d& point_en, double surface_up_m,
+                                 const Eigen::Vector2d& edge_normal_b) {
+  Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
+  const Eigen::Vector2d d = point_en - view_a.center_in_enu.head<2>();
+  const double r = std::max(d.norm(), 1e-6);
+  const Eigen::Vector2d u = d / r, n(-u.y(), u.x());
+  const double s_lat =
+      LateralPrecision(r, DegToRad(error_a.bearing_deg), error_a.col_px, view_a.intrinsics.fx);
+  info += n * n.transpose() / std::max(s_lat * s_lat, 1e-12);
+  // d(pixel_b)/d(ground), numerically.
+  const double eps = std::max(1e-3, 1e-5 * r);
+  auto project = [&](const Eigen::Vector2d& g) {
+    return PixelFromEnuPoint(view_b, {g.x(), g.y(), surface_up_m}).pixel;
+  };
+  const Eigen::Vector2d p0 = project(point_en);
+  Eigen::Matrix2d jac;
+  jac.col(0) = (project(point_en + Eigen::Vector2d(eps, 0)) - p0) / eps;
+  jac.col(1) = (project(point_en + Eigen::Vector2d(0, eps)) - p0) / eps;
+  const Eigen::Vector2d m = edge_normal_b.normalized();
+  const double fx = view_b.intrinsics.fx, fy = view_b.intrinsics.fy;
+  const double s_px2 = std::pow(m.x() * error_b.col_px, 2) + std::pow(m.y() * error_b.row_px, 2) +
+                       std::pow(m.x() * fx * DegToRad(error_b.bearing_deg), 2) +
+                       std::pow(m.y() * fy * DegToRad(error_b.depression_deg), 2);
+  const Eigen::Vector2d g = jac.transpose() * m;  // px per metre along the ground
+  info += g * g.transpose() / std::max(s_px2, 1e-12);
+  return info.inverse();
+}
+
+// B's ice indicator, smoothed and normalised by the smoothed validity: its 0.5 level is the
+// sub-pixel ice/water transition, and ice next to undecided pixels does not look like an edge.
+struct Indicator {
+  cv::Mat1f ice;    // blur(ice) / blur(valid)
+  cv::Mat1f valid;  // blur(valid)
+};
+
+Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
+  cv::Mat1f ice(mask.size()), valid(mask.size());
+  for (int r = 0; r < mask.rows; ++r) {
+    const unsigned char* m = mask.ptr(r);
+    float* pi = ice.ptr<float>(r);
+    float* pv = valid.ptr<float>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      pi[c] = m[c] == 2 ? 1.0f : 0.0f;
+      pv[c] = (m[c] == 1 || m[c] == 2) ? 1.0f : 0.0f;
+    }
+  }
+  Indicator ind;
+  cv::GaussianBlur(ice, ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(valid, ind.valid, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
+  ind.ice = cv::Mat1f(mask.size());
+  for (int r = 0; r < mask.rows; ++r) {
+    const float* pi = ice.ptr<float>(r);
+    const float* pv = ind.valid.ptr<float>(r);
+    float* out = ind.ice.ptr<float>(r);
+    for (int c = 0; c < mask.cols; ++c) out[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+  }
+  return ind;
+}
+
+float Bilinear(const cv::Mat1f& m, const Eigen::Vector2d& p) {
+  const double x = std::clamp(p.x(), 0.0, m.cols - 1.0), y = std::clamp(p.y(), 0.0, m.rows - 1.0);
+  const int x0 = std::min(static_cast<int>(x), m.cols - 2 < 0 ? 0 : m.cols - 2);
+  const int y0 = std::min(static_cast<int>(y), m.rows - 2 < 0 ? 0 : m.rows - 2);
+  const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
+  const double fx = x - x0, fy = y - y0;
+  return static_cast<float>((1 - fy) * ((1 - fx) * m(y0, x0) + fx * m(y0, x1)) +
+                            fy * ((1 - fx) * m(y1, x0) + fx * m(y1, x1)));
+}
+
+// Unit normal of the edge in B's image at p (gradient of the smoothed indicator).
+Eigen::Vector2d EdgeNormalAt(const cv::Mat1f& ice, const Eigen::Vector2d& p) {
+  const Eigen::Vector2d dx(1, 0), dy(0, 1);
+  const Eigen::Vector2d grad(Bilinear(ice, p + dx) - Bilinear(ice, p - dx),
+                             Bilinear(ice, p + dy) - Bilinear(ice, p - dy));
+  return grad.norm() > 1e-9 ? Eigen::Vector2d(grad.normalized()) : Eigen::Vector2d(0, 1);
+}
+
+double HorizontalAzimuth(const Eigen::Vector3d& ray) { return std::atan2(ray.x(), ray.y()); }
+
+struct Crossing {
+  double t = 0.0;  // horizontal distance from A's foot along A's ray
+  Eigen::Vector2d pixel_b;
+};
+
+// Walks A's ground line t in [t_lo, t_hi] through B's image and returns the ice/water crossing
+// nearest to t_mono.
+std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen::Vector2d& dir_a,
+                                     double surface_up_m, double t_lo, double t_hi,
+                                     double t_mono, const CameraView& view_b,
+                                     const Indicator& ind, double step_px) {
+  auto project = [&](double t) -> std::optional<Eigen::Vector2d> {
+    const Eigen::Vector2d g = foot_a + t * dir_a;
+    const Projection p = PixelFromEnuPoint(view_b, {g.x(), g.y(), surface_up_m});
+    if (p.status == ProjectStatus::kBehindCamera) return std::nullopt;
+    if (!view_b.intrinsics.Contains(p.pixel, 1.0)) return std::nullopt;
+    return p.pixel;
+  };
+  std::optional<Crossing> best;
+  double prev_t = 0.0, prev_f = 0.0;
+  bool prev_ok = false;
+  Eigen::Vector2d prev_px = Eigen::Vector2d::Zero();
+  double t = t_lo;
+  const double dt0 = std::max((t_hi - t_lo) * 1e-4, 1e-4);
+  for (int guard = 0; guard < 100000 && t <= t_hi; ++guard) {
+    const auto px = project(t);
+    bool ok = false;
+    double f = 0.0;
+    if (px && Bilinear(ind.valid, *px) > 0.98f) {
+      ok = true;
+      f = Bilinear(ind.ice, *px) - 0.5;
+    }
+    if (ok && prev_ok && (f > 0) != (prev_f > 0)) {
+      const double s = prev_f / (prev_f - f);
+      const double tc = prev_t + s * (t - prev_t);
+      if (!best || std::abs(tc - t_mono) < std::abs(best->t - t_mono)) {
+        best = Crossing{tc, prev_px + s * (*px - prev_px)};
+      }
+    }
+    // Adaptive step: about step_px in B's image (perspective compresses range unevenly).
+    double dt = dt0;
+    if (px) {
+      const auto px2 = project(t + dt0);
+      if (px2) {
+        const double dpix = (*px2 - *px).norm();
+        if (dpix > 1e-9) dt = std::max(dt0 * step_px / dpix, 1e-4);
+      }
+      prev_px = *px;
+    }
+    prev_ok = ok;
+    prev_f = f;
+    prev_t = t;
+    t += std::min(dt, (t_hi - t_lo) / 4.0);
+  }
+  if (best) {
+    const auto p = project(best->t);
+    if (p) best->pixel_b = *p;
+  }
+  return best;
+}
+
+}  // namespace
+
+TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
+                                 const CameraView& view_a, const ViewErrorModel& error_a,
+                                 const CameraView& view_b, const ViewErrorModel& error_b,
+                                 const cv::Mat1b& mask_b, double surface_up_m,
+                                 const EdgeTriangulationOptions& options) {
+  options.Check();
+  error_a.Check();
+  error_b.Check();
+  if (!mask_b.empty() && (mask_b.cols != view_b.intrinsics.width ||
+                          mask_b.rows != view_b.intrinsics.height)) {
+    throw std::invalid_argument("TriangulateEdge: mask_b is " + std::to_string(mask_b.cols) + "x" +
+                                std::to_string(mask_b.rows) + ", camera B image is " +
+                                std::to_string(view_b.intrinsics.width) + "x" +
+                                std::to_string(view_b.intrinsics.height));
+  }
+  TriangulatedEdge out;
+  const Indicator ind = mask_b.empty() ? Indicator{} : MakeIndicator(mask_b, options.mask_sigma_along_rows_px, options.mask_sigma_px);
+  const Eigen::Vector2d foot_a = view_a.center_in_enu.head<2>();
+  const Eigen::Vector2d foot_b = view_b.center_in_enu.head<2>();
+  const double h_a = view_a.center_in_enu.z() - surface_up_m;
+  const double sig_a = std::hypot(DegToRad(error_a.bearing_deg), error_a.col_px / view_a.intrinsics.fx);
+  const double sig_b = std::hypot(DegToRad(error_b.bearing_deg), error_b.col_px / view_b.intrinsics.fx);
+  const double min_gamma = DegToRad(options.min_gamma_deg);
+  std::vector<double> corrections;
+
+  for (const EdgePolyline& poly : edges_a) {
+    std::vector<TriangulatedEdgePoint> line;
+    for (size_t i = 0; i < poly.points.size(); ++i) {
+      const Eigen::Vector2d pixel(poly.points[i].x, poly.points[i].y);
+      const double conf = i < poly.confidence.size() ? poly.confidence[i] : 1.0;
+      const Eigen::Vector3d ray_a = EnuRayFromPixel(view_a, pixel);
+      const GroundHit hit = IntersectSurface(view_a.center_in_enu, ray_a, surface_up_m);
+      if (!hit.ok()) {
+        ++out.dropped_points;
+        continue;
+      }
+      TriangulatedEdgePoint p;
+      p.pixel_a = pixel;
+      p.confidence = conf;
+      const Eigen::Vector2d mono = hit.point_in_enu.head<2>();
+      const Eigen::Vector2d dir_a = (mono - foot_a).normalized();
+      p.mono_range_m = (mono - foot_a).norm();
+      const double sigma_mono =
+          RadialPrecision(p.mono_range_m, h_a, DegToRad(error_a.depression_deg),
+                          view_a.intrinsics.fy, error_a.row_px, error_a.height_m);
+      const double half = std::clamp(options.search_sigmas * sigma_mono, options.min_search_m,
+                                     options.max_search_m);
+      bool stereo = false;
+      if (!mask_b.empty()) {
+        const auto crossing =
+            FindCrossing(foot_a, dir_a, surface_up_m, std::max(p.mono_range_m - half, 0.5),
+                         p.mono_range_m + half, p.mono_range_m, view_b, ind, options.step_px);
+        if (crossing) {
+          Eigen::Vector2d fix;
+          bool ok = false;
+          double gamma = 0.0;
+          Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+          const Eigen::Vector3d ray_b = EnuRayFromPixel(view_b, crossing->pixel_b);
+          if (options.method == TriangulationMethod::kExactRays) {
+            const RayIntersection x = IntersectGroundRays(
+                {{foot_a, HorizontalAzimuth(ray_a), sig_a},
+                 {foot_b, HorizontalAzimuth(ray_b), sig_b}},
+                IntersectOptions{min_gamma, 0.0});
+            ok = x.ok;
+            fix = x.point_en;
+            cov = x.covariance;
+            gamma = x.gamma_rad;
+          } else {
+            // The study's pixel yaw ignores the depression: yaw = azimuth + atan((u-u0)/fx).
+            const double yaw_a = view_a.angles.azimuth_rad +
+                                 std::atan((pixel.x() - view_a.intrinsics.cx) / view_a.intrinsics.fx);
+            const double yaw_b =
+                view_b.angles.azimuth_rad +
+                std::atan((crossing->pixel_b.x() - view_b.intrinsics.cx) / view_b.intrinsics.fx);
+            const Eigen::Vector2d base = foot_b - foot_a;
+            const Eigen::Vector2d da(std::sin(yaw_a), std::cos(yaw_a));
+            const Eigen::Vector2d db(std::sin(yaw_b), std::cos(yaw_b));
+            const double side_a = base.x() * da.y() - base.y() * da.x();
+            const double side_b = base.x() * db.y() - base.y() * db.x();
+            if (side_a * side_b > 0) {
+              const double alpha = std::acos(std::clamp(base.normalized().dot(da), -1.0, 1.0));
+              const double beta = std::acos(std::clamp((-base).normalized().dot(db), -1.0, 1.0));
+              const LawOfSinesResult ls = LawOfSines(base.norm(), alpha, beta, min_gamma);
+              if (ls.ok) {
+                ok = true;
+                fix = foot_a + ls.range_from_first_m * da;
+                gamma = ls.gamma_rad;
+                const RayIntersection x = IntersectGroundRays(
+                    {{foot_a, yaw_a, sig_a}, {foot_b, yaw_b, sig_b}}, IntersectOptions{0.0, 0.0});
+                cov = x.ok ? x.covariance : Eigen::Matrix2d::Identity() * 1e6;
+              }
+            }
+          }
+          if (ok) {
+            const double r_stereo = (fix - foot_a).norm();
+            if (std::abs(r_stereo - p.mono_range_m) <=
+                std::max(options.max_mono_disagreement_sigmas * sigma_mono, options.min_search_m)) {
+              stereo = true;
+              p.source = EdgePointSource::kStereo;
+              p.point_en = fix;
+              // The fix uses A's bearing and B's whole pixel (bearing and row): the error
+              // model's information from those three constraints (DESIGN.md section 3).
+              p.covariance = StereoCovariance(view_a, error_a, view_b, error_b, fix, surface_up_m,
+                                              EdgeNormalAt(ind.ice, crossing->pixel_b));
+              (void)cov;
+              p.pixel_b = crossing->pixel_b;
+              p.stereo_range_m = r_stereo;
+              p.gamma_deg = RadToDeg(gamma);
+              corrections.push_back(std::atan2(h_a, r_stereo) - std::atan2(h_a, p.mono_range_m));
+            }
+          }
+        }
+      }
+      if (!stereo) {
+        if (!options.allow_mono_fallback) {
+          ++out.dropped_points;
+          continue;
+        }
+        p.source = EdgePointSource::kMono;
+        p.point_en = mono;
+        p.covariance = MonoPointCovariance(view_a, error_a, mono, surface_up_m);
+      }
+      const double tr = std::max(p.covariance.trace(), 1e-12);
+      p.weight = std::max(conf, 1e-3) / tr;
+      (stereo ? out.stereo_points : out.mono_points)++;
+      line.push_back(p);
+    }
+    if (!line.empty()) out.polylines.push_back(std::move(line));
+  }
+  if (!corrections.empty()) {
+    std::nth_element(corrections.begin(), corrections.begin() + corrections.size() / 2,
+                     corrections.end());
+    out.depression_correction_a_rad = corrections[corrections.size() / 2];
+    out.correction_samples = static_cast<int>(corrections.size());
+  }
+  return out;
+}
+
+}  // namespace icewatch::measure
