@@ -1,7 +1,14 @@
 #include "sim/renderer.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <stdexcept>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "sim/render_scene.h"
 
 namespace icewatch::sim {
 
@@ -36,30 +43,132 @@ void RenderOptions::Check() const {
 
 }  // namespace icewatch::sim
 
+
+// ---- Renderer ----
+
 namespace icewatch::sim {
-struct Renderer::Impl {};
+
+struct Renderer::Impl {
+  StaticScene scene;
+  mutable std::mutex mutex;
+  // Scene rasters (shore + ice) by epoch index (-1: before the first); only the two most recently used are kept (memory).
+  mutable std::map<int, std::shared_ptr<const cv::Mat>> ice_cache;
+  mutable std::vector<int> lru;
+
+  std::shared_ptr<const cv::Mat> SceneRaster(const Scenario& scenario, int epoch) const {
+    {
+      std::lock_guard lock(mutex);
+      auto it = ice_cache.find(epoch);
+      if (it != ice_cache.end()) {
+        std::erase(lru, epoch);
+        lru.push_back(epoch);
+        return it->second;
+      }
+    }
+    // Built outside the lock: two threads may build the same epoch once each, harmlessly.
+    const cv::Mat ice = epoch < 0 ? cv::Mat() : BuildIceRaster(scene.grid, scenario.reservoir,
+                                                             scenario.ice[epoch].polygons);
+    auto raster = std::make_shared<const cv::Mat>(BuildSceneRaster(scene.shore, ice));
+    std::lock_guard lock(mutex);
+    ice_cache[epoch] = raster;
+    std::erase(lru, epoch);
+    lru.push_back(epoch);
+    while (lru.size() > 2) {
+      ice_cache.erase(lru.front());
+      lru.erase(lru.begin());
+    }
+    return raster;
+  }
+};
+
 Renderer::Renderer(const Scenario& scenario, RenderOptions options)
     : scenario_(scenario), options_(options), impl_(std::make_unique<Impl>()) {
   options_.Check();
+  if (scenario.reservoir.size() < 3) {
+    throw std::invalid_argument("Renderer: scenario " + scenario.name + " has no reservoir ring");
+  }
+  impl_->scene = MakeStaticScene(scenario, options_);
 }
+
 Renderer::~Renderer() = default;
+
 RenderedFrame Renderer::Render(const ScenarioCamera& camera, const TruePointing& pointing,
                                Clock::time_point t) const {
   return Render(camera, pointing, t, options_);
 }
+
+namespace {
+
+std::uint64_t Mix64(std::uint64_t z) {
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31);
+}
+
+void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t seed,
+                    cv::Mat* image) {
+  const std::size_t mask = gauss.size() - 1;  // power of two
+  for (int v = 0; v < image->rows; ++v) {
+    std::uint8_t* px = image->ptr<std::uint8_t>(v);
+    // A random start and odd stride per row: rows are decorrelated at no per-sample RNG cost.
+    const std::uint64_t h = Mix64(seed + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(v + 1));
+    std::size_t idx = h & mask;
+    const std::size_t stride = ((h >> 32) & 0xff) * 2 + 1;
+    const int n = image->cols * 3;
+    for (int i = 0; i < n; ++i) {
+      const float value = px[i] + static_cast<float>(sigma) * gauss[idx];
+      px[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
+      idx = (idx + stride) & mask;
+    }
+  }
+}
+
+}  // namespace
+
 RenderedFrame Renderer::Render(const ScenarioCamera& camera, const TruePointing& pointing,
                                Clock::time_point t, const RenderOptions& options) const {
+  options.Check();
   RenderedFrame f;
-  f.image = cv::Mat(camera.sensor.height, camera.sensor.width, CV_8UC3, cv::Scalar(128, 128, 128));
-  if (options.truth_mask) f.truth_mask = cv::Mat(f.image.size(), CV_8U, cv::Scalar(kMaskLand));
   f.pointing = pointing;
   f.time = t;
+  const IceEpoch* epoch = scenario_.IceAt(t);
+  f.ice_epoch = epoch ? static_cast<int>(epoch - scenario_.ice.data()) : -1;
+  const std::shared_ptr<const cv::Mat> raster = impl_->SceneRaster(scenario_, f.ice_epoch);
+
+  FrameContext ctx;
+  ctx.scenario = &scenario_;
+  ctx.scene = &impl_->scene;
+  ctx.raster = raster.get();
+  ctx.surface = epoch ? epoch->surface : IceSurface::kGrey;
+  ctx.appearance = epoch ? epoch->appearance : scenario_.appearance;
+  const double since_epoch = std::chrono::duration<double>(t.time_since_epoch()).count();
+  ctx.time_s = std::fmod(since_epoch, 3600.0);
+
+  const CameraRays rays = MakeCameraRays(camera, pointing);
+  f.image.create(camera.sensor.height, camera.sensor.width, CV_8UC3);
+  if (options.truth_mask) f.truth_mask.create(f.image.size(), CV_8U);
+  cv::Mat* mask = options.truth_mask ? &f.truth_mask : nullptr;
+  RenderGround(ctx, rays, &f.image, mask);
+  RenderObjects(ctx, rays, &f.image, mask);
+
+  if (options.noise && ctx.appearance.noise_sigma > 0.0) {
+    const auto ticks = static_cast<std::uint64_t>(t.time_since_epoch().count());
+    const std::uint64_t seed = Mix64(options.noise_seed ^ Mix64(ticks) ^ (std::uint64_t{camera.seed} << 40));
+    AddSensorNoise(impl_->scene.gauss, ctx.appearance.noise_sigma, seed, &f.image);
+  }
+  if (options.jpeg) {
+    std::vector<std::uint8_t> jpeg;
+    cv::imencode(".jpg", f.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, ctx.appearance.jpeg_quality});
+    f.image = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+  }
   return f;
 }
+
 RenderedFrame RenderFrame(const Scenario& scenario, const ScenarioCamera& camera,
                           const TruePointing& pointing, Clock::time_point t,
                           const RenderOptions& options) {
-  Renderer r(scenario, options);
-  return r.Render(camera, pointing, t);
+  const Renderer renderer(scenario, options);
+  return renderer.Render(camera, pointing, t);
 }
+
 }  // namespace icewatch::sim

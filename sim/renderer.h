@@ -48,7 +48,7 @@ struct RenderOptions {
   bool jpeg = true;        // encode+decode at the appearance jpeg_quality (artefacts)
   bool truth_mask = true;  // also produce the truth mask
   std::uint64_t noise_seed = 0;  // combined with the time so successive frames differ
-  double bev_cell_m = 0.1;       // classification raster resolution
+  double bev_cell_m = 0.2;  // classification raster cell; edges are exact, interpolated
   void Check() const;            // throws std::invalid_argument naming the bad field
 };
 

@@ -1,0 +1,78 @@
+// Bird's-eye classification rasters of the water plane: signed distance to the shoreline and to
+// the ice edge, sampled per pixel by the renderer instead of testing polygons per pixel.
+#pragma once
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "sim/scenario.h"
+
+namespace icewatch::sim {
+
+// Signed distances are stored as uint8: value = 128 + round(sd * kBevUnitsPerM), clamped to
+// [1, 255]; sd > 0 inside (reservoir or ice), so |sd| saturates at ~2.5 m.
+inline constexpr double kBevUnitsPerM = 50.0;
+
+struct BevGrid {
+  Eigen::Vector2d origin_en = Eigen::Vector2d::Zero();  // corner of cell (0, 0)
+  double cell_m = 0.1;
+  int cols = 0;  // along east
+  int rows = 0;  // along north
+};
+
+// The grid covering the reservoir plus a margin.
+BevGrid MakeBevGrid(const Ring& reservoir, double cell_m, double margin_m = 4.0);
+
+// Signed distance to the shoreline (inside the reservoir positive).
+cv::Mat BuildShoreRaster(const BevGrid& grid, const Ring& reservoir);
+// Signed distance to the ice edge (inside ice positive), ice clipped to the reservoir.
+// Empty Mat if the epoch has no ice.
+cv::Mat BuildIceRaster(const BevGrid& grid, const Ring& reservoir,
+                       const std::vector<Polygon>& polygons);
+
+// Shore (channel 0) and ice (channel 1) signed distances interleaved in one CV_8UC2 raster, so
+// one cache line serves both lookups. No ice: channel 1 is all "far outside".
+cv::Mat BuildSceneRaster(const cv::Mat& shore, const cv::Mat& ice);
+
+// Bilinear signed distances in metres at (e, n) from a BuildSceneRaster raster; false outside
+// the grid (land everywhere there).
+inline bool SampleScene(const BevGrid& grid, const cv::Mat& raster, double e, double n,
+                        double* shore_sd, double* ice_sd) {
+  const double fx = (e - grid.origin_en.x()) / grid.cell_m - 0.5;
+  const double fy = (n - grid.origin_en.y()) / grid.cell_m - 0.5;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx < grid.cols - 1 && fy < grid.rows - 1)) return false;
+  const int ix = static_cast<int>(fx);
+  const int iy = static_cast<int>(fy);
+  const float wx = static_cast<float>(fx - ix);
+  const float wy = static_cast<float>(fy - iy);
+  const std::uint8_t* r0 = raster.ptr<std::uint8_t>(iy) + 2 * ix;
+  const std::uint8_t* r1 = r0 + raster.step[0];
+  const float w00 = (1 - wx) * (1 - wy), w01 = wx * (1 - wy), w10 = (1 - wx) * wy, w11 = wx * wy;
+  constexpr float kInv = static_cast<float>(1.0 / kBevUnitsPerM);
+  *shore_sd = (w00 * r0[0] + w01 * r0[2] + w10 * r1[0] + w11 * r1[2] - 128.0f) * kInv;
+  *ice_sd = (w00 * r0[1] + w01 * r0[3] + w10 * r1[1] + w11 * r1[3] - 128.0f) * kInv;
+  return true;
+}
+
+// Bilinear signed distance in metres at (e, n); `outside` outside the grid.
+inline double SampleSignedDistance(const BevGrid& grid, const cv::Mat& raster, double e, double n,
+                                   double outside) {
+  const double fx = (e - grid.origin_en.x()) / grid.cell_m - 0.5;
+  const double fy = (n - grid.origin_en.y()) / grid.cell_m - 0.5;
+  if (!(fx >= 0.0 && fy >= 0.0 && fx < grid.cols - 1 && fy < grid.rows - 1)) return outside;
+  const int ix = static_cast<int>(fx);
+  const int iy = static_cast<int>(fy);
+  const double wx = fx - ix;
+  const double wy = fy - iy;
+  const std::uint8_t* r0 = raster.ptr<std::uint8_t>(iy) + ix;
+  const std::uint8_t* r1 = r0 + raster.step[0];
+  const double top = r0[0] + wx * (r0[1] - r0[0]);
+  const double bottom = r1[0] + wx * (r1[1] - r1[0]);
+  return (top + wy * (bottom - top) - 128.0) * (1.0 / kBevUnitsPerM);
+}
+
+// Exact point-in-polygon (even-odd over all rings), for tests and one-off checks.
+bool PointInRing(const Ring& ring, const Eigen::Vector2d& p);
+bool PointInIce(const std::vector<Polygon>& polygons, const Eigen::Vector2d& p);
+
+}  // namespace icewatch::sim

@@ -1,0 +1,436 @@
+#include "sim/render_scene.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+
+namespace icewatch::sim {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+constexpr double kMaxDistanceM = 50000.0;
+
+struct Bgr {
+  float b = 0, g = 0, r = 0;
+  Bgr operator*(float s) const { return {b * s, g * s, r * s}; }
+  Bgr operator+(const Bgr& o) const { return {b + o.b, g + o.g, r + o.r}; }
+};
+Bgr Mix(const Bgr& a, const Bgr& b, float w) { return a * (1.0f - w) + b * w; }
+
+const Bgr kHorizon{200, 196, 192};
+const Bgr kZenith{190, 138, 92};
+const Bgr kWater{78, 66, 48};
+const Bgr kSlush{112, 112, 106};
+const Bgr kClearIce{66, 62, 56};
+const Bgr kGreyIce{152, 152, 148};
+const Bgr kSnow{238, 238, 234};
+const Bgr kSoil{62, 84, 104};
+const Bgr kGrass{70, 106, 92};
+const Bgr kGravel{120, 126, 130};
+
+// Per-frame constants for shading.
+struct Shading {
+  Eigen::Vector3d sun = Eigen::Vector3d::UnitZ();
+  float light = 1.0f;  // diffuse illumination factor
+  bool glare = false;
+  double fog_k = 0.0;  // 3 / visibility: 5% contrast left at the visibility distance
+  std::array<float, 1025> fog_lut{};
+  double fog_lut_scale = 0.0;  // entries per unit of fog_k * distance
+  float sun_glow = 0.0f;
+  std::array<Bgr, 257> sky_lut{};  // sky colour by elevation sine 0..1
+};
+
+Shading MakeShading(const Appearance& a) {
+  Shading s;
+  const double az = a.sun_azimuth_deg * kDegToRad;
+  const double el = a.sun_elevation_deg * kDegToRad;
+  s.sun = Eigen::Vector3d(std::sin(az) * std::cos(el), std::cos(az) * std::cos(el), std::sin(el));
+  s.light = static_cast<float>(0.78 + 0.22 * std::max(0.0, std::sin(el)));
+  s.glare = a.glare && a.sun_elevation_deg > 0.0;
+  s.sun_glow = a.sun_elevation_deg > -2.0 ? 1.0f : 0.0f;
+  s.fog_k = 3.0 / a.fog_visibility_m;
+  constexpr double kMaxOptical = 12.0;
+  s.fog_lut_scale = 1024 / kMaxOptical;
+  for (int i = 0; i <= 1024; ++i) s.fog_lut[i] = static_cast<float>(std::exp(-i / s.fog_lut_scale));
+  for (int i = 0; i <= 256; ++i) {
+    s.sky_lut[i] = Mix(kHorizon, kZenith, static_cast<float>(std::sqrt(i / 256.0)));
+  }
+  return s;
+}
+
+float FogTransmission(const Shading& s, double distance) {
+  const double f = s.fog_k * distance * s.fog_lut_scale;
+  if (f >= 1024.0) return 0.0f;
+  return s.fog_lut[static_cast<int>(f)];
+}
+
+// Sky colour for a unit direction (elevation sine sin_el), with a glow around the sun.
+Bgr SkyColour(const Shading& s, double sin_el, const Eigen::Vector3d& dir_unit) {
+  const double f = std::clamp(sin_el, 0.0, 1.0) * 256.0;
+  Bgr c = s.sky_lut[static_cast<int>(f)];
+  if (s.sun_glow > 0.0f) {
+    const double c1 = dir_unit.dot(s.sun);
+    if (c1 > 0.8) {  // c^32 < 1e-3 below
+      double p = c1 * c1;
+      p *= p;
+      p *= p;
+      p *= p;
+      p *= p;  // c^32
+      const float g = static_cast<float>(60.0 * p);
+      c = c + Bgr{g * 0.7f, g * 0.9f, g};
+    }
+  }
+  return c;
+}
+
+// Sky colour without the sun glow (reflections).
+Bgr SkyLut(const Shading& s, double sin_el) {
+  return s.sky_lut[static_cast<int>(std::clamp(sin_el, 0.0, 1.0) * 256.0)];
+}
+
+std::uint8_t Sat(float v) {
+  const int i = static_cast<int>(v + 0.5f);
+  return static_cast<std::uint8_t>(i < 0 ? 0 : (i > 255 ? 255 : i));
+}
+
+void Store(const Bgr& c, std::uint8_t* px) {
+  px[0] = Sat(c.b);
+  px[1] = Sat(c.g);
+  px[2] = Sat(c.r);
+}
+
+struct GroundSample {
+  Bgr colour;
+  std::uint8_t mask = kMaskLand;
+};
+
+GroundSample ShadeGround(const FrameContext& ctx, const Shading& sh, double e, double n,
+                         double footprint, double grazing, const Eigen::Vector3d& dir_unit) {
+  const StaticScene& sc = *ctx.scene;
+  GroundSample out;
+  double shore_sd = -10.0, ice_sd = -10.0;
+  SampleScene(sc.grid, *ctx.raster, e, n, &shore_sd, &ice_sd);
+  if (shore_sd <= 0.0) {
+    const float coarse = SampleTexture(sc.land_coarse, e, n, footprint) * (1.0f / 255.0f);
+    const float detail = SampleTexture(sc.land, e, n, footprint) * (1.0f / 128.0f);
+    Bgr c = Mix(kSoil, kGrass, std::clamp(coarse * 1.6f - 0.3f, 0.0f, 1.0f));
+    if (shore_sd > -2.5) c = Mix(kGravel, c, static_cast<float>(-shore_sd / 2.5));
+    out.colour = c * (sh.light * (0.7f + 0.3f * detail));
+    out.mask = kMaskLand;
+    return out;
+  }
+  const float ripple = (SampleTexture(sc.ripple, e + 0.35 * ctx.time_s, n + 0.12 * ctx.time_s,
+                                      footprint) - 128) * (1.0f / 128.0f);
+  // Sky reflection with Schlick's Fresnel term; ripples tilt the facets.
+  const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
+  const double m = 1.0 - g;
+  const double m2 = m * m;
+  const float fresnel = static_cast<float>(0.02 + 0.98 * m2 * m2 * m);
+  const Eigen::Vector3d refl(dir_unit.x(), dir_unit.y(), -dir_unit.z());
+  const Bgr sky = SkyLut(sh, g);
+  if (ice_sd > 0.0) {
+    Bgr ice;
+    const float detail = SampleTexture(sc.land, e * 1.3, n * 1.3, footprint) * (1.0f / 128.0f) - 1.0f;
+    switch (ctx.surface) {
+      case IceSurface::kClear:
+        ice = Mix(kClearIce * sh.light, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
+        break;
+      case IceSurface::kGrey:
+        ice = kGreyIce * (sh.light * (1.0f + 0.07f * detail));
+        break;
+      case IceSurface::kSnow:
+        ice = kSnow * (sh.light * (1.0f + 0.05f * detail));
+        break;
+    }
+    // The slush band: wet grey at the edge, fading into the ice over 1.5 m.
+    if (ice_sd < 1.5) {
+      const float w = static_cast<float>(ice_sd / 1.5);
+      ice = Mix(kSlush * sh.light, ice, w * w * (3.0f - 2.0f * w));
+    }
+    out.colour = ice;
+    out.mask = kMaskIce;
+    return out;
+  }
+  Bgr water = Mix(kWater * sh.light, sky, fresnel);
+  if (sh.glare) {
+    const double c = refl.dot(sh.sun) + 0.015 * ripple;
+    if (c > 0.96) {
+      const double q = (c - 0.96) / 0.04;
+      const float add = static_cast<float>(255.0 * q * q * q);
+      water = water + Bgr{add, add, add};
+    }
+  }
+  if (ice_sd > -0.3) water = Mix(water, kSlush * sh.light, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
+  out.colour = water;
+  out.mask = kMaskWater;
+  return out;
+}
+
+Bgr ApplyFog(const Shading& sh, const Bgr& c, double distance) {
+  return Mix(kHorizon, c, FogTransmission(sh, distance));
+}
+
+struct RowGeometryParams {
+  float f[3], r[3], d[3];
+  float height, inv_f, ce, cn, max_dist;
+};
+
+// Ray geometry for one row from undistorted coordinates: unit direction, the distance to the
+// water plane along it (clamped), the plane point and the pixel footprint. Branch-free so the
+// compiler vectorises it.
+void RowGeometry(const RowGeometryParams& p, int w, const float* __restrict xu,
+                 const float* __restrict yu, float* __restrict ux, float* __restrict uy,
+                 float* __restrict uz, float* __restrict pe, float* __restrict pn,
+                 float* __restrict dist, float* __restrict foot) {
+  const float fx = p.f[0], fy = p.f[1], fz = p.f[2];
+  const float rx = p.r[0], ry = p.r[1], rz = p.r[2];
+  const float dx0 = p.d[0], dy0 = p.d[1], dz0 = p.d[2];
+  const float height = p.height, inv_f = p.inv_f, ce = p.ce, cn = p.cn, max_dist = p.max_dist;
+  for (int u = 0; u < w; ++u) {
+    const float dx = fx + xu[u] * rx + yu[u] * dx0;
+    const float dy = fy + xu[u] * ry + yu[u] * dy0;
+    const float dz = fz + xu[u] * rz + yu[u] * dz0;
+    const float inv_len = 1.0f / std::sqrt(dx * dx + dy * dy + dz * dz);
+    const float x = dx * inv_len, y = dy * inv_len, z = dz * inv_len;
+    ux[u] = x;
+    uy[u] = y;
+    uz[u] = z;
+    const float grazing = std::max(-z, 1e-6f);
+    const float d = std::min(-height / grazing, max_dist);
+    dist[u] = d;
+    pe[u] = ce + d * x;
+    pn[u] = cn + d * y;
+    foot[u] = d * inv_f / std::sqrt(std::max(grazing, 0.01f));
+  }
+}
+
+}  // namespace
+
+void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* image, cv::Mat* mask) {
+  const Shading sh = MakeShading(ctx.appearance);
+  const float height = static_cast<float>(ctx.scenario->surface_up_m - rays.centre_enu.z());
+  const float inv_f = static_cast<float>(1.0 / rays.k.f_px);
+  const float ce = static_cast<float>(rays.centre_enu.x());
+  const float cn = static_cast<float>(rays.centre_enu.y());
+  RowGeometryParams g;
+  for (int i = 0; i < 3; ++i) {
+    g.f[i] = static_cast<float>(rays.forward[i]);
+    g.r[i] = static_cast<float>(rays.right[i]);
+    g.d[i] = static_cast<float>(rays.down[i]);
+  }
+  g.height = height;
+  g.inv_f = inv_f;
+  g.ce = ce;
+  g.cn = cn;
+  g.max_dist = static_cast<float>(kMaxDistanceM);
+  const int w = rays.width;
+  // Structure of arrays per row: the geometry pass below has no branches or lookups, so the
+  // compiler vectorises it (sqrt and divisions dominate otherwise).
+  std::vector<float> buf(static_cast<std::size_t>(w) * 9);
+  float* xu = buf.data();
+  float* yu = xu + w;
+  float* ux = yu + w;
+  float* uy = ux + w;
+  float* uz = uy + w;
+  float* pe = uz + w;
+  float* pn = pe + w;
+  float* dist = pn + w;
+  float* foot = dist + w;
+  const bool above = height < 0.0f;
+  for (int v = 0; v < rays.height; ++v) {
+    for (int u = 0; u < w; ++u) {
+      double x, y;
+      rays.Undistorted(u, v, &x, &y);
+      xu[u] = static_cast<float>(x);
+      yu[u] = static_cast<float>(y);
+    }
+    RowGeometry(g, w, xu, yu, ux, uy, uz, pe, pn, dist, foot);
+    std::uint8_t* px = image->ptr<std::uint8_t>(v);
+    std::uint8_t* mk = mask ? mask->ptr<std::uint8_t>(v) : nullptr;
+    for (int u = 0; u < w; ++u, px += 3) {
+      Bgr c;
+      std::uint8_t cls;
+      if (uz[u] >= 0.0f || !above) {
+        c = SkyColour(sh, uz[u], Eigen::Vector3d(ux[u], uy[u], uz[u]));
+        cls = kMaskSky;
+      } else {
+        const GroundSample gs = ShadeGround(ctx, sh, pe[u], pn[u], foot[u], -uz[u],
+                                            Eigen::Vector3d(ux[u], uy[u], uz[u]));
+        c = ApplyFog(sh, gs.colour, dist[u]);
+        cls = gs.mask;
+      }
+      Store(c, px);
+      if (mk) mk[u] = cls;
+    }
+  }
+}
+
+namespace {
+
+// Pixel rectangle an object can cover: its undistorted bounding box's outline, distorted.
+cv::Rect ObjectPixelBox(const CameraRays& rays, const std::vector<Eigen::Vector3d>& corners) {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  int in_front = 0;
+  for (const auto& p : corners) {
+    const Eigen::Vector3d q = p - rays.centre_enu;
+    const double z = q.dot(rays.forward);
+    if (z <= 0.05) continue;
+    ++in_front;
+    const double x = q.dot(rays.right) / z;
+    const double y = q.dot(rays.down) / z;
+    x0 = std::min(x0, x);
+    x1 = std::max(x1, x);
+    y0 = std::min(y0, y);
+    y1 = std::max(y1, y);
+  }
+  const cv::Rect full(0, 0, rays.width, rays.height);
+  if (in_front == 0) return {};
+  if (in_front < static_cast<int>(corners.size())) return full;  // straddles the camera plane
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  constexpr int kSteps = 24;
+  for (int i = 0; i <= kSteps; ++i) {
+    const double a = static_cast<double>(i) / kSteps;
+    const double xs[4] = {x0 + a * (x1 - x0), x0 + a * (x1 - x0), x0, x1};
+    const double ys[4] = {y0, y1, y0 + a * (y1 - y0), y0 + a * (y1 - y0)};
+    for (int k = 0; k < 4; ++k) {
+      const Eigen::Vector2d px = rays.Distort(xs[k], ys[k]);
+      u0 = std::min(u0, px.x());
+      u1 = std::max(u1, px.x());
+      v0 = std::min(v0, px.y());
+      v1 = std::max(v1, px.y());
+    }
+  }
+  if (u1 < -2 || v1 < -2 || u0 > rays.width + 2 || v0 > rays.height + 2) return {};
+  const int iu0 = static_cast<int>(std::floor(std::max(-10.0, u0))) - 2;
+  const int iv0 = static_cast<int>(std::floor(std::max(-10.0, v0))) - 2;
+  const int iu1 = static_cast<int>(std::ceil(std::min(rays.width + 10.0, u1))) + 2;
+  const int iv1 = static_cast<int>(std::ceil(std::min(rays.height + 10.0, v1))) + 2;
+  return cv::Rect(iu0, iv0, iu1 - iu0 + 1, iv1 - iv0 + 1) & full;
+}
+
+struct DrawItem {
+  double distance;
+  int box = -1;    // index into boxes, or
+  int board = -1;  // index into boards
+};
+
+}  // namespace
+
+void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* image, cv::Mat* mask) {
+  const StaticScene& sc = *ctx.scene;
+  const Shading sh = MakeShading(ctx.appearance);
+  std::vector<DrawItem> items;
+  for (std::size_t i = 0; i < sc.boxes.size(); ++i) {
+    const Eigen::Vector3d mid = 0.5 * (sc.boxes[i].min + sc.boxes[i].max);
+    items.push_back({(mid - rays.centre_enu).norm(), static_cast<int>(i), -1});
+  }
+  for (std::size_t i = 0; i < sc.boards.size(); ++i) {
+    items.push_back({(sc.boards[i].centre - rays.centre_enu).norm() - 0.02, -1, static_cast<int>(i)});
+  }
+  std::sort(items.begin(), items.end(),
+            [](const DrawItem& a, const DrawItem& b) { return a.distance > b.distance; });
+  const Eigen::Vector3d& o = rays.centre_enu;
+  for (const DrawItem& item : items) {
+    if (item.box >= 0) {
+      const BoxObject& b = sc.boxes[item.box];
+      std::vector<Eigen::Vector3d> corners;
+      for (int k = 0; k < 8; ++k) {
+        corners.emplace_back(k & 1 ? b.max.x() : b.min.x(), k & 2 ? b.max.y() : b.min.y(),
+                             k & 4 ? b.max.z() : b.min.z());
+      }
+      const cv::Rect roi = ObjectPixelBox(rays, corners);
+      for (int v = roi.y; v < roi.y + roi.height; ++v) {
+        for (int u = roi.x; u < roi.x + roi.width; ++u) {
+          double xu, yu;
+          rays.Undistorted(u, v, &xu, &yu);
+          const Eigen::Vector3d dir = rays.Ray(xu, yu);
+          double t;
+          Eigen::Vector3d normal;
+          if (!IntersectBox(b, o, dir, &t, &normal)) continue;
+          const float lambert = static_cast<float>(std::max(0.0, normal.dot(sh.sun)));
+          const Bgr c{b.bgr.x(), b.bgr.y(), b.bgr.z()};
+          Store(ApplyFog(sh, c * (sh.light * (0.55f + 0.6f * lambert)), t * dir.norm()),
+                image->ptr<std::uint8_t>(v) + 3 * u);
+          if (mask) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
+        }
+      }
+      continue;
+    }
+    const GcpBoard& bd = sc.boards[item.board];
+    const cv::Mat& cells = sc.marker_cells[item.board];
+    const double half = 0.5 * bd.panel_m;
+    std::vector<Eigen::Vector3d> corners;
+    for (int k = 0; k < 4; ++k) {
+      corners.push_back(bd.centre + half * ((k & 1) ? 1 : -1) * bd.right +
+                        half * ((k & 2) ? 1 : -1) * bd.down);
+    }
+    const cv::Rect roi = ObjectPixelBox(rays, corners);
+    // 4x4 supersampling: the marker edges are anti-aliased, which detectors expect.
+    constexpr int kSs = 4;
+    for (int v = roi.y; v < roi.y + roi.height; ++v) {
+      for (int u = roi.x; u < roi.x + roi.width; ++u) {
+        float sum = 0.0f;
+        int hits = 0;
+        double t_hit = 0.0;
+        for (int sy = 0; sy < kSs; ++sy) {
+          for (int sx = 0; sx < kSs; ++sx) {
+            const double xdd = rays.xd[u] + ((sx + 0.5) / kSs - 0.5) / rays.k.f_px;
+            const double ydd = rays.yd[v] + ((sy + 0.5) / kSs - 0.5) / rays.k.f_px;
+            double xu, yu;
+            rays.UndistortedAt(xdd, ydd, &xu, &yu);
+            const Eigen::Vector3d dir = rays.Ray(xu, yu);
+            const double denom = dir.dot(bd.normal);
+            if (std::abs(denom) < 1e-12) continue;
+            const double t = (bd.centre - o).dot(bd.normal) / denom;
+            if (t <= 0.0) continue;
+            const Eigen::Vector3d q = o + t * dir - bd.centre;
+            const double a = q.dot(bd.right);
+            const double b = q.dot(bd.down);
+            if (std::abs(a) > half || std::abs(b) > half) continue;
+            float value = 125.0f;  // back of the panel
+            if (denom < 0.0) {
+              value = 225.0f;
+              const double hm = 0.5 * bd.marker_m;
+              if (std::abs(a) < hm && std::abs(b) < hm) {
+                const int col = std::clamp(static_cast<int>((a + hm) / bd.marker_m * cells.cols), 0, cells.cols - 1);
+                const int row = std::clamp(static_cast<int>((b + hm) / bd.marker_m * cells.rows), 0, cells.rows - 1);
+                value = cells.at<std::uint8_t>(row, col) ? 225.0f : 22.0f;
+              }
+            }
+            sum += value;
+            ++hits;
+            t_hit = t * dir.norm();
+          }
+        }
+        if (hits == 0) continue;
+        std::uint8_t* px = image->ptr<std::uint8_t>(v) + 3 * u;
+        const float cover = static_cast<float>(hits) / (kSs * kSs);
+        const float val = sum / hits;
+        const Bgr panel = ApplyFog(sh, Bgr{val, val, val} * (0.85f + 0.15f * sh.light), t_hit);
+        const Bgr behind{static_cast<float>(px[0]), static_cast<float>(px[1]), static_cast<float>(px[2])};
+        Store(Mix(behind, panel, cover), px);
+        if (mask && cover >= 0.5f) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
+      }
+    }
+  }
+}
+
+StaticScene MakeStaticScene(const Scenario& scenario, const RenderOptions& options) {
+  StaticScene sc;
+  sc.grid = MakeBevGrid(scenario.reservoir, options.bev_cell_m);
+  // Shore and ice share one interleaved raster per epoch (BuildSceneRaster).
+  sc.shore = BuildShoreRaster(sc.grid, scenario.reservoir);
+  sc.boards = MakeGcpBoards(scenario);
+  for (const auto& b : sc.boards) sc.marker_cells.push_back(MarkerCells(b.marker_id));
+  sc.boxes = MakeBoxes(scenario, sc.boards);
+  sc.land = MakeNoiseTexture(512, 0.2, 0x1a2b3c, {1.0, 3.0, 9.0});
+  sc.land_coarse = MakeNoiseTexture(256, 2.0, 0x4d5e6f, {4.0, 12.0});
+  sc.ripple = MakeNoiseTexture(256, 0.05, 0x7f8091, {1.5, 4.0});
+  cv::RNG rng(0x5eed);
+  sc.gauss.resize(1 << 16);
+  for (float& g : sc.gauss) g = static_cast<float>(rng.gaussian(1.0));
+  return sc;
+}
+
+}  // namespace icewatch::sim
