@@ -117,6 +117,12 @@ void CameraServer::RegisterRoutes(httplib::Server* server) {
     std::string error;
     try {
       if (!ParseSoapRequest(req.body, &request, &error)) {
+        // Without valid credentials, ask for them first: digest clients (curl) probe with an
+        // empty body before sending the real one.
+        if (!digest_ok && req.body.empty()) {
+          unauthorized("credentials required", true);
+          return;
+        }
         throw SoapFault("env:Sender", "ter:WellFormed", error);
       }
       if (!IsUnauthenticatedOp(request) && !digest_ok) {
