@@ -12,7 +12,11 @@ std::string VendorRequest(http::HttpClient& client, const http::HttpRequest& req
   detail += described.empty() ? http::DescribeHttpError(r)
                               : "HTTP " + std::to_string(r.status) + ": " + described;
   const std::string code = "HTTP " + std::to_string(r.status);
-  if (r.status == 401 || r.status == 403) {
+  // Hikvision answers an operation it cannot do with 403 + ResponseStatus "notSupport".
+  if (described.find("notSupport") != std::string::npos) {
+    throw DriverError(ErrorKind::kUnsupported, client.camera_id(), operation, detail, code);
+  }
+  if (r.status == 401 || (r.status == 403 && described.empty())) {
     throw DriverError(ErrorKind::kAuth, client.camera_id(), operation,
                       "camera refused the credentials: " + detail, code);
   }

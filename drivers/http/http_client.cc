@@ -86,15 +86,22 @@ HttpClient::~HttpClient() {
 
 HttpResponse HttpClient::Perform(const HttpRequest& request, const std::string& operation) {
   std::lock_guard<std::mutex> lock(mutex_);
-  HttpResponse response = PerformOnce(request, operation, /*fresh=*/false);
-  if (response.status == 401 && !options_.user.empty()) {
-    response = PerformOnce(request, operation, /*fresh=*/true);
+  const bool can_auth = !options_.user.empty() && options_.auth != AuthMethod::kNone;
+  bool with_auth = can_auth && (!options_.auth_after_challenge || challenged_);
+  HttpResponse response = PerformOnce(request, operation, /*fresh=*/false, with_auth);
+  if (response.status == 401 && can_auth && !with_auth && !response.www_authenticate.empty()) {
+    challenged_ = true;
+    with_auth = true;
+    response = PerformOnce(request, operation, /*fresh=*/false, with_auth);
+  }
+  if (response.status == 401 && with_auth) {
+    response = PerformOnce(request, operation, /*fresh=*/true, with_auth);
   }
   return response;
 }
 
 HttpResponse HttpClient::PerformOnce(const HttpRequest& request, const std::string& operation,
-                                     bool fresh) {
+                                     bool fresh, bool with_auth) {
   if (fresh && curl_ != nullptr) {
     curl_easy_cleanup(static_cast<CURL*>(curl_));
     curl_ = nullptr;
@@ -123,7 +130,7 @@ HttpResponse HttpClient::PerformOnce(const HttpRequest& request, const std::stri
     curl_easy_setopt(curl, CURLOPT_FRESH_CONNECT, 1L);
     curl_easy_setopt(curl, CURLOPT_FORBID_REUSE, 1L);
   }
-  if (!options_.user.empty() && options_.auth != AuthMethod::kNone) {
+  if (with_auth) {
     curl_easy_setopt(curl, CURLOPT_HTTPAUTH, CurlAuth(options_.auth));
     curl_easy_setopt(curl, CURLOPT_USERNAME, options_.user.c_str());
     curl_easy_setopt(curl, CURLOPT_PASSWORD, options_.password.c_str());

@@ -21,6 +21,10 @@ struct HttpOptions {
   std::string password;
   AuthMethod auth = AuthMethod::kDigest;  // used only when user is set
   std::size_t max_body_bytes = 32u << 20;
+  // Send requests without HTTP auth until the camera challenges (401). For ONVIF: a camera that
+  // takes WS-Security must get the full body at once, and curl's digest negotiation would first
+  // send an empty POST. After one challenge, later requests use HTTP auth from the start.
+  bool auth_after_challenge = false;
   void Check() const;  // throws std::invalid_argument naming the bad field
 };
 
@@ -55,12 +59,14 @@ class HttpClient {
   const HttpOptions& options() const { return options_; }
 
  private:
-  HttpResponse PerformOnce(const HttpRequest& request, const std::string& operation, bool fresh);
+  HttpResponse PerformOnce(const HttpRequest& request, const std::string& operation, bool fresh,
+                           bool with_auth);
 
   std::string camera_id_;
   HttpOptions options_;
   std::mutex mutex_;
   void* curl_ = nullptr;  // CURL*, kept for connection reuse
+  bool challenged_ = false;
 };
 
 // Short human text for an HTTP error reply: status and the start of a text body.

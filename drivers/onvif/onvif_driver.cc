@@ -64,7 +64,11 @@ OnvifDriver::OnvifDriver(const CameraConnection& connection)
     : camera_id_(connection.camera_id),
       options_(ParseDriverOptions(connection)),
       device_url_(DeviceUrl(connection.url)),
-      http_(connection.camera_id, options_.http),
+      http_(connection.camera_id, [&] {
+        http::HttpOptions o = options_.http;
+        o.auth_after_challenge = true;  // WS-Security first; HTTP digest when challenged
+        return o;
+      }()),
       soap_(&http_, SoapOptions{connection.user, connection.password, options_.password_text,
                                 options_.soap11_fallback}) {}
 
