@@ -1,0 +1,132 @@
+#include "bench/sim_calibration.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace icewatch::bench {
+
+void SimCalibrationOptions::Check() const {
+  if (!(coarse_gsd_m > 0.0) || !(fine_gsd_m > 0.0)) {
+    throw std::invalid_argument("SimCalibrationOptions: coarse_gsd_m and fine_gsd_m must be > 0");
+  }
+  if (frame_offsets.empty()) {
+    throw std::invalid_argument("SimCalibrationOptions.frame_offsets: must not be empty");
+  }
+  for (const auto& o : frame_offsets) {
+    if (std::abs(o.x()) >= 0.95 || std::abs(o.y()) >= 0.95) {
+      throw std::invalid_argument("SimCalibrationOptions.frame_offsets: fractions must be in "
+                                  "(-0.95, 0.95)");
+    }
+  }
+  solver.Check();
+  detection.Check();
+}
+
+namespace {
+
+// Shoots one frame at (pan, tilt, zoom) and records the marker of `gcp` if found.
+bool Observe(SimCamera& cam, const SiteGcp& gcp, double pan, double tilt, double zoom,
+             const measure::GcpDetectionOptions& detection,
+             std::vector<measure::GcpObservation>* out) {
+  sim::RenderOptions render;
+  render.truth_mask = false;
+  const Capture cap = cam.MoveAndCapture({pan, tilt, zoom}, render);
+  for (const auto& det : measure::DetectGcpMarkers(cap.frame.image, detection)) {
+    if (det.marker_id != gcp.marker_id) continue;
+    measure::GcpObservation o;
+    o.gcp_id = gcp.id;
+    o.gcp_in_enu = gcp.enu;
+    o.pixel = det.center_px;
+    o.pan_deg = cap.reported.pan_deg;
+    o.tilt_deg = cap.reported.tilt_deg;
+    o.zoom = cap.reported.zoom;
+    out->push_back(o);
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
+                                                      std::vector<SimCamera>& cameras,
+                                                      const SimCalibrationOptions& options) {
+  options.Check();
+  if (cameras.size() != site.cameras.size()) {
+    throw std::invalid_argument("CalibrateSimCameras: one SimCamera per site camera expected");
+  }
+  std::vector<SimCameraCalibration> results;
+  for (std::size_t c = 0; c < cameras.size(); ++c) {
+    const SiteCamera& sc = site.cameras[c];
+    SimCameraCalibration res;
+    res.camera_id = sc.id;
+    // Coarse pass: the nominal mount (pan zero unknown: 0), nominal lens.
+    measure::CameraCalibration nominal;
+    nominal.focal_scale_by_zoom = {{0.0, 1.0}};
+    std::vector<measure::GcpObservation> coarse;
+    for (const SiteGcp& g : site.gcps) {
+      const measure::AimResult aim = measure::AimAtGroundPoint(
+          sc.center_in_enu, nominal.mount, sc.lens, nominal.LensAt(0.0), g.enu,
+          options.coarse_gsd_m);
+      ++res.frames;
+      if (!Observe(cameras[c], g, aim.pan_deg, aim.tilt_deg, aim.zoom, options.detection,
+                   &coarse)) {
+        ++res.missed;
+      }
+    }
+    if (coarse.size() < 3) {
+      throw std::runtime_error("calibration of camera " + sc.id + ": only " +
+                               std::to_string(coarse.size()) + " of " +
+                               std::to_string(site.gcps.size()) +
+                               " GCP markers found in the first pass (need 3)");
+    }
+    measure::CalibrationOptions coarse_opts = options.solver;
+    coarse_opts.solve_roll = false;
+    coarse_opts.solve_principal = false;
+    coarse_opts.solve_focal = false;
+    const measure::CameraCalibration first =
+        measure::CalibrateCamera(sc.center_in_enu, sc.lens, coarse, coarse_opts);
+
+    // Fine pass: each GCP at several places in the frame.
+    std::vector<measure::GcpObservation> all = coarse;
+    for (const SiteGcp& g : site.gcps) {
+      const measure::AimResult aim = measure::AimAtGroundPoint(
+          sc.center_in_enu, first.mount, sc.lens, first.LensAt(0.0), g.enu, options.fine_gsd_m);
+      const measure::Intrinsics k =
+          measure::IntrinsicsAtZoom(sc.lens, first.LensAt(aim.zoom), aim.zoom);
+      const double half_h = measure::RadToDeg(std::atan(0.5 * k.width / k.fx));
+      const double half_v = measure::RadToDeg(std::atan(0.5 * k.height / k.fy));
+      for (const auto& off : options.frame_offsets) {
+        // Putting the target right of centre means turning the camera left.
+        ++res.frames;
+        if (!Observe(cameras[c], g, aim.pan_deg - off.x() * half_h, aim.tilt_deg - off.y() * half_v,
+                     aim.zoom, options.detection, &all)) {
+          ++res.missed;
+        }
+      }
+    }
+    measure::CalibrationOptions fine_opts = options.solver;
+    fine_opts.initial_mount = first.mount;
+    fine_opts.initial_from_data = false;
+    res.calibration = measure::CalibrateCamera(sc.center_in_enu, sc.lens, all, fine_opts);
+    res.observations = std::move(all);
+    results.push_back(std::move(res));
+  }
+  return results;
+}
+
+nlohmann::json CalibrationFileJson(const std::vector<SimCameraCalibration>& calibrations) {
+  nlohmann::json j;
+  j["format"] = "icewatch-calibration/1";
+  nlohmann::json cams = nlohmann::json::object();
+  for (const auto& c : calibrations) {
+    nlohmann::json cj = measure::CalibrationToJson(c.calibration);
+    cj["frames"] = c.frames;
+    cj["missed"] = c.missed;
+    cams[c.camera_id] = cj;
+  }
+  j["cameras"] = cams;
+  return j;
+}
+
+}  // namespace icewatch::bench

@@ -1,0 +1,54 @@
+// Calibration of the simulated cameras from the scenario's GCP targets, as an installer would do
+// it: aim at each surveyed GCP with the nominal mount, find the marker, solve the axis offsets
+// coarsely, then view each GCP at several places in the frame (focal scale, roll, principal
+// point need off-centre views) and solve everything by Levenberg-Marquardt.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bench/site_knowledge.h"
+#include "bench/sim_camera.h"
+#include "measure/calibration.h"
+#include "measure/gcp_detection.h"
+
+namespace icewatch::bench {
+
+struct SimCalibrationOptions {
+  double coarse_gsd_m = 0.03;  // lateral GSD at the GCP for the first look (marker ~25 px)
+  double fine_gsd_m = 0.025;
+  // Where the GCP is put in the frame in the fine pass: fractions of the half field of view
+  // (x right, y down); (0, 0) is the centre.
+  std::vector<Eigen::Vector2d> frame_offsets = {{0, 0},     {0.65, 0.55}, {-0.65, -0.55},
+                                                {0.65, -0.55}, {-0.65, 0.55}};
+  // Zooms within 0.1 of each other share a focal scale: with ~0.05 deg pointing noise per frame
+  // a scale per exact zoom would rest on a handful of frames.
+  measure::CalibrationOptions solver = [] {
+    measure::CalibrationOptions o;
+    o.zoom_group_tolerance = 0.1;
+    return o;
+  }();
+  measure::GcpDetectionOptions detection;
+  void Check() const;
+};
+
+struct SimCameraCalibration {
+  std::string camera_id;
+  measure::CameraCalibration calibration;
+  std::vector<measure::GcpObservation> observations;
+  int frames = 0;
+  int missed = 0;  // frames where the aimed-at marker was not found
+};
+
+// Moves the cameras (their clocks advance) and renders through them; the solver sees only the
+// site knowledge, the reported poses and the detected pixels. cameras[i] is site.cameras[i].
+std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
+                                                      std::vector<SimCamera>& cameras,
+                                                      const SimCalibrationOptions& options);
+
+// {"format": "icewatch-calibration/1", "cameras": {id: CalibrationToJson}}
+nlohmann::json CalibrationFileJson(const std::vector<SimCameraCalibration>& calibrations);
+
+}  // namespace icewatch::bench
