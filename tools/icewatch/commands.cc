@@ -5,6 +5,7 @@ namespace icewatch::cli {
 const std::vector<Command>& AllCommands() {
   static const std::vector<Command> commands = {
       {"version", "print the version", RunVersion},
+      {"probe", "connect to a camera and report what the daemon would use", RunProbe},
       {"range", "monocular (mono) or stereo (stereo) ranging formulas", RunRange},
       {"pitch-sensitivity", "monocular range vs depression: CSV and PNG", RunPitchSensitivity},
       {"geo", "WGS84 <-> ENU conversions and RTK baselines", RunGeo},

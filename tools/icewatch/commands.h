@@ -19,6 +19,7 @@ struct Command {
 const std::vector<Command>& AllCommands();
 
 int RunVersion(const Argv& args);
+int RunProbe(const Argv& args);  // drivers
 int RunRange(const Argv& args);
 int RunPitchSensitivity(const Argv& args);
 int RunGeo(const Argv& args);
