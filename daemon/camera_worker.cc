@@ -167,6 +167,18 @@ bool CameraWorker::EnsureConnected() {
   try {
     ptz_->Connect();
     connected_ = true;
+    if (!frames_ && frame_factory_) {
+      try {
+        frames_ = frame_factory_(*ptz_);
+        if (frames_) {
+          frames_->Start();
+        } else {
+          spdlog::warn("[{}] camera offers no stream: stations will have no frames", config_.id);
+        }
+      } catch (const std::exception& e) {
+        spdlog::error("[{}] frame source: {}", config_.id, e.what());
+      }
+    }
     if (reconnect) {
       std::lock_guard lock(mutex_);
       view_.reconnects++;

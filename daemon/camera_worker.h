@@ -34,6 +34,10 @@ class CameraWorker {
   CameraWorker(const CameraWorker&) = delete;
   CameraWorker& operator=(const CameraWorker&) = delete;
 
+  // For drivers whose stream is known only after Connect(): called once, after the first one.
+  void SetFrameFactory(std::function<std::unique_ptr<drivers::FrameSource>(drivers::PtzDriver&)> f) {
+    frame_factory_ = std::move(f);
+  }
   void Start();
   void Stop();
 
@@ -60,6 +64,7 @@ class CameraWorker {
   CameraConfig config_;
   std::unique_ptr<drivers::PtzDriver> ptz_;
   std::unique_ptr<drivers::FrameSource> frames_;
+  std::function<std::unique_ptr<drivers::FrameSource>(drivers::PtzDriver&)> frame_factory_;
   Metrics* metrics_;
   CameraEventSink events_;
 

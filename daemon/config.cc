@@ -10,6 +10,8 @@
 
 #include <GeographicLib/LocalCartesian.hpp>
 
+#include "drivers/camera_connection.h"
+
 namespace icewatch::daemon {
 
 namespace {
@@ -104,7 +106,7 @@ void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std:
                  const SiteConfig& site, CameraConfig* cam) {
   c.RejectUnknown(j, p, {"id", "driver", "url", "stream_url", "profile", "username", "password",
                          "password_file", "credential", "position", "lens", "mapping",
-                         "timeouts"});
+                         "timeouts", "driver_options"});
   cam->id = c.String(j, p, "id", true).value_or("");
   cam->driver = c.OneOf(j, p, "driver", true, {"onvif", "hikvision", "dahua", "sim", "fake"})
                     .value_or("");
@@ -122,6 +124,17 @@ void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std:
   if (!cam->password_file.empty() && !cam->credential.empty()) {
     c.Add(Join(p, "credential"), Json(cam->credential),
           "either password_file or credential, not both");
+  }
+  if (const Json* opts = c.Object(j, p, "driver_options", false)) {
+    cam->driver_options = *opts;
+    if (cam->driver != "fake" && cam->driver != "sim" && !cam->driver.empty()) {
+      drivers::CameraConnection conn{cam->id, cam->driver, cam->url, "", "", *opts};
+      try {
+        drivers::ParseDriverOptions(conn);
+      } catch (const std::exception& e) {
+        c.Add(Join(p, "driver_options"), *opts, std::string("valid driver options: ") + e.what());
+      }
+    }
   }
   if (const Json* pos = c.Object(j, p, "position", true)) {
     const std::string pp = Join(p, "position");

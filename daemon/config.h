@@ -71,6 +71,8 @@ struct CameraConfig {
   LensConfig lens;
   MappingConfig mapping;
   TimeoutsConfig timeouts;
+  // Passed to the driver registry (drivers/camera_connection.h DriverOptions), validated there.
+  nlohmann::json driver_options = nlohmann::json::object();
 };
 
 struct StationTarget {

@@ -1,6 +1,74 @@
-// Placeholder until the daemon issue: prints its version.
+// icewatchd: measures reservoir ice from two PTZ cameras on a schedule; REST API, SQLite history.
+//   icewatchd --config F          run (systemd: Type=notify)
+//   icewatchd --check-config F    validate F and exit 0 (valid) or 2 (every error listed)
+//   icewatchd --version
 #include <cstdio>
-int main() {
-  std::printf("icewatchd %s\n", ICEWATCH_VERSION);
-  return 0;
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "daemon/config.h"
+#include "daemon/runtime.h"
+#include "daemon/signals.h"
+
+namespace {
+
+int Usage() {
+  std::fprintf(stderr,
+               "usage: icewatchd --config FILE | --check-config FILE | --version\n");
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace icewatch::daemon;
+  std::string config_path;
+  bool check_only = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "--version") {
+      std::printf("icewatchd %s\n", ICEWATCH_VERSION);
+      return 0;
+    } else if ((a == "--config" || a == "--check-config") && i + 1 < argc) {
+      check_only = a == "--check-config";
+      config_path = argv[++i];
+    } else {
+      std::fprintf(stderr, "icewatchd: unknown or incomplete argument '%s'\n", a.c_str());
+      return Usage();
+    }
+  }
+  if (config_path.empty()) return Usage();
+
+  Config config;
+  try {
+    config = LoadConfig(config_path);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "icewatchd: invalid config: %s\n", e.what());
+    return 2;
+  }
+  if (check_only) {
+    std::printf("%s: ok (%zu cameras, %zu patrols)\n", config_path.c_str(), config.cameras.size(),
+                config.patrols.size());
+    return 0;
+  }
+
+  // stderr only: journald takes it from there; no colours, no timestamps of our own under systemd.
+  auto logger = spdlog::stderr_logger_mt("icewatchd");
+  if (std::getenv("JOURNAL_STREAM") != nullptr) logger->set_pattern("[%l] %v");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(config.log_level));
+  spdlog::flush_on(spdlog::level::info);
+  InstallSignalHandlers();
+  spdlog::info("icewatchd {} starting with {}", ICEWATCH_VERSION, config_path);
+  try {
+    Runtime runtime(std::move(config), config_path);
+    return runtime.Run();
+  } catch (const std::exception& e) {
+    spdlog::critical("cannot start: {}", e.what());
+    return 1;
+  }
 }
