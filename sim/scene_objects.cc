@@ -35,7 +35,7 @@ std::vector<GcpBoard> MakeGcpBoards(const Scenario& scenario) {
     b.down = -up;
     const double above = b.centre.z() - scenario.surface_up_m;
     b.panel_m = std::clamp(2.0 * above - 0.1, 0.3, 1.0);
-    b.marker_m = 0.8 * b.panel_m;
+    b.marker_m = 0.65 * b.panel_m;  // a quiet zone over one cell wide: detectors need it
     boards.push_back(b);
   }
   return boards;

@@ -22,7 +22,7 @@ struct GcpBoard {
   Eigen::Vector3d right = Eigen::Vector3d::UnitX();
   Eigen::Vector3d down = -Eigen::Vector3d::UnitZ();
   double panel_m = 1.0;   // white panel side
-  double marker_m = 0.8;  // marker side including its black border
+  double marker_m = 0.65;  // marker side including its black border (0.65 x panel)
   double post_width_m = 0.08;
   // ENU of marker corner k (0 top-left, 1 top-right, 2 bottom-right, 3 bottom-left, as ArUco).
   Eigen::Vector3d MarkerCorner(int k) const;
