@@ -1,0 +1,318 @@
+#include "measure/ice_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include <opencv2/imgproc.hpp>
+
+#include "measure/stereo.h"
+
+namespace icewatch::measure {
+
+void IceMapOptions::Check() const {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0.0) || !std::isfinite(v)) {
+      throw std::invalid_argument(std::string("IceMapOptions.") + name + ": must be > 0, got " +
+                                  std::to_string(v));
+    }
+  };
+  positive(cell_m, "cell_m");
+  positive(mask_sigma_px, "mask_sigma_px");
+  positive(max_range_m, "max_range_m");
+  if (shoreline_supersample < 1 || shoreline_supersample > 16) {
+    throw std::invalid_argument("IceMapOptions.shoreline_supersample: must be in 1..16, got " +
+                                std::to_string(shoreline_supersample));
+  }
+  if (!(min_valid > 0.0 && min_valid <= 1.0)) {
+    throw std::invalid_argument("IceMapOptions.min_valid: must be in (0, 1], got " +
+                                std::to_string(min_valid));
+  }
+  if (!(simplify_m >= 0.0)) throw std::invalid_argument("IceMapOptions.simplify_m: must be >= 0");
+  if (!(min_polygon_area_m2 >= 0.0)) {
+    throw std::invalid_argument("IceMapOptions.min_polygon_area_m2: must be >= 0");
+  }
+}
+
+Eigen::Vector2d IceMap::CellCentre(int row, int col) const {
+  return {raster_origin_en.x() + (col + 0.5) * cell_m, raster_origin_en.y() - (row + 0.5) * cell_m};
+}
+
+double EdgeAreaSigma(const std::vector<TriangulatedEdge>& edges) {
+  double sum = 0.0;
+  for (const auto& edge : edges) {
+    for (const auto& line : edge.polylines) {
+      const size_t n = line.size();
+      if (n < 2) continue;
+      for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector2d prev = line[i == 0 ? 0 : i - 1].point_en;
+        const Eigen::Vector2d next = line[i + 1 == n ? n - 1 : i + 1].point_en;
+        const Eigen::Vector2d t = next - prev;
+        const double len = 0.5 * t.norm();
+        if (len <= 0.0) continue;
+        const Eigen::Vector2d normal(-t.y() / t.norm(), t.x() / t.norm());
+        const double s2 = normal.dot(line[i].covariance * normal);
+        sum += std::max(s2, 0.0) * len * len;
+      }
+    }
+  }
+  return std::sqrt(sum);
+}
+
+namespace {
+
+struct SoftMask {
+  cv::Mat1f ice;    // smoothed ice share among valid pixels
+  cv::Mat1f valid;  // smoothed validity
+};
+
+SoftMask MakeSoftMask(const cv::Mat1b& mask, double sigma) {
+  cv::Mat1f ice(mask.size()), valid(mask.size());
+  for (int r = 0; r < mask.rows; ++r) {
+    const unsigned char* m = mask.ptr(r);
+    float* pi = ice.ptr<float>(r);
+    float* pv = valid.ptr<float>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      pi[c] = m[c] == 2 ? 1.0f : 0.0f;
+      pv[c] = (m[c] == 1 || m[c] == 2) ? 1.0f : 0.0f;
+    }
+  }
+  SoftMask s;
+  cv::GaussianBlur(ice, ice, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(valid, s.valid, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  s.ice = cv::Mat1f(mask.size());
+  for (int r = 0; r < mask.rows; ++r) {
+    const float* pi = ice.ptr<float>(r);
+    const float* pv = s.valid.ptr<float>(r);
+    float* out = s.ice.ptr<float>(r);
+    for (int c = 0; c < mask.cols; ++c) out[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+  }
+  return s;
+}
+
+float Bilinear(const cv::Mat1f& m, double x, double y) {
+  const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, m.cols - 1);
+  const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, m.rows - 1);
+  const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
+  const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
+  return static_cast<float>((1 - fy) * ((1 - fx) * m(y0, x0) + fx * m(y0, x1)) +
+                            fy * ((1 - fx) * m(y1, x0) + fx * m(y1, x1)));
+}
+
+void CheckRing(const Ring2& reservoir) {
+  if (reservoir.size() < 3) {
+    throw std::invalid_argument("BuildIceMap: reservoir shoreline needs >= 3 vertices, got " +
+                                std::to_string(reservoir.size()));
+  }
+  for (size_t i = 0; i < reservoir.size(); ++i) {
+    if (!reservoir[i].allFinite()) {
+      throw std::invalid_argument("BuildIceMap: reservoir vertex " + std::to_string(i) +
+                                  " is not finite");
+    }
+  }
+  if (std::abs(SignedRingArea(reservoir)) <= 0.0) {
+    throw std::invalid_argument("BuildIceMap: reservoir shoreline has zero area");
+  }
+}
+
+Ring2 ContourToRing(const std::vector<cv::Point>& contour, const IceMap& map) {
+  Ring2 ring;
+  ring.reserve(contour.size());
+  for (const auto& p : contour) ring.push_back(map.CellCentre(p.y, p.x));
+  return ring;
+}
+
+Ring2 Orient(Ring2 ring, bool ccw) {
+  if ((SignedRingArea(ring) > 0) != ccw) std::reverse(ring.begin(), ring.end());
+  return ring;
+}
+
+}  // namespace
+
+IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
+                   const std::vector<IceObservation>& observations,
+                   const std::vector<TriangulatedEdge>& edges, const IceMapOptions& options) {
+  options.Check();
+  CheckRing(reservoir);
+  IceMap map;
+  map.cell_m = options.cell_m;
+  map.reservoir_area_m2 = std::abs(SignedRingArea(reservoir));
+  Eigen::Vector2d lo = reservoir[0], hi = reservoir[0];
+  for (const auto& v : reservoir) {
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  const double cell = options.cell_m;
+  // Two cells of margin on each side: shoreline cells always have neighbours.
+  const int cols = static_cast<int>(std::ceil((hi.x() - lo.x()) / cell)) + 4;
+  const int rows = static_cast<int>(std::ceil((hi.y() - lo.y()) / cell)) + 4;
+  if (static_cast<double>(cols) * rows > 6e7) {
+    throw std::invalid_argument("BuildIceMap: raster of " + std::to_string(cols) + "x" +
+                                std::to_string(rows) + " cells is too large; raise cell_m");
+  }
+  map.raster_origin_en = {lo.x() - 2 * cell, hi.y() + 2 * cell};
+
+  // Share of each cell inside the shoreline, from a supersampled fill.
+  const int ss = options.shoreline_supersample;
+  cv::Mat1b fine(rows * ss, cols * ss, static_cast<unsigned char>(0));
+  {
+    constexpr int kShift = 8;
+    std::vector<cv::Point> pts;
+    for (const auto& v : reservoir) {
+      const double x = (v.x() - map.raster_origin_en.x()) / cell * ss - 0.5;
+      const double y = (map.raster_origin_en.y() - v.y()) / cell * ss - 0.5;
+      pts.emplace_back(static_cast<int>(std::lround(x * (1 << kShift))),
+                       static_cast<int>(std::lround(y * (1 << kShift))));
+    }
+    cv::fillPoly(fine, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(255), cv::LINE_8,
+                 kShift);
+  }
+  cv::Mat1f inside;
+  cv::Mat fine_f;
+  fine.convertTo(fine_f, CV_32F, 1.0 / 255.0);
+  cv::resize(fine_f, inside, cv::Size(cols, rows), 0, 0, cv::INTER_AREA);
+  fine.release();
+
+  cv::Mat1f sum_w(rows, cols, 0.0f), sum_ice(rows, cols, 0.0f);
+  for (size_t k = 0; k < observations.size(); ++k) {
+    const IceObservation& obs = observations[k];
+    const Intrinsics& in = obs.view.intrinsics;
+    if (obs.mask.empty()) continue;
+    if (obs.mask.cols != in.width || obs.mask.rows != in.height) {
+      throw std::invalid_argument("BuildIceMap: observation " + std::to_string(k) + " mask is " +
+                                  std::to_string(obs.mask.cols) + "x" +
+                                  std::to_string(obs.mask.rows) + ", its image is " +
+                                  std::to_string(in.width) + "x" + std::to_string(in.height));
+    }
+    obs.error.Check();
+    const double height = obs.view.center_in_enu.z() - surface_up_m;
+    if (!(height > 0.0)) continue;
+    const SoftMask soft = MakeSoftMask(obs.mask, options.mask_sigma_px);
+    ViewAngles angles = obs.view.angles;
+    angles.depression_rad += obs.depression_correction_rad;
+    const Eigen::Matrix3d cam_from_enu = EnuFromCam(angles).transpose();
+    const Eigen::Vector3d c = obs.view.center_in_enu;
+    // Loose field-of-view bound on undistorted coordinates before the exact projection.
+    const double xmax = 1.3 * std::max(in.cx + 1, in.width - in.cx) / in.fx;
+    const double ymax = 1.3 * std::max(in.cy + 1, in.height - in.cy) / in.fy;
+    const double sd = DegToRad(obs.error.depression_deg);
+    for (int r = 0; r < rows; ++r) {
+      const float* pin = inside.ptr<float>(r);
+      float* pw = sum_w.ptr<float>(r);
+      float* pi = sum_ice.ptr<float>(r);
+      for (int col = 0; col < cols; ++col) {
+        if (pin[col] <= 0.0f) continue;
+        const Eigen::Vector2d g = map.CellCentre(r, col);
+        const Eigen::Vector3d d(g.x() - c.x(), g.y() - c.y(), surface_up_m - c.z());
+        const double range = d.head<2>().norm();
+        if (range > options.max_range_m) continue;
+        const Eigen::Vector3d pc = cam_from_enu * d;
+        if (pc.z() <= 0.0) continue;
+        const double x = pc.x() / pc.z(), y = pc.y() / pc.z();
+        if (std::abs(x) > xmax || std::abs(y) > ymax) continue;
+        const Eigen::Vector2d dist = Distort(in, {x, y});
+        const double u = in.fx * dist.x() + in.cx, v = in.fy * dist.y() + in.cy;
+        if (u < 0.0 || v < 0.0 || u > in.width - 1.0 || v > in.height - 1.0) continue;
+        if (Bilinear(soft.valid, u, v) < options.min_valid) continue;
+        const double s_rad =
+            RadialPrecision(range, height, sd, in.fy, obs.error.row_px, obs.error.height_m);
+        const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
+        pw[col] += static_cast<float>(w);
+        pi[col] += static_cast<float>(w * Bilinear(soft.ice, u, v));
+      }
+    }
+  }
+
+  // Shoreline cells whose centre lies on land get no vote (the masks exclude land): they take
+  // the fused value of their observed neighbours, so full cover reaches the shoreline.
+  {
+    const cv::Mat1f src_w = sum_w.clone(), src_ice = sum_ice.clone();
+    for (int r = 1; r + 1 < rows; ++r) {
+      for (int col = 1; col + 1 < cols; ++col) {
+        if (!(inside(r, col) > 0.0f) || src_w(r, col) > 0.0f) continue;
+        float w = 0.0f, wi = 0.0f, min_inside = 1.0f;
+        for (int dr = -1; dr <= 1; ++dr) {
+          for (int dc = -1; dc <= 1; ++dc) {
+            w += src_w(r + dr, col + dc);
+            wi += src_ice(r + dr, col + dc);
+            min_inside = std::min(min_inside, inside(r + dr, col + dc));
+          }
+        }
+        if (min_inside > 0.0f) continue;  // not on the shoreline
+        sum_w(r, col) = w;
+        sum_ice(r, col) = wi;
+      }
+    }
+  }
+
+  map.raster = cv::Mat1b(rows, cols, static_cast<unsigned char>(kCellOutside));
+  map.ice_probability = cv::Mat1f(rows, cols, 0.0f);
+  const double cell_area = cell * cell;
+  double inside_area = 0.0, observed = 0.0, ice = 0.0;
+  for (int r = 0; r < rows; ++r) {
+    for (int col = 0; col < cols; ++col) {
+      const double f = inside(r, col);
+      if (f <= 0.0) continue;
+      inside_area += f * cell_area;
+      if (sum_w(r, col) <= 0.0f) {
+        map.raster(r, col) = kCellUnobserved;
+        continue;
+      }
+      const double p = std::clamp(sum_ice(r, col) / sum_w(r, col), 0.0f, 1.0f);
+      map.ice_probability(r, col) = static_cast<float>(p);
+      map.raster(r, col) = p >= 0.5 ? kCellIce : kCellWater;
+      observed += f * cell_area;
+      ice += f * p * cell_area;
+    }
+  }
+  // The supersampled fill and the shoelace differ by the fill's edge rule; scale to the
+  // surveyed area so full cover gives exactly the reservoir.
+  const double scale = inside_area > 0.0 ? map.reservoir_area_m2 / inside_area : 1.0;
+  map.observed_area_m2 = observed * scale;
+  map.ice_area_m2 = ice * scale;
+  map.coverage = map.reservoir_area_m2 > 0 ? map.observed_area_m2 / map.reservoir_area_m2 : 0.0;
+  map.ice_fraction = map.observed_area_m2 > 0 ? map.ice_area_m2 / map.observed_area_m2 : 0.0;
+  map.area_sigma_m2 = EdgeAreaSigma(edges);
+
+  // Vectorise: outer contours are ice polygons, their children holes (open leads).
+  cv::Mat1b ice_mask = map.raster == kCellIce;
+  std::vector<std::vector<cv::Point>> contours;
+  std::vector<cv::Vec4i> hierarchy;
+  cv::findContours(ice_mask, contours, hierarchy, cv::RETR_CCOMP, cv::CHAIN_APPROX_NONE);
+  const double eps_cells = options.simplify_m / cell;
+  auto simplified = [&](const std::vector<cv::Point>& c) {
+    if (eps_cells <= 0.0) return c;
+    std::vector<cv::Point> out;
+    cv::approxPolyDP(c, out, eps_cells, true);
+    return out;
+  };
+  for (size_t i = 0; i < contours.size(); ++i) {
+    if (hierarchy[i][3] >= 0) continue;  // a hole: handled with its parent
+    Ring2 outer = ContourToRing(simplified(contours[i]), map);
+    if (outer.size() < 3 || std::abs(SignedRingArea(outer)) < options.min_polygon_area_m2) {
+      continue;
+    }
+    Polygon2 polygon = {Orient(std::move(outer), true)};
+    for (int h = hierarchy[i][2]; h >= 0; h = hierarchy[h][0]) {
+      Ring2 hole = ContourToRing(simplified(contours[h]), map);
+      if (hole.size() < 3 || std::abs(SignedRingArea(hole)) < options.min_polygon_area_m2) {
+        continue;
+      }
+      polygon.push_back(Orient(std::move(hole), false));
+    }
+    map.ice_polygons.push_back(std::move(polygon));
+  }
+  return map;
+}
+
+nlohmann::json IceMapGeoJson(const IceMap& map, const EnuFrame& frame, double surface_up_m) {
+  const nlohmann::json props = {
+      {"ice_area_m2", map.ice_area_m2},         {"area_sigma_m2", map.area_sigma_m2},
+      {"ice_fraction", map.ice_fraction},       {"coverage", map.coverage},
+      {"reservoir_area_m2", map.reservoir_area_m2},
+      {"observed_area_m2", map.observed_area_m2}, {"cell_m", map.cell_m}};
+  return GeoJsonFeatureCollection(map.ice_polygons, frame, surface_up_m, props);
+}
+
+}  // namespace icewatch::measure

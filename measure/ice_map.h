@@ -1,0 +1,74 @@
+// The ice map of the whole reservoir (DESIGN.md section 5): the classified ground footprints of
+// all stations and both cameras fused on a BEV raster bounded by the shoreline, vectorised into
+// ice polygons in ENU; area (sub-cell, from the soft fusion), uncertainty, ice fraction,
+// coverage, and GeoJSON. Open water gives zero ice, not an error.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "measure/edge_triangulation.h"
+#include "measure/georef.h"
+#include "measure/ptz_pose.h"
+
+namespace icewatch::measure {
+
+struct IceMapOptions {
+  double cell_m = 0.25;             // BEV cell size
+  int shoreline_supersample = 4;    // per cell side, for partial shoreline cells
+  double mask_sigma_px = 1.0;       // smoothing of each mask before sampling (sub-pixel edge)
+  double min_valid = 0.3;           // smoothed validity needed for a pixel to vote
+  double simplify_m = 0.15;         // Douglas-Peucker tolerance of the output polygons
+  double min_polygon_area_m2 = 2.0; // smaller ice specks / holes are not output as polygons
+  double max_range_m = 2000.0;      // cells farther than this from a camera get no vote from it
+  void Check() const;
+};
+
+// One camera at one station: where it was, how it pointed (refined), and its ice mask.
+struct IceObservation {
+  CameraView view;
+  cv::Mat1b mask;               // 0 undecided/outside, 1 water, 2 ice; size = image size
+  ViewErrorModel error;         // weights the vote by the inverse monocular range variance
+  double depression_correction_rad = 0.0;  // e.g. TriangulatedEdge::depression_correction_a_rad
+};
+
+// BEV raster codes.
+enum IceMapCell : unsigned char {
+  kCellOutside = 0,     // not in the reservoir
+  kCellUnobserved = 1,  // in the reservoir, no camera saw it
+  kCellWater = 2,
+  kCellIce = 3,
+};
+
+struct IceMap {
+  std::vector<Polygon2> ice_polygons;  // ENU, exterior CCW, holes CW, inside the shoreline
+  double reservoir_area_m2 = 0.0;      // shoreline polygon (shoelace)
+  double observed_area_m2 = 0.0;
+  double ice_area_m2 = 0.0;            // observed ice, sub-cell (soft fusion)
+  double area_sigma_m2 = 0.0;          // random part from the edge points' covariances
+  double ice_fraction = 0.0;           // ice / observed (0 if nothing observed)
+  double coverage = 0.0;               // observed / reservoir
+  // BEV raster (IceMapCell); row 0 is the northern edge, column 0 the western edge.
+  cv::Mat1b raster;
+  cv::Mat1f ice_probability;           // fused soft ice share per cell (0 where unobserved)
+  Eigen::Vector2d raster_origin_en = Eigen::Vector2d::Zero();  // NW corner of cell (0, 0)
+  double cell_m = 0.0;
+  Eigen::Vector2d CellCentre(int row, int col) const;
+};
+
+// edges: the triangulated edge points of the patrol (for the area uncertainty; may be empty).
+IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
+                   const std::vector<IceObservation>& observations,
+                   const std::vector<TriangulatedEdge>& edges, const IceMapOptions& options = {});
+
+// RFC 7946 FeatureCollection: one Feature with the ice MultiPolygon (WGS84) and the figures.
+nlohmann::json IceMapGeoJson(const IceMap& map, const EnuFrame& frame, double surface_up_m);
+
+// Random area uncertainty of a boundary from its edge points: sqrt(sum (s_n,i l_i)^2), with
+// s_n,i the point's sigma along its local normal and l_i its share of the polyline's length.
+double EdgeAreaSigma(const std::vector<TriangulatedEdge>& edges);
+
+}  // namespace icewatch::measure

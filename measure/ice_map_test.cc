@@ -1,0 +1,205 @@
+#include "measure/ice_map.h"
+
+#include <cmath>
+#include <functional>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+namespace icewatch::measure {
+namespace {
+
+// Rectangular reservoir 200 m x 250 m; a straight-down camera 600 m above its centre sees all of
+// it at ~0.3 m/px, an exact oracle for the fusion and the area bookkeeping.
+const Ring2 kReservoir = {{-100, 0}, {100, 0}, {100, 250}, {-100, 250}};
+
+CameraView TopDownView() {
+  CameraView v;
+  v.center_in_enu = {0, 125, 600};
+  v.angles = {0.0, DegToRad(90.0), 0.0};
+  v.intrinsics.width = 900;
+  v.intrinsics.height = 1000;
+  v.intrinsics.fx = v.intrinsics.fy = 2000.0;
+  v.intrinsics.cx = 449.5;
+  v.intrinsics.cy = 499.5;
+  return v;
+}
+
+bool InReservoir(const Eigen::Vector2d& g) {
+  return g.x() >= -100 && g.x() <= 100 && g.y() >= 0 && g.y() <= 250;
+}
+
+using IceTruth = std::function<bool(const Eigen::Vector2d&)>;
+
+cv::Mat1b RenderMask(const CameraView& view, const IceTruth& is_ice) {
+  cv::Mat1b mask(view.intrinsics.height, view.intrinsics.width, static_cast<unsigned char>(0));
+  for (int r = 0; r < mask.rows; ++r) {
+    for (int c = 0; c < mask.cols; ++c) {
+      const GroundHit hit = GroundPointFromPixel(view, {c, r}, 0.0);
+      if (!hit.ok()) continue;
+      const Eigen::Vector2d g = hit.point_in_enu.head<2>();
+      if (!InReservoir(g)) continue;
+      mask(r, c) = is_ice(g) ? 2 : 1;
+    }
+  }
+  return mask;
+}
+
+// A floe (disc R = 50 m) with an open lead (disc r = 10 m) and shore ice along the south bank.
+bool DiscAndBand(const Eigen::Vector2d& g) {
+  const bool floe = (g - Eigen::Vector2d(0, 125)).norm() < 50 &&
+                    (g - Eigen::Vector2d(10, 130)).norm() >= 10;
+  return floe || g.y() < 20;
+}
+const double kDiscAndBandArea = M_PI * (50 * 50 - 10 * 10) + 200 * 20;
+
+IceObservation Observe(const CameraView& view, const IceTruth& truth) {
+  IceObservation o;
+  o.view = view;
+  o.mask = RenderMask(view, truth);
+  return o;
+}
+
+TEST(IceMap, FloeWithLeadAndShoreIce) {
+  const IceMap map = BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {});
+  EXPECT_NEAR(map.reservoir_area_m2, 50000.0, 1e-9);
+  EXPECT_NEAR(map.coverage, 1.0, 0.0005);
+  EXPECT_NEAR(map.ice_area_m2, kDiscAndBandArea, 0.002 * kDiscAndBandArea);
+  EXPECT_NEAR(map.ice_fraction, kDiscAndBandArea / 50000.0, 0.002);
+  ASSERT_EQ(map.ice_polygons.size(), 2u);
+  double polygons_area = 0;
+  int holes = 0;
+  for (const auto& p : map.ice_polygons) {
+    EXPECT_GT(SignedRingArea(p[0]), 0.0);  // exterior CCW
+    for (size_t h = 1; h < p.size(); ++h) {
+      EXPECT_LT(SignedRingArea(p[h]), 0.0);  // holes CW
+      ++holes;
+    }
+    polygons_area += PolygonAreaEnu(p);
+  }
+  EXPECT_EQ(holes, 1);
+  // Contours through boundary cell centres lose about half a cell along the perimeter.
+  EXPECT_NEAR(polygons_area, kDiscAndBandArea, 0.02 * kDiscAndBandArea);
+}
+
+TEST(IceMap, OpenWaterIsZeroIce) {
+  const IceMap map = BuildIceMap(kReservoir, 0.0,
+                                 {Observe(TopDownView(), [](const Eigen::Vector2d&) { return false; })},
+                                 {});
+  EXPECT_EQ(map.ice_area_m2, 0.0);
+  EXPECT_EQ(map.ice_fraction, 0.0);
+  EXPECT_TRUE(map.ice_polygons.empty());
+  EXPECT_NEAR(map.coverage, 1.0, 0.002);
+  const nlohmann::json g = IceMapGeoJson(map, EnuFrame({46.5, 9.8, 1800}), 0.0);
+  EXPECT_EQ(g["features"][0]["properties"]["ice_area_m2"], 0.0);
+  EXPECT_TRUE(g["features"][0]["geometry"]["coordinates"].empty());
+}
+
+TEST(IceMap, FullCoverMinusLead) {
+  const auto full = [](const Eigen::Vector2d& g) {
+    return (g - Eigen::Vector2d(-30, 60)).norm() >= 15;
+  };
+  const IceMap map = BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), full)}, {});
+  const double truth = 50000.0 - M_PI * 15 * 15;
+  EXPECT_NEAR(map.ice_area_m2, truth, 0.0005 * truth);
+  ASSERT_EQ(map.ice_polygons.size(), 1u);
+  EXPECT_EQ(map.ice_polygons[0].size(), 2u);  // the reservoir-wide floe and its lead
+  const nlohmann::json g = IceMapGeoJson(map, EnuFrame({46.5, 9.8, 1800}), 0.0);
+  EXPECT_EQ(g["features"][0]["geometry"]["coordinates"][0].size(), 2u);
+}
+
+TEST(IceMap, CoverageCountsOnlyObservedCells) {
+  IceObservation o = Observe(TopDownView(), DiscAndBand);
+  // The camera's segmentation is undecided on the image's western half (x < 0 m).
+  o.mask.colRange(0, 450).setTo(0);
+  const IceMap map = BuildIceMap(kReservoir, 0.0, {o}, {});
+  EXPECT_NEAR(map.coverage, 0.5, 0.01);
+  int unobserved = 0;
+  for (int r = 0; r < map.raster.rows; ++r) {
+    for (int c = 0; c < map.raster.cols; ++c) unobserved += map.raster(r, c) == kCellUnobserved;
+  }
+  EXPECT_NEAR(unobserved * 0.0625, 25000.0, 300.0);
+  // The eastern half of the truth: half the shore band, the floe minus the lead (lead is east).
+  EXPECT_GT(map.ice_area_m2, 0.3 * kDiscAndBandArea);
+  EXPECT_LT(map.ice_area_m2, 0.6 * kDiscAndBandArea);
+}
+
+// Oblique shore cameras 10 m up: the soft fusion still measures a floe; a depression error of one
+// camera biases its footprint, and the stereo anchors' correction removes most of the bias.
+TEST(IceMap, ObliqueStationWithDepressionCorrection) {
+  const auto floe = [](const Eigen::Vector2d& g) {
+    return (g - Eigen::Vector2d(0, 150)).norm() < 30;
+  };
+  auto view = [](double e) {
+    CameraView v;
+    v.center_in_enu = {e, -20, 10};
+    const Eigen::Vector2d d = Eigen::Vector2d(0, 150) - v.center_in_enu.head<2>();
+    v.angles = {std::atan2(d.x(), d.y()), std::atan2(10.0, d.norm()), 0.0};
+    v.intrinsics.width = 1280;
+    v.intrinsics.height = 720;
+    v.intrinsics.fx = v.intrinsics.fy = 3500.0;
+    v.intrinsics.cx = 639.5;
+    v.intrinsics.cy = 359.5;
+    return v;
+  };
+  const CameraView a = view(-60), b = view(60);
+  const double truth = M_PI * 30 * 30;
+  IceObservation oa = Observe(a, floe), ob = Observe(b, floe);
+  const IceMap exact = BuildIceMap(kReservoir, 0.0, {oa, ob}, {});
+  // Only the near water and the floe are in view: measure the floe, not the reservoir.
+  EXPECT_NEAR(exact.ice_area_m2, truth, 0.02 * truth);
+
+  // Camera A believes it looks 0.1 deg lower than it does: its footprint shrinks towards it.
+  oa.view.angles.depression_rad += DegToRad(0.1);
+  ob.mask.setTo(0);  // only A sees the floe, so its bias shows
+  const IceMap biased = BuildIceMap(kReservoir, 0.0, {oa}, {});
+  EXPECT_GT(std::abs(biased.ice_area_m2 - truth), 0.05 * truth);
+  // The stereo anchors of A's edge against B give the correction.
+  EdgePolyline edge;
+  for (int i = 0; i <= 90; ++i) {
+    const double t = M_PI * (1.1 + 0.8 * i / 90.0);
+    const Eigen::Vector2d g = Eigen::Vector2d(0, 150) + 30 * Eigen::Vector2d(std::cos(t), std::sin(t));
+    const Projection p = PixelFromEnuPoint(a, {g.x(), g.y(), 0.0});
+    if (p.ok()) edge.points.emplace_back(p.pixel.x(), p.pixel.y());
+  }
+  ViewErrorModel err;
+  err.depression_deg = 0.1;
+  const TriangulatedEdge tri =
+      TriangulateEdge({edge}, oa.view, err, b, {}, RenderMask(b, floe), 0.0);
+  ASSERT_GT(tri.correction_samples, 40);
+  oa.depression_correction_rad = tri.depression_correction_a_rad;
+  const IceMap corrected = BuildIceMap(kReservoir, 0.0, {oa}, {tri});
+  EXPECT_NEAR(corrected.ice_area_m2, truth, 0.02 * truth);
+  EXPECT_GT(corrected.area_sigma_m2, 0.0);
+}
+
+TEST(IceMap, EdgeAreaSigmaOfAStraightEdge) {
+  // 11 points 1 m apart along east, each with 0.1 m sigma north: sqrt(sum (0.1 l_i)^2).
+  TriangulatedEdge e;
+  std::vector<TriangulatedEdgePoint> line(11);
+  for (int i = 0; i <= 10; ++i) {
+    line[i].point_en = {i, 0};
+    line[i].covariance << 1.0, 0.0, 0.0, 0.01;  // large along the edge: does not count
+  }
+  e.polylines.push_back(line);
+  const double expected = 0.1 * std::sqrt(9 * 1.0 + 2 * 0.25);
+  EXPECT_NEAR(EdgeAreaSigma({e}), expected, 1e-12);
+}
+
+TEST(IceMap, BadInputs) {
+  EXPECT_THROW(BuildIceMap({{0, 0}, {1, 1}}, 0.0, {}, {}), std::invalid_argument);
+  IceObservation o;
+  o.view = TopDownView();
+  o.mask = cv::Mat1b(10, 10, static_cast<unsigned char>(1));
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {o}, {}), std::invalid_argument);
+  IceMapOptions opt;
+  opt.cell_m = 0.0;
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {}, {}, opt), std::invalid_argument);
+  // Nothing observed: zero coverage, zero ice, no error.
+  const IceMap empty = BuildIceMap(kReservoir, 0.0, {}, {});
+  EXPECT_EQ(empty.coverage, 0.0);
+  EXPECT_EQ(empty.ice_area_m2, 0.0);
+}
+
+}  // namespace
+}  // namespace icewatch::measure
