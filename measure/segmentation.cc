@@ -1,6 +1,7 @@
 #include "measure/segmentation.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
@@ -50,29 +51,30 @@ void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius,
 }
 
 Features ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius) {
+  // 8-bit Lab is several times faster than float; L is rescaled to 0..100, a/b centred on 0.
   cv::Mat lab;
-  bgr.convertTo(lab, CV_32FC3, 1.0 / 255.0);
-  cv::cvtColor(lab, lab, cv::COLOR_BGR2Lab);
-  std::vector<cv::Mat1f> ch(3);
+  cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
+  std::vector<cv::Mat> ch(3);
   cv::split(lab, ch);
   Features f;
-  f.l = ch[0];
-  f.a = ch[1];
-  f.b = ch[2];
+  ch[0].convertTo(f.l, CV_32F, 100.0 / 255.0);
+  ch[1].convertTo(f.a, CV_32F, 1.0, -128.0);
+  ch[2].convertTo(f.b, CV_32F, 1.0, -128.0);
   cv::Mat1f weight;
   roi.convertTo(weight, CV_32F, 1.0 / 255.0);
   MaskedLocalStd(f.l, weight, radius, f.texture);
   return f;
 }
 
-// Feature vector of one pixel. Texture is compressed (sqrt-like) so glints do not dominate;
-// chroma is down-weighted: ice and water are both nearly grey, colour is a weak cue.
+// Feature vector of one pixel for the clustering: colour (blue-yellow b above all) carries the
+// ice/water contrast; brightness is down-weighted because it drifts with range (sky reflection,
+// fog); texture is compressed (sqrt) so glints do not dominate.
 constexpr int kDims = 4;
-inline void FeatureVector(const Features& f, int r, int c, float* out) {
-  out[0] = f.l(r, c);
-  out[1] = 4.f * std::sqrt(f.texture(r, c));
-  out[2] = 0.7f * f.a(r, c);
-  out[3] = 0.7f * f.b(r, c);
+inline void FeatureVector(const Features& f, const SegmentationOptions& o, int r, int c, float* out) {
+  out[0] = static_cast<float>(o.weight_l) * f.l(r, c);
+  out[1] = static_cast<float>(o.weight_texture) * std::sqrt(f.texture(r, c));
+  out[2] = static_cast<float>(o.weight_a) * f.a(r, c);
+  out[3] = static_cast<float>(o.weight_b) * f.b(r, c);
 }
 
 double Median(std::vector<float> v) {
@@ -99,13 +101,109 @@ void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, in
   }
 }
 
+
+// One clustering attempt with k clusters: the least blue cluster is the ice candidate, all the
+// others water. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
+// scatter neutrally; brightness is no guide on its own (at grazing angles far water reflects the
+// bright sky and outshines grey ice).
+struct SplitTrial {
+  bool split = false;
+  std::string why;
+  double fisher = 0.0;
+  int k = 2;
+  cv::Mat1f centres;
+  int ice_c = 0;
+  double ice_l = 0.0, ice_texture = 0.0;
+};
+
+SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                    const cv::Mat1f& samples, int k, const SegmentationOptions& o) {
+  SplitTrial t;
+  t.k = k;
+  cv::Mat1i best;
+  cv::theRNG().state = o.seed;
+  cv::kmeans(samples, k, best,
+             cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
+             o.kmeans_attempts, cv::KMEANS_PP_CENTERS, t.centres);
+  std::vector<std::array<double, kDims>> raw(static_cast<size_t>(k), {0, 0, 0, 0});
+  std::vector<long> cnt(static_cast<size_t>(k), 0);
+  for (size_t i = 0, s = 0; i < pts.size(); i += step, ++s) {
+    const auto c = static_cast<size_t>(best(static_cast<int>(s)));
+    const cv::Point& p = pts[i];
+    raw[c][0] += f.l(p);
+    raw[c][1] += f.texture(p);
+    raw[c][2] += f.a(p);
+    raw[c][3] += f.b(p);
+    ++cnt[c];
+  }
+  for (size_t c = 0; c < raw.size(); ++c) {
+    for (double& v : raw[c]) v /= static_cast<double>(std::max<long>(1, cnt[c]));
+  }
+  size_t ice = 0;
+  for (size_t c = 1; c < raw.size(); ++c) {
+    if (raw[c][3] > raw[ice][3]) ice = c;
+  }
+  t.ice_c = static_cast<int>(ice);
+  t.ice_l = raw[ice][0];
+  t.ice_texture = raw[ice][1];
+  // Separation of the ice cluster from the rest along the line to the water's mean centre.
+  cv::Vec<float, kDims> water_centre(0, 0, 0, 0), axis;
+  long n_water = 0;
+  double min_db = 1e9;
+  for (size_t c = 0; c < raw.size(); ++c) {
+    if (c == ice) continue;
+    for (int d = 0; d < kDims; ++d) water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
+    n_water += cnt[c];
+    min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
+  }
+  if (n_water > 0) water_centre *= 1.f / static_cast<float>(n_water);
+  for (int d = 0; d < kDims; ++d) axis[d] = t.centres(static_cast<int>(ice), d) - water_centre[d];
+  const double len = cv::norm(axis);
+  if (len > 1e-6) axis *= static_cast<float>(1.0 / len);
+  double sum[2] = {0, 0}, sum2[2] = {0, 0};
+  long n[2] = {0, 0};
+  for (int i = 0; i < samples.rows; ++i) {
+    double pr = 0;
+    for (int d = 0; d < kDims; ++d) pr += axis[d] * samples(i, d);
+    const int side = static_cast<size_t>(best(i)) == ice ? 1 : 0;
+    sum[side] += pr;
+    sum2[side] += pr * pr;
+    ++n[side];
+  }
+  double var[2] = {0, 0}, mean[2] = {0, 0};
+  for (int s = 0; s < 2; ++s) {
+    if (n[s] > 0) {
+      mean[s] = sum[s] / n[s];
+      var[s] = std::max(0.0, sum2[s] / n[s] - mean[s] * mean[s]);
+    }
+  }
+  t.fisher = std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
+  const double ice_frac = static_cast<double>(n[1]) / std::max(1, samples.rows);
+  const bool neutral = std::abs(raw[ice][3]) <= o.ice_max_chroma && std::abs(raw[ice][2]) <= o.ice_max_chroma;
+  if (std::min(ice_frac, 1.0 - ice_frac) < o.min_cluster_fraction) {
+    t.why = "one class (smaller cluster too small)";
+  } else if (t.fisher < o.min_split_fisher) {
+    t.why = "one class (clusters overlap)";
+  } else if (!neutral) {
+    t.why = "no neutral cluster";
+  } else if (min_db < o.min_split_db) {
+    t.why = "no colour contrast";
+  } else {
+    t.split = true;
+  }
+  return t;
+}
+
 }  // namespace
 
 void SegmentationOptions::Check() const {
   Require(work_width == 0 || work_width >= 64, "work_width", work_width, "must be 0 or >= 64");
   Require(texture_radius >= 1 && texture_radius <= 15, "texture_radius", texture_radius,
           "must be in [1, 15]");
-  Require(min_split_contrast_l > 0, "min_split_contrast_l", min_split_contrast_l, "must be > 0");
+  Require(min_split_db > 0, "min_split_db", min_split_db, "must be > 0");
+  Require(ice_max_chroma > 0, "ice_max_chroma", ice_max_chroma, "must be > 0");
+  Require(weight_l >= 0 && weight_texture >= 0 && weight_a >= 0 && weight_b > 0, "weight_b",
+          weight_b, "feature weights must be >= 0 and weight_b > 0");
   Require(min_split_fisher > 0, "min_split_fisher", min_split_fisher, "must be > 0");
   Require(min_cluster_fraction >= 0 && min_cluster_fraction < 0.5, "min_cluster_fraction",
           min_cluster_fraction, "must be in [0, 0.5)");
@@ -177,80 +275,51 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     const size_t step = std::max<size_t>(1, pts.size() / 5000);
     cv::Mat1f samples(static_cast<int>((pts.size() + step - 1) / step), kDims);
     for (size_t i = 0, k = 0; i < pts.size(); i += step, ++k) {
-      FeatureVector(f, pts[i].y, pts[i].x, samples[static_cast<int>(k)]);
+      FeatureVector(f, options, pts[i].y, pts[i].x, samples[static_cast<int>(k)]);
     }
-    cv::Mat1i best;
-    cv::Mat1f centres;
-    cv::theRNG().state = options.seed;
-    cv::kmeans(samples, 2, best,
-               cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
-               options.kmeans_attempts, cv::KMEANS_PP_CENTERS, centres);
-    // Order so that cluster 1 is the brighter one.
-    int bright = centres(1, 0) >= centres(0, 0) ? 1 : 0;
-    cv::Vec<float, kDims> c_dark, c_bright;
-    for (int d = 0; d < kDims; ++d) {
-      c_dark[d] = centres(1 - bright, d);
-      c_bright[d] = centres(bright, d);
+    // Two clusters first; when ice is a small share, 2-means splits the water by range instead,
+    // so three clusters get a second chance at isolating it.
+    SplitTrial trial = TrySplit(f, pts, step, samples, 2, options);
+    if (!trial.split) {
+      SplitTrial t3 = TrySplit(f, pts, step, samples, 3, options);
+      if (t3.split) trial = std::move(t3);
     }
-    cv::Vec<float, kDims> axis = c_bright - c_dark;
-    const double dist = cv::norm(axis);
-    if (dist > 1e-6) axis *= static_cast<float>(1.0 / dist);
-    // Fisher separation along the axis through the two centres.
-    double sum[2] = {0, 0}, sum2[2] = {0, 0};
-    long cnt[2] = {0, 0};
-    for (int i = 0; i < samples.rows; ++i) {
-      const int k = best(i) == bright ? 1 : 0;
-      double p = 0;
-      for (int d = 0; d < kDims; ++d) p += axis[d] * samples(i, d);
-      sum[k] += p;
-      sum2[k] += p * p;
-      ++cnt[k];
-    }
-    double var[2] = {0, 0}, mean[2] = {0, 0};
-    for (int k = 0; k < 2; ++k) {
-      if (cnt[k] > 0) {
-        mean[k] = sum[k] / cnt[k];
-        var[k] = std::max(0.0, sum2[k] / cnt[k] - mean[k] * mean[k]);
-      }
-    }
-    st.fisher = std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
-    const double small_frac =
-        static_cast<double>(std::min(cnt[0], cnt[1])) / std::max<long>(1, samples.rows);
-    const double dl = c_bright[0] - c_dark[0];
-    const bool split = small_frac >= options.min_cluster_fraction &&
-                       st.fisher >= options.min_split_fisher &&
-                       dist >= options.min_split_contrast_l;
-    // Both clusters bright: two kinds of ice (snow patches on grey ice); both dark: water with
-    // reflections. Only a bright cluster over a clearly darker one is an ice/water split.
-    std::vector<float> all_l;
-    all_l.reserve(static_cast<size_t>(samples.rows));
-    for (int i = 0; i < samples.rows; ++i) all_l.push_back(samples(i, 0));
-    const double median_l = Median(all_l);
-    if (split && c_dark[0] < options.single_class_ice_min_l &&
-        c_bright[0] >= options.single_class_ice_min_l - options.min_split_contrast_l) {
+    st.fisher = trial.fisher;
+    if (trial.split) {
       st.split = true;
-      st.decision = "two classes: bright cluster is ice";
-      const float thr = static_cast<float>(0.5 * (mean[0] + mean[1]));
-      const float glare_l = static_cast<float>(c_dark[0] + options.glare_l_margin);
+      st.decision = "two classes (" + std::to_string(trial.k) + " clusters): the neutral one is ice";
+      const float glare_l = static_cast<float>(trial.ice_l + options.glare_l_margin);
+      const float glare_t = static_cast<float>(2.0 * trial.ice_texture + 1.0);
       for (const cv::Point& p : pts) {
         float v[kDims];
-        FeatureVector(f, p.y, p.x, v);
-        double proj = 0;
-        for (int d = 0; d < kDims; ++d) proj += axis[d] * v[d];
-        bool ice = proj > thr;
-        // Sun glint: far brighter than the ice cluster and strongly textured (sparkle).
-        if (ice && v[0] > std::max(glare_l, c_bright[0] + 15.f) && v[1] > 2.f * c_bright[1]) {
-          ice = false;
+        FeatureVector(f, options, p.y, p.x, v);
+        int nearest = 0;
+        double best_d = 1e30;
+        for (int c = 0; c < trial.k; ++c) {
+          double d2 = 0;
+          for (int d = 0; d < kDims; ++d) d2 += (v[d] - trial.centres(c, d)) * (v[d] - trial.centres(c, d));
+          if (d2 < best_d) {
+            best_d = d2;
+            nearest = c;
+          }
         }
+        bool ice = nearest == trial.ice_c;
+        // Sun glint on water: much brighter than the ice and sparkling.
+        if (ice && f.l(p) > glare_l && f.texture(p) > glare_t) ice = false;
         labels(p) = ice ? kSegIce : kSegWater;
       }
     } else {
-      const bool ice = median_l >= options.single_class_ice_min_l;
-      st.decision = std::string(split ? "clusters on one side" : "one class") +
-                    (ice ? ": bright, ice" : ": water");
+      std::vector<float> all_l, all_b;
+      for (size_t i = 0; i < pts.size(); i += step) {
+        all_l.push_back(f.l(pts[i]));
+        all_b.push_back(f.b(pts[i]));
+      }
+      const double median_l = Median(all_l), median_b = Median(all_b);
+      const bool ice = median_l >= options.single_class_ice_min_l &&
+                       std::abs(median_b) <= options.ice_max_chroma;
+      st.decision = trial.why + (ice ? "; bright and neutral: ice" : "; water");
       for (const cv::Point& p : pts) labels(p) = ice ? kSegIce : kSegWater;
     }
-    (void)dl;
 
     // Morphology on the ice layer (inside the ROI only), then small islands of either class.
     if (options.morph_radius > 0 && st.split) {
@@ -282,33 +351,25 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
   // Back to full resolution: linear interpolation of the ice indicator gives edges smoother
   // than the work grid; the ROI is applied at full resolution.
   if (scale < 1.0) {
-    cv::Mat1f ice_f, valid_f;
-    cv::Mat1b ice8 = labels == kSegIce, valid8 = labels != kSegOutside;
-    ice8.convertTo(ice_f, CV_32F, 1.0 / 255.0);
-    valid8.convertTo(valid_f, CV_32F, 1.0 / 255.0);
-    cv::resize(ice_f, ice_f, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
-    cv::resize(valid_f, valid_f, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
+    // Outside the work ROI the ice layer is extended by a pixel so that full-resolution ROI
+    // pixels on the border interpolate between decided values only.
+    cv::Mat1b ice8 = labels == kSegIce;
+    cv::Mat1b grown;
+    cv::dilate(ice8, grown, cv::Mat());
+    grown.copyTo(ice8, roi == 0);
+    cv::Mat1b ice_full;
+    cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
     result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
-    for (int r = 0; r < result.mask.rows; ++r) {
-      const unsigned char* m = roi_full[r];
-      const float* pi = ice_f[r];
-      const float* pv = valid_f[r];
-      unsigned char* o = result.mask[r];
-      for (int c = 0; c < result.mask.cols; ++c) {
-        if (!m[c]) continue;
-        if (pv[c] < 0.01f) {
-          // ROI pixel lost in the downscale: take the class of the nearest work value.
-          o[c] = kSegOutside;
-          continue;
-        }
-        o[c] = pi[c] >= 0.5f * pv[c] ? kSegIce : kSegWater;
-      }
+    if (n_roi >= 50) {
+      result.mask.setTo(kSegWater, roi_full);
+      result.mask.setTo(kSegIce, roi_full & (ice_full >= 128));
     }
   } else {
     result.mask = labels;
   }
   st.roi_pixels = cv::countNonZero(roi_full);
-  st.ice_pixels = cv::countNonZero(result.mask == kSegIce);
+  const cv::Mat1b decided_ice = result.mask == kSegIce;
+  st.ice_pixels = cv::countNonZero(decided_ice);
   st.water_pixels = cv::countNonZero(result.mask == kSegWater);
   st.undecided_pixels = st.roi_pixels - st.ice_pixels - st.water_pixels;
   const long decided = st.ice_pixels + st.water_pixels;

@@ -19,25 +19,29 @@ struct SegmentationOptions {
   int work_width = 640;
   // Half size of the local texture window in work pixels.
   int texture_radius = 3;
-  // Two clusters are kept only if their mean brightness differs by at least this many Lab L
-  // units (0..100) scaled by the local contrast, or their texture/colour separation is strong.
-  double min_split_contrast_l = 9.0;
+  // Clustering feature weights (features in Lab units: L 0..100, a, b; texture = local std of L).
+  double weight_l = 0.35;
+  double weight_texture = 3.0;
+  double weight_a = 1.0;
+  double weight_b = 2.0;
+  // Two clusters are an ice/water split only if the ice candidate (the less blue one) is at
+  // least this much less blue (Lab b units) than the water, and itself nearly neutral.
+  double min_split_db = 4.0;
+  double ice_max_chroma = 4.5;  // |a|, |b| of ice (snow, grey ice) under daylight
   // Minimum Fisher separation (difference of means over pooled std) along the split axis.
   double min_split_fisher = 1.6;
   // Minimum share of the ROI in the smaller cluster for a split to be kept.
   double min_cluster_fraction = 0.01;
-  // Single-class frames: the ROI is ice when its median L is at least this (snow / grey ice is
-  // much brighter than open water under the same sky), else water.
+  // Single-class frames: the ROI is ice when its median L is at least this and its colour is
+  // neutral (snow / grey ice cover), else water.
   double single_class_ice_min_l = 62.0;
-  // Glare: pixels this much brighter (L units) than the water cluster with high saturation or
-  // strong sparkle texture are water (sun glint), not ice.
+  // Glare: pixels this much brighter (L units) than the ice cluster and sparkling (texture over
+  // twice the ice's) are sun glint on water, not ice.
   double glare_l_margin = 25.0;
   // Morphological opening/closing radius (work pixels) and the minimum component area as a
   // share of the ROI (smaller islands are absorbed by their surroundings).
   int morph_radius = 2;
   double min_component_fraction = 0.002;
-  // Rows are split into this many bands for the per-row contrast normalisation (fog/distance).
-  int row_bands = 8;
   // Deterministic clustering.
   int kmeans_attempts = 3;
   unsigned seed = 12345;

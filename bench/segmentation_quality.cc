@@ -1,0 +1,196 @@
+// Segmentation quality on simulated frames against the renderer's truth mask (issue 5).
+// For every ice epoch of a scenario, both cameras look at several points of the reservoir at two
+// zooms; the ROI is the truth reservoir surface (mask 2 or 3), a stand-in for the projected
+// shoreline. Prints per-condition ice IoU, edge distance (median / p95, px) and CPU time.
+// usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "measure/ice_edge.h"
+#include "measure/segmentation.h"
+#include "sim/renderer.h"
+#include "sim/scenario.h"
+
+namespace {
+
+using icewatch::sim::Clock;
+namespace measure = icewatch::measure;
+namespace sim = icewatch::sim;
+
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(p * (v.size() - 1) + 0.5));
+  return v[i];
+}
+
+std::string Condition(const sim::IceEpoch& e) {
+  static const char* kSurf[] = {"clear", "grey", "snow"};
+  std::string s = kSurf[static_cast<int>(e.surface)];
+  const auto& a = e.appearance;
+  if (a.fog_visibility_m < 2000) s += " fog" + std::to_string(static_cast<int>(a.fog_visibility_m));
+  if (a.glare) s += " glare";
+  if (a.sun_elevation_deg < 12) s += " low-sun";
+  return s;
+}
+
+// Ground targets: the reservoir's vertex centroid and points two thirds of the way to every
+// other shoreline vertex.
+std::vector<Eigen::Vector2d> Targets(const sim::Scenario& s) {
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (const auto& p : s.reservoir) c += p;
+  c /= static_cast<double>(s.reservoir.size());
+  std::vector<Eigen::Vector2d> t{c};
+  for (size_t i = 0; i < s.reservoir.size(); i += 3) t.push_back(c + 0.66 * (s.reservoir[i] - c));
+  return t;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
+  std::string json_out, dump_dir;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json" && i + 1 < argc) {
+      json_out = argv[++i];
+    } else if (a == "--dump" && i + 1 < argc) {
+      dump_dir = argv[++i];
+    } else if (!a.empty() && a[0] != '-') {
+      path = a;
+    } else {
+      std::fprintf(stderr, "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]\n");
+      return 2;
+    }
+  }
+  cv::setNumThreads(1);
+  const sim::Scenario scenario = sim::LoadScenario(path);
+  sim::RenderOptions ro;
+  const sim::Renderer renderer(scenario, ro);
+  const auto targets = Targets(scenario);
+
+  struct Acc {
+    std::vector<double> iou, edge, ms, fp_water;
+    int frames = 0;
+  };
+  std::map<std::string, Acc> by_cond;
+  std::vector<std::string> order;
+  nlohmann::json frames = nlohmann::json::array();
+  for (size_t ei = 0; ei < scenario.ice.size(); ++ei) {
+    const sim::IceEpoch& epoch = scenario.ice[ei];
+    const std::string cond = std::to_string(ei) + " " + Condition(epoch);
+    order.push_back(cond);
+    const Clock::time_point t = epoch.from + std::chrono::hours(12);
+    for (const auto& cam : scenario.cameras) {
+      for (size_t ti = 0; ti < targets.size(); ++ti) {
+        for (double zoom : {0.0, 0.25}) {
+          const Eigen::Vector2d d = targets[ti] - cam.enu.head<2>();
+          sim::TruePointing p;
+          p.azimuth_deg = std::atan2(d.x(), d.y()) * 180.0 / M_PI;
+          p.depression_deg =
+              std::atan2(cam.enu.z() - scenario.surface_up_m, d.norm()) * 180.0 / M_PI;
+          p.zoom = zoom;
+          const sim::RenderedFrame f = renderer.Render(cam, p, t);
+          cv::Mat1b roi = (f.truth_mask == sim::kMaskWater) | (f.truth_mask == sim::kMaskIce);
+          const long roi_px = cv::countNonZero(roi);
+          if (roi_px < 0.05 * roi.total()) continue;
+          const double c0 = ThreadCpuMs();
+          const auto seg = measure::SegmentIce(f.image, roi);
+          const double c1 = ThreadCpuMs();
+          cv::Mat gray;
+          cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
+          const auto edges = measure::ExtractIceEdge(seg.mask, gray);
+          const double c2 = ThreadCpuMs();
+          const cv::Mat1b truth = f.truth_mask;
+          const double iou =
+              measure::LabelIoU(seg.mask, truth, measure::kSegIce, sim::kMaskIce, roi);
+          const auto dist = measure::EdgeDistancesToMask(edges, truth, sim::kMaskIce, sim::kMaskWater);
+          const long truth_ice = cv::countNonZero(truth == sim::kMaskIce);
+          Acc& acc = by_cond[cond];
+          acc.iou.push_back(iou);
+          for (double x : dist) acc.edge.push_back(x);
+          acc.ms.push_back(c1 - c0);
+          ++acc.frames;
+          nlohmann::json j;
+          j["epoch"] = ei;
+          j["condition"] = cond;
+          j["camera"] = cam.id;
+          j["target"] = ti;
+          j["zoom"] = zoom;
+          j["truth_ice_fraction"] = static_cast<double>(truth_ice) / roi_px;
+          j["ice_fraction"] = seg.stats.ice_fraction;
+          j["ice_iou"] = iou;
+          j["decision"] = seg.stats.decision;
+          j["edge_points"] = dist.size();
+          j["edge_median_px"] = dist.empty() ? -1.0 : Percentile(dist, 0.5);
+          j["edge_p95_px"] = dist.empty() ? -1.0 : Percentile(dist, 0.95);
+          j["segment_cpu_ms"] = c1 - c0;
+          j["edge_cpu_ms"] = c2 - c1;
+          frames.push_back(j);
+          if (!dump_dir.empty()) {
+            const std::string base = dump_dir + "/e" + std::to_string(ei) + "_" + cam.id + "_t" +
+                                     std::to_string(ti) + "_z" + std::to_string(static_cast<int>(zoom * 100));
+            cv::Mat small;
+            cv::resize(f.image, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+            cv::imwrite(base + ".png", small);
+            cv::Mat vis(seg.mask.size(), CV_8UC3, cv::Scalar(0, 0, 0));
+            vis.setTo(cv::Scalar(255, 128, 0), seg.mask == measure::kSegWater);
+            vis.setTo(cv::Scalar(255, 255, 255), seg.mask == measure::kSegIce);
+            vis.setTo(cv::Scalar(0, 0, 255), (seg.mask == measure::kSegIce) & (truth != sim::kMaskIce));
+            vis.setTo(cv::Scalar(0, 255, 0), (seg.mask == measure::kSegWater) & (truth == sim::kMaskIce));
+            cv::resize(vis, small, cv::Size(), 0.5, 0.5, cv::INTER_NEAREST);
+            cv::imwrite(base + "_seg.png", small);
+            cv::resize(truth, small, cv::Size(), 0.5, 0.5, cv::INTER_NEAREST);
+            cv::imwrite(base + "_truth.png", small);
+          }
+        }
+      }
+    }
+  }
+  std::printf("segmentation_quality: %s (%s), ROI = truth reservoir surface, 1 thread\n",
+              scenario.name.c_str(), path.c_str());
+  std::printf("%-26s %6s %9s %9s %11s %10s %9s\n", "condition", "frames", "IoU mean", "IoU min",
+              "edge med px", "edge p95 px", "seg ms");
+  nlohmann::json summary = nlohmann::json::array();
+  for (const auto& cond : order) {
+    const Acc& a = by_cond[cond];
+    if (a.frames == 0) continue;
+    double mean = 0;
+    for (double x : a.iou) mean += x;
+    mean /= a.frames;
+    const double mn = *std::min_element(a.iou.begin(), a.iou.end());
+    std::printf("%-26s %6d %9.3f %9.3f %11.2f %10.2f %9.1f\n", cond.c_str(), a.frames, mean, mn,
+                Percentile(a.edge, 0.5), Percentile(a.edge, 0.95), Percentile(a.ms, 0.5));
+    summary.push_back({{"condition", cond}, {"frames", a.frames}, {"iou_mean", mean}, {"iou_min", mn},
+                       {"edge_median_px", Percentile(a.edge, 0.5)},
+                       {"edge_p95_px", Percentile(a.edge, 0.95)},
+                       {"segment_cpu_ms_median", Percentile(a.ms, 0.5)}});
+  }
+  if (!json_out.empty()) {
+    std::ofstream out(json_out);
+    out << nlohmann::json{{"scenario", path}, {"conditions", summary}, {"frames", frames}}.dump(2)
+        << "\n";
+    if (!out) {
+      std::fprintf(stderr, "cannot write %s\n", json_out.c_str());
+      return 1;
+    }
+  }
+  return 0;
+}
