@@ -1,15 +1,15 @@
 // Each injected fault of icewatch-camsim can be switched on at runtime and is observed by a
 // client (libcurl, pugixml, OpenCV), and the camera recovers when it is switched off.
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <cstdlib>
-#include <string>
-#include <thread>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
 #include <pugixml.hpp>
+#include <string>
+#include <thread>
 
 #include "tests/camsim_http.h"
 #include "tests/camsim_process.h"
@@ -100,8 +100,7 @@ TEST_F(CamsimFaults, TimeoutHoldsTheReplyUntilSwitchedOff) {
   Faults(R"({"timeout": true})");
   HttpOptions o;
   o.timeout_s = 1.0;
-  const HttpResult r =
-      HttpRequest("POST", Device(), SoapRequestXml(kGetDateTime), o);
+  const HttpResult r = HttpRequest("POST", Device(), SoapRequestXml(kGetDateTime), o);
   EXPECT_EQ(r.curl_code, 28) << "expected CURLE_OPERATION_TIMEDOUT, got a reply " << r.status;
   Faults(R"({"timeout": false})");
   long status = 0;
@@ -194,8 +193,9 @@ TEST_F(CamsimFaults, ClockSkewShiftsDeviceTimeAndStalesTokens) {
   ASSERT_EQ(status, 200);
   pugi::xml_document doc;
   ASSERT_TRUE(doc.load_string(body.c_str()));
-  const int hour = doc.select_node("//*[local-name()='UTCDateTime']/*[local-name()='Time']/"
-                                   "*[local-name()='Hour']")
+  const int hour = doc.select_node(
+                          "//*[local-name()='UTCDateTime']/*[local-name()='Time']/"
+                          "*[local-name()='Hour']")
                        .node()
                        .text()
                        .as_int(-1);

@@ -25,8 +25,8 @@ size_t CollectHeader(char* data, size_t size, size_t n, void* user) {
 
 }  // namespace
 
-HttpResult HttpRequest(const std::string& method, const std::string& url,
-                       const std::string& body, const HttpOptions& options) {
+HttpResult HttpRequest(const std::string& method, const std::string& url, const std::string& body,
+                       const HttpOptions& options) {
   HttpResult r;
   CURL* curl = curl_easy_init();
   curl_easy_setopt(curl, CURLOPT_URL, url.c_str());
@@ -42,10 +42,10 @@ HttpResult HttpRequest(const std::string& method, const std::string& url,
   if (!body.empty() || method == "POST" || method == "PUT") {
     curl_easy_setopt(curl, CURLOPT_POSTFIELDS, body.c_str());
     curl_easy_setopt(curl, CURLOPT_POSTFIELDSIZE, static_cast<long>(body.size()));
-    headers = curl_slist_append(headers, body.rfind("<?xml", 0) == 0 || body.find("Envelope") !=
-                                                                            std::string::npos
-                                             ? "Content-Type: application/soap+xml; charset=utf-8"
-                                             : "Content-Type: application/json");
+    headers = curl_slist_append(
+        headers, body.rfind("<?xml", 0) == 0 || body.find("Envelope") != std::string::npos
+                     ? "Content-Type: application/soap+xml; charset=utf-8"
+                     : "Content-Type: application/json");
     curl_easy_setopt(curl, CURLOPT_HTTPHEADER, headers);
   }
   const std::string userpwd = options.user + ":" + options.password;
@@ -67,10 +67,10 @@ std::string SoapRequestXml(const std::string& operation_xml, const std::string& 
   std::string header;
   if (!user.empty()) {
     const std::string nonce = camsim::RandomBytes(16);
-    const std::string created = camsim::FormatXsDateTime(
-        std::chrono::system_clock::now() +
-        std::chrono::duration_cast<std::chrono::system_clock::duration>(
-            std::chrono::duration<double>(created_offset_s)));
+    const std::string created =
+        camsim::FormatXsDateTime(std::chrono::system_clock::now() +
+                                 std::chrono::duration_cast<std::chrono::system_clock::duration>(
+                                     std::chrono::duration<double>(created_offset_s)));
     header =
         "<s:Header><wsse:Security xmlns:wsse=\"http://docs.oasis-open.org/wss/2004/01/"
         "oasis-200401-wss-wssecurity-secext-1.0.xsd\" xmlns:wsu=\"http://docs.oasis-open.org/"
@@ -79,9 +79,8 @@ std::string SoapRequestXml(const std::string& operation_xml, const std::string& 
         user +
         "</wsse:Username><wsse:Password Type=\"http://docs.oasis-open.org/wss/2004/01/"
         "oasis-200401-wss-username-token-profile-1.0#PasswordDigest\">" +
-        camsim::PasswordDigest(nonce, created, password) +
-        "</wsse:Password><wsse:Nonce>" + camsim::Base64Encode(nonce) +
-        "</wsse:Nonce><wsu:Created>" + created +
+        camsim::PasswordDigest(nonce, created, password) + "</wsse:Password><wsse:Nonce>" +
+        camsim::Base64Encode(nonce) + "</wsse:Nonce><wsu:Created>" + created +
         "</wsu:Created></wsse:UsernameToken></wsse:Security></s:Header>";
   }
   return "<?xml version=\"1.0\" encoding=\"UTF-8\"?><s:Envelope "
@@ -94,8 +93,7 @@ std::string PostSoap(const std::string& url, const std::string& operation_xml,
                      double timeout_s) {
   HttpOptions o;
   o.timeout_s = timeout_s;
-  const HttpResult r =
-      HttpRequest("POST", url, SoapRequestXml(operation_xml, user, password), o);
+  const HttpResult r = HttpRequest("POST", url, SoapRequestXml(operation_xml, user, password), o);
   if (status) *status = r.curl_code == 0 ? r.status : -r.curl_code;
   return r.body;
 }

@@ -16,7 +16,7 @@ struct HttpResult {
 };
 
 struct HttpOptions {
-  std::string user;      // HTTP digest when set
+  std::string user;  // HTTP digest when set
   std::string password;
   double timeout_s = 10.0;
 };

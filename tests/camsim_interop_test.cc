@@ -1,15 +1,15 @@
 // Interop: clients nobody here wrote read icewatch-camsim. The npm `onvif` package connects,
 // reads profiles, stream URI and PTZ status, and moves the camera; ffprobe and OpenCV's FFmpeg
 // backend read the RTSP/H.264 stream.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <string>
 
 #include "tests/camsim_http.h"
 #include "tests/camsim_process.h"
@@ -43,8 +43,8 @@ TEST(CamsimInterop, NpmOnvifConnectsReadsAndMoves) {
   int code = 0;
   // Target in the generic space: pan x 0.5 = 90 deg; tilt y 0.2 -> -5 + 0.6 * 95 = 52 deg.
   const std::string out = RunCommand("node " + dir + "/onvif_client.js " + cam.onvif + " " +
-                                  kCamsimUser + " " + kCamsimPassword + " 0.5 0.2 0.4 2>&1",
-                              &code);
+                                         kCamsimUser + " " + kCamsimPassword + " 0.5 0.2 0.4 2>&1",
+                                     &code);
   ASSERT_EQ(code, 0) << out << "\ncamsim log:\n" << camsim.Log();
   const nlohmann::json j = nlohmann::json::parse(out.substr(out.rfind("{\"ok\"")));
   EXPECT_TRUE(j.at("ok").get<bool>());
@@ -82,10 +82,11 @@ TEST(CamsimInterop, FfprobeReadsH264At1080p) {
 TEST(CamsimInterop, OpenCvReadsFrames) {
   CamsimProcess camsim;
   const CamsimCamera& cam = camsim.cameras().at(0);
-  setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp", 1);
-  cv::VideoCapture cap(cam.rtsp, cv::CAP_FFMPEG,
-                       {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, 15000, cv::CAP_PROP_READ_TIMEOUT_MSEC,
-                        10000});
+  setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS",
+         "rtsp_transport;tcp|analyzeduration;1000000|probesize;500000", 1);
+  cv::VideoCapture cap(
+      cam.rtsp, cv::CAP_FFMPEG,
+      {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, 15000, cv::CAP_PROP_READ_TIMEOUT_MSEC, 10000});
   ASSERT_TRUE(cap.isOpened()) << camsim.Log();
   cv::Mat frame;
   for (int i = 0; i < 3; ++i) {

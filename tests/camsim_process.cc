@@ -21,10 +21,8 @@ CamsimProcess::CamsimProcess(const std::vector<std::string>& extra_args, double 
   log_path_ = tmpl;
   int out[2];
   if (pipe(out) != 0) throw std::runtime_error("pipe failed");
-  std::vector<std::string> args = {std::string(ICEWATCH_BIN_DIR) + "/icewatch-camsim",
-                                   "--scenario",
-                                   std::string(ICEWATCH_SHARED_DIR) +
-                                       "/scenarios/reservoir-a.json",
+  std::vector<std::string> args = {std::string(ICEWATCH_BIN_DIR) + "/icewatch-camsim", "--scenario",
+                                   std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json",
                                    "--port-base", "0"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
   pid_ = fork();
@@ -42,8 +40,8 @@ CamsimProcess::CamsimProcess(const std::vector<std::string>& extra_args, double 
   close(log_fd);
   // Read stdout until the ready line (or the deadline / exit).
   std::string line;
-  const auto deadline = std::chrono::steady_clock::now() +
-                        std::chrono::duration<double>(ready_timeout_s);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(ready_timeout_s);
   bool have_line = false;
   while (!have_line && std::chrono::steady_clock::now() < deadline) {
     pollfd p{out[0], POLLIN, 0};

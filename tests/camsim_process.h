@@ -2,11 +2,11 @@
 // and stops it (SIGTERM, then SIGKILL) when destroyed.
 #pragma once
 
-#include <string>
 #include <sys/types.h>
-#include <vector>
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace icewatch::testing {
 

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-
 #include <opencv2/imgproc.hpp>
 
 namespace icewatch::camsim {
@@ -70,8 +69,7 @@ void KinematicBackend::MoveTo(const PtzPose& target, double speed, Clock::time_p
   to_ = ClampToLimits(target, options_.limits);
   speed = std::clamp(speed, 0.01, 1.0);
   const double pan_s = std::abs(to_.pan_deg - from_.pan_deg) / (options_.pan_speed_dps * speed);
-  const double tilt_s =
-      std::abs(to_.tilt_deg - from_.tilt_deg) / (options_.tilt_speed_dps * speed);
+  const double tilt_s = std::abs(to_.tilt_deg - from_.tilt_deg) / (options_.tilt_speed_dps * speed);
   const double zoom_s = std::abs(to_.zoom - from_.zoom) * options_.zoom_full_range_s / speed;
   duration_s_ = std::max({pan_s, tilt_s, zoom_s});
   start_ = t;

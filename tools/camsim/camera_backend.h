@@ -6,9 +6,8 @@
 #include <chrono>
 #include <memory>
 #include <mutex>
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 #include "sim/scenario.h"
 
@@ -121,8 +120,9 @@ namespace icewatch::camsim {
 // The backend of one scenario camera: sim::PtzMechanics for the head, sim::Renderer for the
 // frames (rendered at the true pointing; reused while the pointing moved less than 0.002 deg
 // and for at most min_render_interval_s of wall time, to keep the CPU modest).
-std::unique_ptr<CameraBackend> MakeScenarioBackend(
-    const sim::ScenarioCamera& camera, std::shared_ptr<const sim::Renderer> renderer,
-    Clock::time_point start, double min_render_interval_s = 0.4);
+std::unique_ptr<CameraBackend> MakeScenarioBackend(const sim::ScenarioCamera& camera,
+                                                   std::shared_ptr<const sim::Renderer> renderer,
+                                                   Clock::time_point start,
+                                                   double min_render_interval_s = 0.4);
 
 }  // namespace icewatch::camsim

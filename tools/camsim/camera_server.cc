@@ -1,11 +1,11 @@
 #include "tools/camsim/camera_server.h"
 
+#include <httplib.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
-
-#include <httplib.h>
-#include <spdlog/spdlog.h>
 
 #include "tools/camsim/isapi.h"
 #include "tools/camsim/onvif_services.h"
@@ -17,9 +17,7 @@ namespace {
 
 constexpr const char* kRealm = "icewatch-camsim";
 
-void SleepS(double s) {
-  std::this_thread::sleep_for(std::chrono::duration<double>(s));
-}
+void SleepS(double s) { std::this_thread::sleep_for(std::chrono::duration<double>(s)); }
 
 // Sends body through the faults that change how a reply looks or travels.
 void SendReply(const CameraFaults& f, bool xml, int status, const std::string& content_type,
@@ -49,9 +47,7 @@ void SendReply(const CameraFaults& f, bool xml, int status, const std::string& c
 }  // namespace
 
 CameraServer::CameraServer(CameraContext* camera, RtspHooks rtsp)
-    : camera_(camera),
-      rtsp_(std::move(rtsp)),
-      digest_(kRealm, camera->user, camera->password) {}
+    : camera_(camera), rtsp_(std::move(rtsp)), digest_(kRealm, camera->user, camera->password) {}
 
 CameraServer::~CameraServer() { Stop(); }
 
@@ -97,14 +93,12 @@ void CameraServer::RegisterRoutes(httplib::Server* server) {
     };
     if (!is_onvif) {
       if (!digest_ok) {
-        unauthorized(authorization.empty() ? "authentication required" : "digest rejected",
-                     false);
+        unauthorized(authorization.empty() ? "authentication required" : "digest rejected", false);
         return;
       }
       if (is_snapshot) {
         SendReply(f, false, 200, "image/jpeg",
-                  EncodeJpeg(camera_->backend->Frame(camera_->clock->Now()),
-                             camera_->jpeg_quality),
+                  EncodeJpeg(camera_->backend->Frame(camera_->clock->Now()), camera_->jpeg_quality),
                   &res);
         return;
       }
@@ -149,8 +143,8 @@ void CameraServer::RegisterRoutes(httplib::Server* server) {
                    fault.subcode(), fault.what());
       SendReply(f, true, fault.http_status(), kSoapType, SoapFaultEnvelope(fault), &res);
     } catch (const std::exception& e) {
-      SendReply(f, true, 500, kSoapType,
-                SoapFaultEnvelope(SoapFault("env:Receiver", "", e.what())), &res);
+      SendReply(f, true, 500, kSoapType, SoapFaultEnvelope(SoapFault("env:Receiver", "", e.what())),
+                &res);
     }
   };
   server->Post(R"(/onvif/.*)", handle);
@@ -200,13 +194,14 @@ void CameraServer::Start(int http_port, int control_port) {
   });
   control_->Get("/control/status", [this](const httplib::Request&, httplib::Response& res) {
     const PtzState s = camera_->backend->StateAt(camera_->clock->Now());
-    const nlohmann::json j = {
-        {"id", camera_->id},
-        {"reported", {{"pan_deg", s.reported.pan_deg}, {"tilt_deg", s.reported.tilt_deg},
-                      {"zoom", s.reported.zoom}}},
-        {"moving", s.moving},
-        {"rebooting", rebooting_.load()},
-        {"device_time", FormatXsDateTime(camera_->DeviceNow())}};
+    const nlohmann::json j = {{"id", camera_->id},
+                              {"reported",
+                               {{"pan_deg", s.reported.pan_deg},
+                                {"tilt_deg", s.reported.tilt_deg},
+                                {"zoom", s.reported.zoom}}},
+                              {"moving", s.moving},
+                              {"rebooting", rebooting_.load()},
+                              {"device_time", FormatXsDateTime(camera_->DeviceNow())}};
     res.set_content(j.dump() + "\n", "application/json");
   });
   if (control_port == 0) {

@@ -7,7 +7,8 @@ namespace icewatch::camsim {
 namespace {
 
 bool GetBool(const nlohmann::json& v, const std::string& where) {
-  if (!v.is_boolean()) throw std::invalid_argument(where + ": expected true/false, got " + v.dump());
+  if (!v.is_boolean())
+    throw std::invalid_argument(where + ": expected true/false, got " + v.dump());
   return v.get<bool>();
 }
 
@@ -23,8 +24,8 @@ double GetNumber(const nlohmann::json& v, const std::string& where, double min, 
 
 }  // namespace
 
-void ApplyFaultsJson(const nlohmann::json& update, const std::string& context,
-                     CameraFaults* faults, FaultActions* actions) {
+void ApplyFaultsJson(const nlohmann::json& update, const std::string& context, CameraFaults* faults,
+                     FaultActions* actions) {
   if (!update.is_object()) {
     throw std::invalid_argument(context + ": expected an object of faults, got " + update.dump());
   }
@@ -41,8 +42,7 @@ void ApplyFaultsJson(const nlohmann::json& update, const std::string& context,
     } else if (key == "malformed_xml") {
       f.malformed_xml = GetBool(value, where);
     } else if (key == "namespace") {
-      if (!value.is_string() ||
-          (value != "" && value != "renamed" && value != "undeclared")) {
+      if (!value.is_string() || (value != "" && value != "renamed" && value != "undeclared")) {
         throw std::invalid_argument(where + ": expected \"\", \"renamed\" or \"undeclared\", got " +
                                     value.dump());
       }
@@ -72,11 +72,16 @@ void ApplyFaultsJson(const nlohmann::json& update, const std::string& context,
 }
 
 nlohmann::json FaultsToJson(const CameraFaults& f) {
-  return {{"http_500", f.http_500},       {"timeout", f.timeout},
-          {"slow_bytes_per_s", f.slow_bytes_per_s}, {"malformed_xml", f.malformed_xml},
-          {"namespace", f.ns_mode},        {"auth_fail", f.auth_fail},
-          {"clock_skew_s", f.clock_skew_s}, {"never_reach", f.never_reach},
-          {"rtsp_stall", f.rtsp_stall},    {"rtsp_frozen", f.rtsp_frozen}};
+  return {{"http_500", f.http_500},
+          {"timeout", f.timeout},
+          {"slow_bytes_per_s", f.slow_bytes_per_s},
+          {"malformed_xml", f.malformed_xml},
+          {"namespace", f.ns_mode},
+          {"auth_fail", f.auth_fail},
+          {"clock_skew_s", f.clock_skew_s},
+          {"never_reach", f.never_reach},
+          {"rtsp_stall", f.rtsp_stall},
+          {"rtsp_frozen", f.rtsp_frozen}};
 }
 
 }  // namespace icewatch::camsim

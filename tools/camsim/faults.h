@@ -8,23 +8,22 @@
 #pragma once
 
 #include <mutex>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace icewatch::camsim {
 
 struct CameraFaults {
-  bool http_500 = false;         // every HTTP/SOAP/ISAPI request answers 500
-  bool timeout = false;          // accept, read the request, never reply (until switched off)
-  double slow_bytes_per_s = 0.0; // dribble replies at this rate
-  bool malformed_xml = false;    // XML replies cut in half
-  std::string ns_mode;           // "renamed": legal unusual prefixes; "undeclared": broken
-  bool auth_fail = false;        // reject every credential
-  double clock_skew_s = 0.0;     // added to the device clock
-  bool never_reach = false;      // PTZ head stops short, stays MOVING
-  bool rtsp_stall = false;       // stop pushing frames
-  bool rtsp_frozen = false;      // repeat the last frame
+  bool http_500 = false;          // every HTTP/SOAP/ISAPI request answers 500
+  bool timeout = false;           // accept, read the request, never reply (until switched off)
+  double slow_bytes_per_s = 0.0;  // dribble replies at this rate
+  bool malformed_xml = false;     // XML replies cut in half
+  std::string ns_mode;            // "renamed": legal unusual prefixes; "undeclared": broken
+  bool auth_fail = false;         // reject every credential
+  double clock_skew_s = 0.0;      // added to the device clock
+  bool never_reach = false;       // PTZ head stops short, stays MOVING
+  bool rtsp_stall = false;        // stop pushing frames
+  bool rtsp_frozen = false;       // repeat the last frame
 };
 
 // One-shot actions carried by a faults update.
@@ -36,8 +35,8 @@ struct FaultActions {
 
 // Applies the fields present in update to faults; throws std::invalid_argument naming
 // where (context + field) and what was wrong.
-void ApplyFaultsJson(const nlohmann::json& update, const std::string& context,
-                     CameraFaults* faults, FaultActions* actions);
+void ApplyFaultsJson(const nlohmann::json& update, const std::string& context, CameraFaults* faults,
+                     FaultActions* actions);
 nlohmann::json FaultsToJson(const CameraFaults& faults);
 
 class FaultState {

@@ -24,8 +24,8 @@ std::map<std::string, std::string> ParseDigestParams(const std::string& header) 
   if (header.compare(i, 6, "Digest") != 0 && header.compare(i, 6, "digest") != 0) return out;
   i += 6;
   while (i < header.size()) {
-    while (i < header.size() && (std::isspace(static_cast<unsigned char>(header[i])) ||
-                                 header[i] == ',')) {
+    while (i < header.size() &&
+           (std::isspace(static_cast<unsigned char>(header[i])) || header[i] == ',')) {
       ++i;
     }
     const size_t eq = header.find('=', i);
@@ -118,8 +118,8 @@ std::string DigestAuth::Answer(const std::string& challenge, const std::string& 
   const std::string ha2 = Md5Hex(method + ":" + target);
   const std::string response =
       Md5Hex(ha1 + ":" + p["nonce"] + ":" + ncs + ":" + cnonce + ":auth:" + ha2);
-  return "Digest username=\"" + user + "\", realm=\"" + p["realm"] + "\", nonce=\"" +
-         p["nonce"] + "\", uri=\"" + target + "\", qop=auth, nc=" + ncs + ", cnonce=\"" + cnonce +
+  return "Digest username=\"" + user + "\", realm=\"" + p["realm"] + "\", nonce=\"" + p["nonce"] +
+         "\", uri=\"" + target + "\", qop=auth, nc=" + ncs + ", cnonce=\"" + cnonce +
          "\", response=\"" + response + "\", opaque=\"" + p["opaque"] + "\"";
 }
 

@@ -2,9 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <regex>
-
 #include <pugixml.hpp>
+#include <regex>
 
 #include "tools/camsim/snapshot.h"
 #include "tools/camsim/soap_envelope.h"
@@ -20,8 +19,9 @@ HttpReply Status(int http, const std::string& url, int code, const std::string& 
                  const std::string& sub) {
   HttpReply r;
   r.status = http;
-  r.body = std::string("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ResponseStatus version=\"2.0\" "
-                       "xmlns=\"") +
+  r.body = std::string(
+               "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ResponseStatus version=\"2.0\" "
+               "xmlns=\"") +
            kNs + "\"><requestURL>" + XmlEscape(url) + "</requestURL><statusCode>" +
            std::to_string(code) + "</statusCode><statusString>" + text +
            "</statusString><subStatusCode>" + sub + "</subStatusCode></ResponseStatus>\n";

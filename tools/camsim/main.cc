@@ -1,17 +1,17 @@
 // icewatch-camsim: serves every camera of a scenario over ONVIF, ISAPI, HTTP snapshot and RTSP
 // on loopback, with runtime fault injection. See tools/camsim/README.md for ports and spaces.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
-#include <spdlog/sinks/stdout_color_sinks.h>
-#include <spdlog/spdlog.h>
 
 #include "sim/renderer.h"
 #include "sim/scenario.h"
@@ -19,6 +19,7 @@
 #include "tools/camsim/camera_context.h"
 #include "tools/camsim/camera_server.h"
 #include "tools/camsim/onvif_services.h"
+#include "tools/camsim/render_command.h"
 #include "tools/camsim/rtsp_server.h"
 #include "tools/common/args.h"
 
@@ -47,8 +48,8 @@ int Serve(const std::vector<std::string>& argv) {
     std::fputs(kUsage, stdout);
     return 0;
   }
-  args.RejectUnknown({"scenario", "listen", "port-base", "time", "time-scale", "user",
-                      "password", "password-file", "faults", "fps", "log-level", "help"});
+  args.RejectUnknown({"scenario", "listen", "port-base", "time", "time-scale", "user", "password",
+                      "password-file", "faults", "fps", "log-level", "help"});
   const std::string scenario_path = args.Str("scenario");
   const std::string host = args.Str("listen", "127.0.0.1");
   const long port_base = args.Int("port-base", 0);
@@ -70,7 +71,8 @@ int Serve(const std::vector<std::string>& argv) {
   const std::string user = args.Str("user", "admin");
   std::string password = args.Str("password", "camsim");
   if (auto file = args.OptStr("password-file")) {
-    if (args.Has("password")) throw tools::UsageError("give --password or --password-file, not both");
+    if (args.Has("password"))
+      throw tools::UsageError("give --password or --password-file, not both");
     password = ReadFile(*file, "--password-file");
     while (!password.empty() && (password.back() == '\n' || password.back() == '\r')) {
       password.pop_back();
@@ -143,7 +145,9 @@ int Serve(const std::vector<std::string>& argv) {
   }
   rtsp.Start();
   std::vector<std::unique_ptr<CameraServer>> servers;
-  nlohmann::json ready = {{"ready", true}, {"scenario", scenario.name}, {"user", user},
+  nlohmann::json ready = {{"ready", true},
+                          {"scenario", scenario.name},
+                          {"user", user},
                           {"cameras", nlohmann::json::array()}};
   for (size_t i = 0; i < n; ++i) {
     CameraContext* ctx = contexts[i].get();
@@ -191,6 +195,9 @@ int main(int argc, char** argv) {
     if (!args.empty() && args[0] == "--version") {
       std::printf("icewatch-camsim %s\n", ICEWATCH_VERSION);
       return 0;
+    }
+    if (!args.empty() && args[0] == "render") {
+      return icewatch::tools::RunRenderCommand({args.begin() + 1, args.end()});
     }
     return icewatch::camsim::Serve(args);
   } catch (const icewatch::tools::UsageError& e) {

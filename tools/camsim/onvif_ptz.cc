@@ -15,8 +15,7 @@ const std::string kPosGenericPT = std::string(kSpaces) + "PanTiltSpaces/Position
 const std::string kPosDegreesPT =
     std::string(kSpaces) + "PanTiltSpaces/SphericalPositionSpaceDegrees";
 const std::string kPosGenericZ = std::string(kSpaces) + "ZoomSpaces/PositionGenericSpace";
-const std::string kTransGenericPT =
-    std::string(kSpaces) + "PanTiltSpaces/TranslationGenericSpace";
+const std::string kTransGenericPT = std::string(kSpaces) + "PanTiltSpaces/TranslationGenericSpace";
 const std::string kTransDegreesPT =
     std::string(kSpaces) + "PanTiltSpaces/SphericalTranslationSpaceDegrees";
 const std::string kTransGenericZ = std::string(kSpaces) + "ZoomSpaces/TranslationGenericSpace";
@@ -32,13 +31,13 @@ std::string Range(const char* axis, double lo, double hi) {
 
 std::string Space2D(const char* element, const std::string& uri, double x0, double x1, double y0,
                     double y1) {
-  return std::string("<tt:") + element + "><tt:URI>" + uri + "</tt:URI>" +
-         Range("XRange", x0, x1) + Range("YRange", y0, y1) + "</tt:" + element + ">";
+  return std::string("<tt:") + element + "><tt:URI>" + uri + "</tt:URI>" + Range("XRange", x0, x1) +
+         Range("YRange", y0, y1) + "</tt:" + element + ">";
 }
 
 std::string Space1D(const char* element, const std::string& uri, double x0, double x1) {
-  return std::string("<tt:") + element + "><tt:URI>" + uri + "</tt:URI>" +
-         Range("XRange", x0, x1) + "</tt:" + element + ">";
+  return std::string("<tt:") + element + "><tt:URI>" + uri + "</tt:URI>" + Range("XRange", x0, x1) +
+         "</tt:" + element + ">";
 }
 
 std::string SpacesXml(const PtzLimits& l) {
@@ -85,7 +84,8 @@ double SpeedOf(const pugi::xml_node& speed) {
   double s = 0.0;
   bool any = false;
   if (pugi::xml_node pt = ChildByLocal(speed, "PanTilt")) {
-    s = std::max({s, std::abs(Attr(pt, "x", "Speed/PanTilt")), std::abs(Attr(pt, "y", "Speed/PanTilt"))});
+    s = std::max(
+        {s, std::abs(Attr(pt, "x", "Speed/PanTilt")), std::abs(Attr(pt, "y", "Speed/PanTilt"))});
     any = true;
   }
   if (pugi::xml_node z = ChildByLocal(speed, "Zoom")) {
@@ -95,8 +95,7 @@ double SpeedOf(const pugi::xml_node& speed) {
   return any ? std::clamp(s, 0.01, 1.0) : 1.0;
 }
 
-PtzPose AbsoluteTarget(const pugi::xml_node& position, const PtzPose& current,
-                       const PtzLimits& l) {
+PtzPose AbsoluteTarget(const pugi::xml_node& position, const PtzPose& current, const PtzLimits& l) {
   PtzPose target = current;
   if (pugi::xml_node pt = ChildByLocal(position, "PanTilt")) {
     const double x = Attr(pt, "x", "Position/PanTilt"), y = Attr(pt, "y", "Position/PanTilt");
@@ -132,8 +131,7 @@ PtzPose RelativeTarget(const pugi::xml_node& translation, const PtzPose& current
                        const PtzLimits& l) {
   PtzPose target = current;
   if (pugi::xml_node pt = ChildByLocal(translation, "PanTilt")) {
-    const double x = Attr(pt, "x", "Translation/PanTilt"),
-                 y = Attr(pt, "y", "Translation/PanTilt");
+    const double x = Attr(pt, "x", "Translation/PanTilt"), y = Attr(pt, "y", "Translation/PanTilt");
     const std::string space = SpaceOf(pt, kTransGenericPT);
     if (space == kTransGenericPT) {
       target.pan_deg += 180.0 * x;
@@ -185,7 +183,8 @@ std::string PtzConfigurationXml(const CameraContext& camera, const char* element
          "\"><tt:Name>PTZ</tt:Name><tt:UseCount>1</tt:UseCount><tt:NodeToken>" + kPtzNodeToken +
          "</tt:NodeToken><tt:DefaultAbsolutePantTiltPositionSpace>" + kPosGenericPT +
          "</tt:DefaultAbsolutePantTiltPositionSpace><tt:DefaultAbsoluteZoomPositionSpace>" +
-         kPosGenericZ + "</tt:DefaultAbsoluteZoomPositionSpace>"
+         kPosGenericZ +
+         "</tt:DefaultAbsoluteZoomPositionSpace>"
          "<tt:DefaultRelativePanTiltTranslationSpace>" +
          kTransGenericPT +
          "</tt:DefaultRelativePanTiltTranslationSpace><tt:DefaultRelativeZoomTranslationSpace>" +
@@ -232,12 +231,12 @@ std::string HandlePtzOp(const CameraContext& camera, const SoapRequest& request)
            "</tptz:GetConfigurationsResponse>";
   }
   if (op == "GetConfiguration" || op == "GetConfigurationOptions") {
-    const std::string token = token_arg(op == "GetConfiguration" ? "PTZConfigurationToken"
-                                                                 : "ConfigurationToken");
+    const std::string token =
+        token_arg(op == "GetConfiguration" ? "PTZConfigurationToken" : "ConfigurationToken");
     if (token != kPtzConfigToken) {
-      throw SoapFault("env:Sender", "ter:NoConfig",
-                      op + ": no PTZ configuration '" + token + "' (camsim serves '" +
-                          kPtzConfigToken + "')");
+      throw SoapFault(
+          "env:Sender", "ter:NoConfig",
+          op + ": no PTZ configuration '" + token + "' (camsim serves '" + kPtzConfigToken + "')");
     }
     if (op == "GetConfiguration") {
       return "<tptz:GetConfigurationResponse>" +
@@ -310,8 +309,7 @@ std::string HandlePtzOp(const CameraContext& camera, const SoapRequest& request)
   }
   if (op == "GetPresets") return PresetsXml(camera);
   if (op == "SetPreset") {
-    const std::string token = camera.presets->Set(token_arg("PresetToken"),
-                                                  token_arg("PresetName"),
+    const std::string token = camera.presets->Set(token_arg("PresetToken"), token_arg("PresetName"),
                                                   head.StateAt(now).reported);
     if (token.empty()) {
       throw SoapFault("env:Receiver", "ter:TooManyPresets", "SetPreset: all presets are in use");

@@ -1,15 +1,15 @@
 #include "tools/camsim/rtsp_server.h"
 
-#include <chrono>
-#include <cstring>
-#include <mutex>
-#include <stdexcept>
-
 #include <gst/app/gstappsrc.h>
 #include <gst/gst.h>
 #include <gst/rtsp-server/rtsp-server.h>
-#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstring>
+#include <mutex>
+#include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 namespace icewatch::camsim {
 
@@ -17,7 +17,7 @@ struct RtspService::Mount {
   CameraContext* camera = nullptr;
   int port = 0;
   GstRTSPServer* server = nullptr;
-  std::mutex mutex;          // guards appsrc and last_frame
+  std::mutex mutex;  // guards appsrc and last_frame
   GstElement* appsrc = nullptr;
   cv::Mat last_frame;
   std::atomic<bool> unavailable{false};
@@ -155,8 +155,8 @@ void RtspService::Start() {
     g_object_unref(mounts);
     g_signal_connect(m->server, "client-connected", G_CALLBACK(OnClientConnected), m.get());
     if (gst_rtsp_server_attach(m->server, ctx) == 0) {
-      throw std::runtime_error(m->camera->id + ": cannot bind RTSP port " + m->camera->host +
-                               ":" + std::to_string(m->port));
+      throw std::runtime_error(m->camera->id + ": cannot bind RTSP port " + m->camera->host + ":" +
+                               std::to_string(m->port));
     }
     m->camera->rtsp_port = gst_rtsp_server_get_bound_port(m->server);
     m->pusher = std::thread(PushLoop, m.get(), options_.frame_rate);

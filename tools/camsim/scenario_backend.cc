@@ -13,9 +13,8 @@ PtzPose FromSim(const sim::PtzPose& p) { return {p.pan_deg, p.tilt_deg, p.zoom};
 
 class ScenarioBackend : public CameraBackend {
  public:
-  ScenarioBackend(const sim::ScenarioCamera& camera,
-                  std::shared_ptr<const sim::Renderer> renderer, Clock::time_point start,
-                  double min_render_interval_s)
+  ScenarioBackend(const sim::ScenarioCamera& camera, std::shared_ptr<const sim::Renderer> renderer,
+                  Clock::time_point start, double min_render_interval_s)
       : camera_(camera),
         renderer_(std::move(renderer)),
         mechanics_(camera, camera.seed, sim::PtzMechanics::Options{}, start),
@@ -83,9 +82,10 @@ class ScenarioBackend : public CameraBackend {
 
 }  // namespace
 
-std::unique_ptr<CameraBackend> MakeScenarioBackend(
-    const sim::ScenarioCamera& camera, std::shared_ptr<const sim::Renderer> renderer,
-    Clock::time_point start, double min_render_interval_s) {
+std::unique_ptr<CameraBackend> MakeScenarioBackend(const sim::ScenarioCamera& camera,
+                                                   std::shared_ptr<const sim::Renderer> renderer,
+                                                   Clock::time_point start,
+                                                   double min_render_interval_s) {
   return std::make_unique<ScenarioBackend>(camera, std::move(renderer), start,
                                            min_render_interval_s);
 }

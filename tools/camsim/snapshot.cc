@@ -1,9 +1,8 @@
 #include "tools/camsim/snapshot.h"
 
+#include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 #include <vector>
-
-#include <opencv2/imgcodecs.hpp>
 
 namespace icewatch::camsim {
 

@@ -1,9 +1,8 @@
 // JPEG encoding for the HTTP snapshot and the ISAPI picture.
 #pragma once
 
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 namespace icewatch::camsim {
 

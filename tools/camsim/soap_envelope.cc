@@ -81,8 +81,8 @@ std::string SoapEnvelope(const std::string& body_inner) {
              "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
              "<env:Envelope xmlns:env=\"") +
          kNsEnv + "\" xmlns:tds=\"" + kNsDevice + "\" xmlns:trt=\"" + kNsMedia +
-         "\" xmlns:tptz=\"" + kNsPtz + "\" xmlns:tt=\"" + kNsSchema + "\" xmlns:ter=\"" +
-         kNsError + "\"><env:Body>" + body_inner + "</env:Body></env:Envelope>\n";
+         "\" xmlns:tptz=\"" + kNsPtz + "\" xmlns:tt=\"" + kNsSchema + "\" xmlns:ter=\"" + kNsError +
+         "\"><env:Body>" + body_inner + "</env:Body></env:Envelope>\n";
 }
 
 std::string SoapFaultEnvelope(const SoapFault& fault) {
@@ -108,9 +108,9 @@ void ReplaceAll(std::string* s, const std::string& from, const std::string& to) 
 std::string ApplyNamespaceFault(const std::string& xml, const std::string& mode) {
   std::string out = xml;
   if (mode == "renamed") {
-    const std::pair<const char*, const char*> kMap[] = {
-        {"env", "SOAP-ENV"}, {"tds", "ns1"}, {"trt", "ns2"}, {"tptz", "ns3"}, {"tt", "ns4"},
-        {"ter", "ns5"}};
+    const std::pair<const char*, const char*> kMap[] = {{"env", "SOAP-ENV"}, {"tds", "ns1"},
+                                                        {"trt", "ns2"},      {"tptz", "ns3"},
+                                                        {"tt", "ns4"},       {"ter", "ns5"}};
     for (const auto& [from, to] : kMap) {
       const std::string f = from, t = to;
       ReplaceAll(&out, "<" + f + ":", "<" + t + ":");
@@ -130,12 +130,23 @@ std::string XmlEscape(const std::string& s) {
   out.reserve(s.size());
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;

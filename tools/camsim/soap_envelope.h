@@ -2,10 +2,9 @@
 // any prefixes), response and fault building with the namespaces declared once on the envelope.
 #pragma once
 
+#include <pugixml.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <pugixml.hpp>
 
 namespace icewatch::camsim {
 
@@ -20,9 +19,9 @@ struct SoapRequest {
   pugi::xml_document doc;
   pugi::xml_node header;  // may be empty
   pugi::xml_node body;
-  pugi::xml_node op;      // first element child of Body
-  std::string op_name;    // its local name, e.g. "GetStatus"
-  std::string op_ns;      // its namespace URI, resolved from the in-scope declarations
+  pugi::xml_node op;    // first element child of Body
+  std::string op_name;  // its local name, e.g. "GetStatus"
+  std::string op_ns;    // its namespace URI, resolved from the in-scope declarations
 };
 
 // Returns false with *error set when text is not a SOAP envelope with a Body operation.

@@ -57,8 +57,8 @@ std::string PasswordDigest(const std::string& nonce_raw, const std::string& crea
 
 WsseResult CheckUsernameToken(const UsernameToken& token, const std::string& user,
                               const std::string& password,
-                              std::chrono::system_clock::time_point device_now,
-                              double max_skew_s, bool allow_text) {
+                              std::chrono::system_clock::time_point device_now, double max_skew_s,
+                              bool allow_text) {
   if (!token.password_digest) {
     if (!allow_text) return WsseResult::kBadPassword;
     return token.username == user && token.password == password ? WsseResult::kOk
@@ -70,8 +70,8 @@ WsseResult CheckUsernameToken(const UsernameToken& token, const std::string& use
   }
   const auto created = ParseXsDateTime(token.created);
   if (!created) return WsseResult::kMalformed;
-  if (token.username != user || PasswordDigest(nonce_raw, token.created, password) !=
-                                    token.password) {
+  if (token.username != user ||
+      PasswordDigest(nonce_raw, token.created, password) != token.password) {
     return WsseResult::kBadPassword;
   }
   const double skew = std::chrono::duration<double>(*created - device_now).count();
@@ -83,8 +83,8 @@ std::optional<std::chrono::system_clock::time_point> ParseXsDateTime(const std::
   int y, mo, d, h, mi;
   double sec;
   int consumed = 0;
-  if (std::sscanf(s.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%n", &y, &mo, &d, &h, &mi, &sec,
-                  &consumed) != 6) {
+  if (std::sscanf(s.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%n", &y, &mo, &d, &h, &mi, &sec, &consumed) !=
+      6) {
     return std::nullopt;
   }
   const std::string zone = s.substr(consumed);

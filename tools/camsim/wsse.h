@@ -4,18 +4,17 @@
 
 #include <chrono>
 #include <optional>
-#include <string>
-
 #include <pugixml.hpp>
+#include <string>
 
 namespace icewatch::camsim {
 
 struct UsernameToken {
   std::string username;
-  std::string password;       // as sent: the Base64 digest, or the clear text
+  std::string password;  // as sent: the Base64 digest, or the clear text
   bool password_digest = true;
   std::string nonce_b64;
-  std::string created;        // xs:dateTime as sent
+  std::string created;  // xs:dateTime as sent
 };
 
 // Finds Security/UsernameToken in a SOAP Header (by local names); nullopt if absent.
@@ -28,8 +27,8 @@ const char* ToString(WsseResult r);
 // PasswordText is accepted only when allow_text is set.
 WsseResult CheckUsernameToken(const UsernameToken& token, const std::string& user,
                               const std::string& password,
-                              std::chrono::system_clock::time_point device_now,
-                              double max_skew_s, bool allow_text = false);
+                              std::chrono::system_clock::time_point device_now, double max_skew_s,
+                              bool allow_text = false);
 
 std::string PasswordDigest(const std::string& nonce_raw, const std::string& created,
                            const std::string& password);
