@@ -191,7 +191,7 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
           const double contrast = std::min(1.0, d[best] / options.full_contrast);
           const double agree = std::exp(-std::pow(t_best / std::max(1.0, 0.5 * options.search_px), 2));
           // Move onto the image edge only where it is clear; else keep the mask edge.
-          if (contrast > 0.3) q += nrm * t_best;
+          if (options.move_to_gradient && contrast > 0.3) q += nrm * t_best;
           conf = std::clamp(contrast * (0.5 + 0.5 * agree), 0.0, 1.0);
         }
         pl.points.emplace_back(q.x + box.x, q.y + box.y);

@@ -13,8 +13,13 @@ struct IceEdgeOptions {
   // Sigma (px) of the Gaussian that turns the binary ice mask into a smooth indicator whose 0.5
   // level is the mask's sub-pixel edge.
   double mask_sigma_px = 1.5;
-  // Search half-length (px) along the edge normal for the image-gradient maximum.
-  double search_px = 4.0;
+  // Search half-length (px) along the edge normal for the image-gradient maximum (contrast for
+  // the confidence, and the position when move_to_gradient).
+  double search_px = 2.0;
+  // Move each point onto the strongest image step near the mask edge. Off by default: a slush
+  // band or snow patch just inside the ice often has the stronger step (measured on simulated
+  // frames: 1-4 px off the true edge with it, ~1 px without).
+  bool move_to_gradient = false;
   // Image gradient (grey levels per px) that counts as full contrast for the confidence.
   double full_contrast = 12.0;
   // Douglas-Peucker tolerance (px) of the simplification; 0 keeps every point.

@@ -29,7 +29,9 @@ TEST(IceEdge, SubPixelStraightEdge) {
   for (double x0 : {100.0, 100.3, 100.7}) {
     cv::Mat1b gray, mask;
     StepScene(x0, gray, mask);
-    const auto edges = ExtractIceEdge(mask, gray);
+    IceEdgeOptions o;
+    o.move_to_gradient = true;
+    const auto edges = ExtractIceEdge(mask, gray, o);
     ASSERT_EQ(edges.size(), 1u) << x0;
     const auto& pl = edges[0];
     ASSERT_GE(pl.points.size(), 2u);
@@ -45,6 +47,14 @@ TEST(IceEdge, SubPixelStraightEdge) {
     EXPECT_LE(pl.points.size(), 6u);
     EXPECT_GT(std::abs(pl.points.front().y - pl.points.back().y), 80.0);
   }
+}
+
+TEST(IceEdge, MaskOnlyEdgeIsBetweenPixels) {
+  cv::Mat1b gray, mask;
+  StepScene(100.3, gray, mask);  // mask: ice up to column 100, so its edge is at 100.5
+  const auto edges = ExtractIceEdge(mask, gray);
+  ASSERT_EQ(edges.size(), 1u);
+  for (const auto& p : edges[0].points) EXPECT_NEAR(p.x, 100.5, 0.1);
 }
 
 TEST(IceEdge, LowContrastLowersConfidence) {
@@ -68,7 +78,9 @@ TEST(IceEdge, NoWaterNoEdge) {
 TEST(IceEdge, DistanceToReferenceMask) {
   cv::Mat1b gray, mask;
   StepScene(100.0, gray, mask);
-  const auto edges = ExtractIceEdge(mask, gray);
+  IceEdgeOptions o;
+  o.move_to_gradient = true;
+  const auto edges = ExtractIceEdge(mask, gray, o);
   cv::Mat1b ref(mask.size(), static_cast<uchar>(2));
   ref.colRange(0, 100).setTo(3);  // truth codes: 3 ice, 2 water
   // The edge found is at x = 100.0 (the grey step); the reference boundaries at 99.5 and 103.5.

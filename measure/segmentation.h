@@ -16,7 +16,7 @@ enum SegLabel : unsigned char { kSegOutside = 0, kSegWater = 1, kSegIce = 2 };
 struct SegmentationOptions {
   // Features are computed on a copy scaled so that its width is at most this (speed); the mask
   // is returned at full resolution. 0 keeps the full resolution.
-  int work_width = 640;
+  int work_width = 960;
   // Half size of the local texture window in work pixels.
   int texture_radius = 3;
   // Clustering feature weights (features in Lab units: L 0..100, a, b; texture = local std of L).
