@@ -88,6 +88,8 @@ DriverOptions ParseDriverOptions(const CameraConnection& connection) {
   }
   d.soap11_fallback = Bool(connection, o, "soap11_fallback", false);
   d.password_text = Bool(connection, o, "password_text", false);
+  d.pan_range_configured = o.contains("pan_range_deg");
+  d.tilt_range_configured = o.contains("tilt_range_deg");
   d.mapping.pan_deg = RangeOf(connection, o, "pan_range_deg", d.mapping.pan_deg);
   d.mapping.tilt_deg = RangeOf(connection, o, "tilt_range_deg", d.mapping.tilt_deg);
   for (const char* key : {"pan_direction", "tilt_direction"}) {

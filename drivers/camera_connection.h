@@ -32,6 +32,8 @@ struct DriverOptions {
   bool soap11_fallback = false;
   bool password_text = false;
   onvif::PositionMapping mapping;
+  bool pan_range_configured = false;   // else ONVIF takes the advertised degree space's range
+  bool tilt_range_configured = false;
   http::HttpOptions http;
   std::chrono::milliseconds stable_position{1500};
   std::chrono::milliseconds idle_timeout{30000};

@@ -224,6 +224,16 @@ void OnvifDriver::Connect() {
     }
   }
   plan_ = PlanSpaces(spaces);
+  // A status may come in the generic space although a degree space is advertised; unless the
+  // config says otherwise, the generic space spans the degree space's range.
+  if (plan_.pan_tilt_degrees) {
+    if (!options_.pan_range_configured) {
+      options_.mapping.pan_deg = {plan_.pan_tilt.x.min, plan_.pan_tilt.x.max};
+    }
+    if (!options_.tilt_range_configured) {
+      options_.mapping.tilt_deg = {plan_.pan_tilt.y.min, plan_.pan_tilt.y.max};
+    }
+  }
   connected_ = true;
   spdlog::info("[{}] ONVIF connected: profile {}, pan/tilt space {}{}", camera_id_,
                profile_.token, plan_.pan_tilt.uri, soap_.using_soap11() ? " (SOAP 1.1)" : "");
