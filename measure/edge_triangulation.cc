@@ -66,22 +66,19 @@ Eigen::Matrix2d MonoPointCovariance(const CameraView& view, const ViewErrorModel
 
 namespace {
 
-// The fix is A's bearing line crossed with B's image edge. Its information: A's lateral precision
-// across A's line of sight, plus one constraint from B, the offset of the ground point along the
-// direction that moves B's pixel across B's image edge (normal m_b): the edge location (col/row
-// px) and B's pointing errors (bearing x fx, depression x fy) projected on m_b.
-Eigen::Matrix2d StereoCovariance(const CameraView& view_a, const ViewErrorModel& error_a,
-                                 const CameraView& view_b, const ViewErrorModel& error_b,
-                                 const Eigen::Vector2d& point_en, double surface_up_m,
-                                 const Eigen::Vector2d& edge_normal_b) {
-  Eigen::Matrix2d info = Eigen::Matrix2d::Zero();
-  const Eigen::Vector2d d = point_en - view_a.center_in_enu.head<2>();
-  const double r = std::max(d.norm(), 1e-6);
-  const Eigen::Vector2d u = d / r, n(-u.y(), u.x());
-  const double s_lat =
-      LateralPrecision(r, DegToRad(error_a.bearing_deg), error_a.col_px, view_a.intrinsics.fx);
-  info += n * n.transpose() / std::max(s_lat * s_lat, 1e-12);
-  // d(pixel_b)/d(ground), numerically.
+// The fix is A's bearing line crossed with B's image edge. B contributes one constraint: the
+// offset of the ground point along g = J^T m_b (J = d pixel_b / d ground, m_b the normal of B's
+// image edge), with sigma_px from the edge location (col/row px) and B's pointing errors
+// (bearing x fx, depression x fy) projected on m_b.
+struct BConstraint {
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();  // px per metre
+  double sigma_px = 1.0;
+};
+
+BConstraint ConstraintFromB(const CameraView& view_b, const ViewErrorModel& error_b,
+                            const Eigen::Vector2d& point_en, double surface_up_m,
+                            const Eigen::Vector2d& edge_normal_b) {
+  const double r = (point_en - view_b.center_in_enu.head<2>()).norm();
   const double eps = std::max(1e-3, 1e-5 * r);
   auto project = [&](const Eigen::Vector2d& g) {
     return PixelFromEnuPoint(view_b, {g.x(), g.y(), surface_up_m}).pixel;
@@ -92,12 +89,26 @@ Eigen::Matrix2d StereoCovariance(const CameraView& view_a, const ViewErrorModel&
   jac.col(1) = (project(point_en + Eigen::Vector2d(0, eps)) - p0) / eps;
   const Eigen::Vector2d m = edge_normal_b.normalized();
   const double fx = view_b.intrinsics.fx, fy = view_b.intrinsics.fy;
-  const double s_px2 = std::pow(m.x() * error_b.col_px, 2) + std::pow(m.y() * error_b.row_px, 2) +
-                       std::pow(m.x() * fx * DegToRad(error_b.bearing_deg), 2) +
-                       std::pow(m.y() * fy * DegToRad(error_b.depression_deg), 2);
-  const Eigen::Vector2d g = jac.transpose() * m;  // px per metre along the ground
-  info += g * g.transpose() / std::max(s_px2, 1e-12);
-  return info.inverse();
+  BConstraint c;
+  c.g = jac.transpose() * m;
+  c.sigma_px = std::sqrt(std::pow(m.x() * error_b.col_px, 2) + std::pow(m.y() * error_b.row_px, 2) +
+                         std::pow(m.x() * fx * DegToRad(error_b.bearing_deg), 2) +
+                         std::pow(m.y() * fy * DegToRad(error_b.depression_deg), 2));
+  c.sigma_px = std::max(c.sigma_px, 1e-6);
+  return c;
+}
+
+// Information of A's bearing (lateral) and, optionally, A's monocular range (radial).
+Eigen::Matrix2d InfoFromA(const CameraView& view_a, const ViewErrorModel& error_a,
+                          const Eigen::Vector2d& point_en, double sigma_radial_m, bool radial) {
+  const Eigen::Vector2d d = point_en - view_a.center_in_enu.head<2>();
+  const double r = std::max(d.norm(), 1e-6);
+  const Eigen::Vector2d u = d / r, n(-u.y(), u.x());
+  const double s_lat =
+      LateralPrecision(r, DegToRad(error_a.bearing_deg), error_a.col_px, view_a.intrinsics.fx);
+  Eigen::Matrix2d info = n * n.transpose() / std::max(s_lat * s_lat, 1e-12);
+  if (radial) info += u * u.transpose() / std::max(sigma_radial_m * sigma_radial_m, 1e-12);
+  return info;
 }
 
 // B's ice indicator, smoothed and normalised by the smoothed validity: its 0.5 level is the
@@ -237,7 +248,7 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
   const double sig_a = std::hypot(DegToRad(error_a.bearing_deg), error_a.col_px / view_a.intrinsics.fx);
   const double sig_b = std::hypot(DegToRad(error_b.bearing_deg), error_b.col_px / view_b.intrinsics.fx);
   const double min_gamma = DegToRad(options.min_gamma_deg);
-  std::vector<double> corrections;
+  std::vector<double> corrections, correction_weights;
 
   for (const EdgePolyline& poly : edges_a) {
     std::vector<TriangulatedEdgePoint> line;
@@ -313,16 +324,35 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
                 std::max(options.max_mono_disagreement_sigmas * sigma_mono, options.min_search_m)) {
               stereo = true;
               p.source = EdgePointSource::kStereo;
-              p.point_en = fix;
-              // The fix uses A's bearing and B's whole pixel (bearing and row): the error
-              // model's information from those three constraints (DESIGN.md section 3).
-              p.covariance = StereoCovariance(view_a, error_a, view_b, error_b, fix, surface_up_m,
-                                              EdgeNormalAt(ind.ice, crossing->pixel_b));
-              (void)cov;
               p.pixel_b = crossing->pixel_b;
               p.stereo_range_m = r_stereo;
               p.gamma_deg = RadToDeg(gamma);
+              const BConstraint cb = ConstraintFromB(view_b, error_b, fix, surface_up_m,
+                                                     EdgeNormalAt(ind.ice, crossing->pixel_b));
+              const Eigen::Vector2d dir = (fix - foot_a) / std::max(r_stereo, 1e-9);
+              // Sigma of the stereo range along A's ray (B's constraint projected on it).
+              const double sigma_stereo = cb.sigma_px / std::max(std::abs(cb.g.dot(dir)), 1e-12);
+              const bool fuse = options.fuse_mono_range &&
+                                options.method == TriangulationMethod::kExactRays;
+              Eigen::Matrix2d info = InfoFromA(view_a, error_a, fix, sigma_mono, fuse) +
+                                     cb.g * cb.g.transpose() / (cb.sigma_px * cb.sigma_px);
+              if (options.method == TriangulationMethod::kLawOfSines) {
+                p.point_en = fix;
+                p.covariance = cov;
+              } else {
+                double t = r_stereo;
+                if (fuse) {
+                  // Inverse-variance blend of the two ranges along A's ray: where the edge faces
+                  // both cameras B's row is weak and A's own (anchored) range carries it.
+                  const double wm = 1.0 / std::max(sigma_mono * sigma_mono, 1e-12);
+                  const double ws = 1.0 / std::max(sigma_stereo * sigma_stereo, 1e-12);
+                  t = (wm * p.mono_range_m + ws * r_stereo) / (wm + ws);
+                }
+                p.point_en = foot_a + t * dir;
+                p.covariance = info.inverse();
+              }
               corrections.push_back(std::atan2(h_a, r_stereo) - std::atan2(h_a, p.mono_range_m));
+              correction_weights.push_back(1.0 / std::max(sigma_stereo * sigma_stereo, 1e-12));
             }
           }
         }
@@ -344,9 +374,21 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
     if (!line.empty()) out.polylines.push_back(std::move(line));
   }
   if (!corrections.empty()) {
-    std::nth_element(corrections.begin(), corrections.begin() + corrections.size() / 2,
-                     corrections.end());
-    out.depression_correction_a_rad = corrections[corrections.size() / 2];
+    // Weighted median: the best-conditioned anchors (edge oblique to B) dominate.
+    std::vector<size_t> order(corrections.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(),
+              [&](size_t x, size_t y) { return corrections[x] < corrections[y]; });
+    double total = 0.0;
+    for (double w : correction_weights) total += w;
+    double acc = 0.0;
+    for (size_t i : order) {
+      acc += correction_weights[i];
+      if (acc >= 0.5 * total) {
+        out.depression_correction_a_rad = corrections[i];
+        break;
+      }
+    }
     out.correction_samples = static_cast<int>(corrections.size());
   }
   return out;

@@ -48,6 +48,9 @@ struct EdgeTriangulationOptions {
   // A stereo fix further than this many sigmas of A's monocular range from it is rejected.
   double max_mono_disagreement_sigmas = 6.0;
   bool allow_mono_fallback = true;
+  // Exact mode: blend the stereo range along A's ray with A's monocular range by their
+  // variances (A's depression error model). Off: pure two-camera fix.
+  bool fuse_mono_range = true;
   void Check() const;
 };
 
@@ -71,7 +74,7 @@ struct TriangulatedEdge {
   int stereo_points = 0;
   int mono_points = 0;
   int dropped_points = 0;  // no ground point (above the horizon) or mono fallback disabled
-  // Median A depression error implied by the stereo fixes (mono range vs stereo range), radians:
+  // Weighted median A depression error implied by the pure stereo ranges (vs mono), radians:
   // add it to A's depression to make A's monocular projection agree with the anchors.
   double depression_correction_a_rad = 0.0;
   int correction_samples = 0;
