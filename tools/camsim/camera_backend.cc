@@ -17,10 +17,11 @@ Clock::time_point SceneClock::Now() const {
 
 namespace {
 
-double WrapPan(double pan_deg) {
-  double p = std::fmod(pan_deg + 180.0, 360.0);
-  if (p < 0) p += 360.0;
-  return p - 180.0;
+double WrapPan(double pan_deg) {  // -> (-180, 180], as sim::PtzMechanics
+  double p = std::fmod(pan_deg, 360.0);
+  if (p <= -180.0) p += 360.0;
+  if (p > 180.0) p -= 360.0;
+  return p;
 }
 
 double Quantise(double value, double step) {

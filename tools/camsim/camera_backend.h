@@ -68,7 +68,7 @@ class CameraBackend {
   virtual cv::Size frame_size() const = 0;
 };
 
-// Clamps a target to the limits (pan wrapped to -180..180).
+// Clamps a target to the limits (pan wrapped to (-180, 180]).
 PtzPose ClampToLimits(const PtzPose& target, const PtzLimits& limits);
 
 // A simple head: straight-line moves at fixed speeds, settle time, quantised reports, and a
