@@ -20,13 +20,17 @@ SimCamera::SimCamera(const sim::ScenarioCamera& camera, const sim::Renderer& ren
       seed_(seed) {}
 
 Capture SimCamera::MoveAndCapture(const sim::PtzPose& target, const sim::RenderOptions& render) {
+  MoveTo(target);
+  return Shoot(render);
+}
+
+void SimCamera::MoveTo(const sim::PtzPose& target) {
   mechanics_->Command(target, now_);
   const sim::PtzState s0 = mechanics_->StateAt(now_);
   const double move_s = mechanics_->MoveDurationS(s0.nominal, s0.commanded);
   now_ += Seconds(move_s + camera_.ptz.settle_s + 0.05);
   // The mechanics decide when the head is idle; step until it says so (bounded).
   for (int i = 0; i < 100 && mechanics_->StateAt(now_).moving; ++i) now_ += Seconds(0.1);
-  return Shoot(render);
 }
 
 Capture SimCamera::CaptureAgain(const sim::RenderOptions& render, double dt_s) {

@@ -23,6 +23,8 @@ class SimCamera {
 
   // Commands the move, waits until the head is idle (simulated time), renders one frame.
   Capture MoveAndCapture(const sim::PtzPose& target, const sim::RenderOptions& render);
+  // Moves and waits until idle without a frame (e.g. to approach a pose from one side).
+  void MoveTo(const sim::PtzPose& target);
   // Renders another frame where the head is now (the clock advances by dt_s).
   Capture CaptureAgain(const sim::RenderOptions& render, double dt_s = 0.2);
   // Jumps the clock (e.g. to the next ice epoch); the head stays where it is.

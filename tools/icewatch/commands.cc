@@ -10,6 +10,8 @@ const std::vector<Command>& AllCommands() {
       {"pitch-sensitivity", "monocular range vs depression: CSV and PNG", RunPitchSensitivity},
       {"geo", "WGS84 <-> ENU conversions and RTK baselines", RunGeo},
       {"measure-image", "segment ice/water in one image: JSON, mask, overlay", RunMeasureImage},
+      {"calibrate", "per-camera calibration from GCPs (LM): parameters, residuals", RunCalibrate},
+      {"bench", "accuracy|speed benchmarks with the simulated cameras", RunBench},
   };
   return commands;
 }

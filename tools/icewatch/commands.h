@@ -24,5 +24,7 @@ int RunRange(const Argv& args);
 int RunPitchSensitivity(const Argv& args);
 int RunGeo(const Argv& args);
 int RunMeasureImage(const Argv& args);
+int RunCalibrate(const Argv& args);  // pipe
+int RunBench(const Argv& args);      // pipe
 
 }  // namespace icewatch::cli

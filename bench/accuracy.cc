@@ -1,0 +1,407 @@
+#include "bench/accuracy.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+
+#include "bench/site_knowledge.h"
+#include "measure/stereo.h"
+
+namespace icewatch::bench {
+
+namespace {
+
+using measure::Ring2;
+
+double WallSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double DistanceToRing(const Ring2& ring, const Eigen::Vector2d& p) {
+  double best = 1e300;
+  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Eigen::Vector2d a = ring[j], d = ring[i] - ring[j];
+    const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-12), 0.0, 1.0);
+    best = std::min(best, (a + t * d - p).norm());
+  }
+  return best;
+}
+
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d d = b - a;
+  const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-12), 0.0, 1.0);
+  return (a + t * d - p).norm();
+}
+
+struct TruthSample {
+  Eigen::Vector2d p;
+  Eigen::Vector2d normal;
+};
+
+std::vector<TruthSample> SampleTruthEdge(const std::vector<sim::Polygon>& truth,
+                                         const Ring2& shoreline, double step_m,
+                                         double shore_exclusion_m) {
+  std::vector<TruthSample> out;
+  for (const auto& poly : truth) {
+    for (const auto& ring : poly) {
+      for (std::size_t i = 0; i < ring.size(); ++i) {
+        const Eigen::Vector2d a = ring[i], b = ring[(i + 1) % ring.size()];
+        const double len = (b - a).norm();
+        if (len <= 0.0) continue;
+        const Eigen::Vector2d t = (b - a) / len;
+        for (double s = 0.5 * std::fmod(len, step_m); s < len; s += step_m) {
+          const Eigen::Vector2d p = a + s * t;
+          if (!measure::PointInRing(shoreline, p)) continue;
+          if (DistanceToRing(shoreline, p) <= shore_exclusion_m) continue;
+          out.push_back({p, Eigen::Vector2d(-t.y(), t.x())});
+        }
+      }
+    }
+  }
+  return out;
+}
+
+double Percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double idx = q * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(idx);
+  const double f = idx - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+
+// Per-axis 1-sigma pointing noise of one frame from the scenario's error fields (scorer only).
+double PointingSigmaRad(const sim::ScenarioCamera& c) {
+  const double s2 = c.ptz.repeatability_deg * c.ptz.repeatability_deg +
+                    0.25 * c.ptz.backlash_deg * c.ptz.backlash_deg +
+                    0.5 * c.wind.jitter_deg * c.wind.jitter_deg;
+  return std::sqrt(s2) * M_PI / 180.0;
+}
+
+}  // namespace
+
+void AccuracyOptions::Check() const {
+  if (!(gsd_m > 0.0)) throw std::invalid_argument("AccuracyOptions.gsd_m: must be > 0");
+  if (keyframe_captures < 1 || keyframe_captures > 16) {
+    throw std::invalid_argument("AccuracyOptions.keyframe_captures: must be in 1..16, got " +
+                                std::to_string(keyframe_captures));
+  }
+  if (!(bev_cell_m > 0.0)) throw std::invalid_argument("AccuracyOptions.bev_cell_m: must be > 0");
+  if (!(edge_sample_m > 0.0)) {
+    throw std::invalid_argument("AccuracyOptions.edge_sample_m: must be > 0");
+  }
+  calibration.Check();
+  pipeline.Check();
+}
+
+EdgeScore ScoreEdge(const measure::IceMap& map, const std::vector<sim::Polygon>& truth,
+                    const Ring2& shoreline, double step_m, double shore_exclusion_m) {
+  EdgeScore score;
+  const std::vector<TruthSample> samples =
+      SampleTruthEdge(truth, shoreline, step_m, shore_exclusion_m);
+  score.samples = static_cast<int>(samples.size());
+  if (samples.empty()) return score;
+  // Marching squares on the fused probability over observed cells: segments of the 0.5 level.
+  const cv::Mat1b& raster = map.raster;
+  const cv::Mat1f& prob = map.ice_probability;
+  auto observed = [&](int r, int c) {
+    return raster(r, c) == measure::kCellWater || raster(r, c) == measure::kCellIce;
+  };
+  auto value = [&](int r, int c) {
+    return raster(r, c) == measure::kCellIce ? std::max(prob(r, c), 0.5f + 1e-4f)
+                                             : std::min(prob(r, c), 0.5f - 1e-4f);
+  };
+  const double bucket = 2.0;
+  std::map<std::pair<int, int>, std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>> grid;
+  for (int r = 0; r + 1 < raster.rows; ++r) {
+    for (int c = 0; c + 1 < raster.cols; ++c) {
+      if (!observed(r, c) || !observed(r + 1, c) || !observed(r, c + 1) || !observed(r + 1, c + 1))
+        continue;
+      const int rr[4] = {r, r, r + 1, r + 1};
+      const int cc[4] = {c, c + 1, c + 1, c};  // around the square
+      double v[4];
+      Eigen::Vector2d p[4];
+      for (int k = 0; k < 4; ++k) {
+        v[k] = value(rr[k], cc[k]) - 0.5;
+        p[k] = map.CellCentre(rr[k], cc[k]);
+      }
+      std::vector<Eigen::Vector2d> cross;
+      for (int k = 0; k < 4; ++k) {
+        const int k2 = (k + 1) % 4;
+        if ((v[k] > 0) != (v[k2] > 0)) {
+          const double t = v[k] / (v[k] - v[k2]);
+          cross.push_back(p[k] + t * (p[k2] - p[k]));
+        }
+      }
+      for (std::size_t k = 0; k + 1 < cross.size(); k += 2) {
+        const Eigen::Vector2d mid = 0.5 * (cross[k] + cross[k + 1]);
+        grid[{static_cast<int>(std::floor(mid.x() / bucket)),
+              static_cast<int>(std::floor(mid.y() / bucket))}]
+            .emplace_back(cross[k], cross[k + 1]);
+      }
+    }
+  }
+  const double cap_m = 50.0;
+  std::vector<double> d;
+  d.reserve(samples.size());
+  for (const auto& s : samples) {
+    const int bx = static_cast<int>(std::floor(s.p.x() / bucket));
+    const int by = static_cast<int>(std::floor(s.p.y() / bucket));
+    double best = cap_m;
+    for (int ring = 0; ring * bucket - bucket < best && ring * bucket < cap_m; ++ring) {
+      for (int dy = -ring; dy <= ring; ++dy) {
+        for (int dx = -ring; dx <= ring; ++dx) {
+          if (std::max(std::abs(dx), std::abs(dy)) != ring) continue;
+          auto it = grid.find({bx + dx, by + dy});
+          if (it == grid.end()) continue;
+          for (const auto& seg : it->second) {
+            best = std::min(best, SegmentDistance(s.p, seg.first, seg.second));
+          }
+        }
+      }
+    }
+    d.push_back(best);
+  }
+  double sum2 = 0.0;
+  for (double x : d) sum2 += x * x;
+  score.rmse_m = std::sqrt(sum2 / d.size());
+  score.p95_m = Percentile(d, 0.95);
+  return score;
+}
+
+AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions& options) {
+  options.Check();
+  const SiteKnowledge site = SiteKnowledgeFromScenario(scenario);
+  AccuracyReport report;
+  report.scenario = scenario.name;
+  report.method = measure::PipelineMethodName(options.method);
+  report.reservoir_area_m2 = site.reservoir_area_m2;
+  if (scenario.ice.empty()) throw std::invalid_argument("scenario " + scenario.name + ": no ice[]");
+  if (scenario.cameras.size() < 2 && options.method != measure::PipelineMethod::kMono) {
+    throw std::invalid_argument("scenario " + scenario.name + ": method " + report.method +
+                                " needs two cameras");
+  }
+
+  sim::RenderOptions render;
+  render.truth_mask = false;
+  render.noise_seed = options.seed;
+  const sim::Renderer renderer(scenario, render);
+  std::vector<SimCamera> cams;
+  const sim::Clock::time_point t_cal = scenario.ice.front().from;
+  for (std::size_t i = 0; i < scenario.cameras.size(); ++i) {
+    cams.emplace_back(scenario.cameras[i], renderer,
+                      options.seed * 7919u + static_cast<unsigned>(i) * 104729u + 1u,
+                      sim::PtzMechanics::Options{}, t_cal);
+  }
+  auto log = [&](const std::string& msg) {
+    if (options.verbose) std::fprintf(stderr, "[bench] %s\n", msg.c_str());
+  };
+
+  // 1. Calibration from the GCP targets.
+  report.calibrations = CalibrateSimCameras(site, cams, options.calibration);
+  log("calibrated " + std::to_string(report.calibrations.size()) + " cameras");
+
+  // 2. The patrol from the shoreline.
+  std::vector<measure::PatrolCamera> pcams;
+  std::vector<measure::PipelineCamera> pipe_cams;
+  for (std::size_t i = 0; i < site.cameras.size(); ++i) {
+    const SiteCamera& sc = site.cameras[i];
+    measure::PatrolCamera pc;
+    pc.id = sc.id;
+    pc.center_in_enu = sc.center_in_enu;
+    pc.lens = sc.lens;
+    pc.calibration = report.calibrations[i].calibration;
+    pc.tilt_min_deg = sc.tilt_min_deg;
+    pc.tilt_max_deg = sc.tilt_max_deg;
+    pcams.push_back(pc);
+    measure::PipelineCamera pl;
+    pl.id = sc.id;
+    pl.center_in_enu = sc.center_in_enu;
+    pl.lens = sc.lens;
+    pl.calibration = pc.calibration;
+    // Residual error model: the calibrated pointing noise of one frame (from the residuals).
+    double s2 = 0.0;
+    for (const auto& r : pc.calibration.residuals) s2 += std::pow(r.residual_m / r.range_m, 2);
+    const double sigma_deg =
+        std::sqrt(s2 / std::max<std::size_t>(1, 2 * pc.calibration.residuals.size())) * 180 / M_PI;
+    const bool refined = options.method == measure::PipelineMethod::kStereoRefined;
+    pl.error.bearing_deg = refined ? std::max(0.3 * sigma_deg, 0.005) : sigma_deg;
+    pl.error.depression_deg = sigma_deg;
+    pipe_cams.push_back(pl);
+  }
+  measure::PatrolPlanOptions plan_opts;
+  plan_opts.gsd_m = options.gsd_m;
+  plan_opts.max_stations = options.max_stations;
+  report.plan = measure::PlanPatrol(site.shoreline, site.surface_up_m, pcams, plan_opts);
+  log("planned " + std::to_string(report.plan.stations.size()) + " stations, stereo coverage " +
+      std::to_string(report.plan.stereo_coverage));
+
+  // 3. Reference keyframes: several captures per station on alternating approaches.
+  measure::KeyframeStore keyframes;
+  if (options.method == measure::PipelineMethod::kStereoRefined) {
+    for (const auto& st : report.plan.stations) {
+      for (const auto& pose : st.poses) {
+        SimCamera& cam = cams[pose.camera];
+        std::vector<measure::StationFrame> frames;
+        for (int k = 0; k < options.keyframe_captures; ++k) {
+          const double side = (k % 2 == 0) ? -1.0 : 1.0;
+          cam.MoveTo({pose.pan_deg + side * 0.5, pose.tilt_deg + side * 0.5, pose.zoom});
+          const Capture cap = cam.MoveAndCapture({pose.pan_deg, pose.tilt_deg, pose.zoom}, render);
+          frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
+                            cap.reported.tilt_deg, cap.reported.zoom});
+        }
+        auto key = measure::BuildKeyframe(frames, pipe_cams[pose.camera], site.shoreline,
+                                          site.surface_up_m, options.pipeline);
+        if (key) keyframes.Set(st.name, pipe_cams[pose.camera].id, std::move(*key));
+      }
+    }
+    log("reference keyframes taken");
+  }
+
+  // 4. Every ice epoch: one patrol.
+  measure::IceMapOptions map_opts;
+  map_opts.cell_m = options.bev_cell_m;
+  const int n_epochs = options.max_epochs < 0
+                           ? static_cast<int>(scenario.ice.size())
+                           : std::min<int>(options.max_epochs, scenario.ice.size());
+  std::vector<double> rmses;
+  for (int e = 0; e < n_epochs; ++e) {
+    const sim::IceEpoch& epoch = scenario.ice[e];
+    // Shortly after the epoch starts (and before the next one).
+    sim::Clock::time_point t = epoch.from + std::chrono::minutes(30);
+    if (e + 1 < static_cast<int>(scenario.ice.size())) {
+      t = std::min(t, epoch.from + (scenario.ice[e + 1].from - epoch.from) / 4);
+    }
+    for (auto& c : cams) c.SetTime(std::max(t, c.now()));
+    FrameScore fs;
+    fs.from = epoch.from_iso;
+    fs.truth_area_m2 = epoch.truth_area_m2;
+    std::vector<measure::StationResult> results;
+    for (const auto& st : report.plan.stations) {
+      std::vector<measure::StationFrame> frames;
+      const auto t_render = std::chrono::steady_clock::now();
+      for (const auto& pose : st.poses) {
+        const Capture cap =
+            cams[pose.camera].MoveAndCapture({pose.pan_deg, pose.tilt_deg, pose.zoom}, render);
+        frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
+                          cap.reported.tilt_deg, cap.reported.zoom});
+      }
+      fs.render_seconds += WallSince(t_render);
+      const auto t0 = std::chrono::steady_clock::now();
+      results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
+                                                site.surface_up_m, &keyframes, options.pipeline));
+      fs.seconds += WallSince(t0);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const measure::IceMap map =
+        measure::MergePatrol(results, pipe_cams, site.shoreline, site.surface_up_m, map_opts);
+    fs.seconds += WallSince(t0);
+    fs.stations = static_cast<int>(results.size());
+    fs.area_m2 = map.ice_area_m2;
+    fs.area_abs_error_m2 = std::abs(fs.area_m2 - fs.truth_area_m2);
+    fs.coverage = map.coverage;
+
+    // Scorer: edges against the truth polygons, and the PTZ-only precision on them.
+    const EdgeScore es = ScoreEdge(map, epoch.polygons, site.shoreline, options.edge_sample_m,
+                                   options.shore_exclusion_m);
+    fs.edge_rmse_m = es.rmse_m;
+    fs.edge_p95_m = es.p95_m;
+    fs.edge_samples = es.samples;
+    std::vector<double> sn;
+    for (const auto& s : SampleTruthEdge(epoch.polygons, site.shoreline, options.edge_sample_m,
+                                         options.shore_exclusion_m)) {
+      std::vector<measure::EdgeView> views;
+      for (std::size_t c = 0; c < site.cameras.size(); ++c) {
+        // The station that frames this point for camera c: the nearest aim point.
+        const measure::StationPose* best = nullptr;
+        double best_d = 1e300;
+        for (const auto& st : report.plan.stations) {
+          for (const auto& p : st.poses) {
+            const double d = (st.target_en - s.p).norm();
+            if (p.camera == static_cast<int>(c) && d < best_d) {
+              best_d = d;
+              best = &p;
+            }
+          }
+        }
+        if (best == nullptr) continue;
+        const auto& sc = site.cameras[c];
+        const measure::Intrinsics k = measure::IntrinsicsAtZoom(
+            sc.lens, pcams[c].calibration.LensAt(best->zoom), best->zoom);
+        const Eigen::Vector2d los = s.p - sc.center_in_enu.head<2>();
+        const double r = los.norm();
+        const double h = sc.center_in_enu.z() - site.surface_up_m;
+        const double sigma = PointingSigmaRad(scenario.cameras[c]);
+        measure::EdgeView v;
+        v.line_of_sight = los;
+        v.sigma_lateral_m = measure::LateralPrecision(r, sigma, 0.3, k.fx);
+        v.sigma_radial_m = measure::RadialPrecision(r, h, sigma, k.fy, 0.3, 0.02);
+        views.push_back(v);
+      }
+      const double v = measure::EdgeNormalPrecision(s.normal, views);
+      if (std::isfinite(v)) sn.push_back(v);
+    }
+    fs.edge_ptz_limit_m = Percentile(sn, 0.5);
+    if (es.samples > 0) rmses.push_back(fs.edge_rmse_m);
+    report.max_area_abs_error_m2 = std::max(report.max_area_abs_error_m2, fs.area_abs_error_m2);
+    log(fs.from + ": area " + std::to_string(fs.area_m2) + " truth " +
+        std::to_string(fs.truth_area_m2) + " rmse " + std::to_string(fs.edge_rmse_m));
+    report.frames.push_back(fs);
+  }
+  report.max_area_error_pct_of_reservoir =
+      100.0 * report.max_area_abs_error_m2 / std::max(report.reservoir_area_m2, 1e-9);
+  report.median_edge_rmse_m = Percentile(rmses, 0.5);
+  return report;
+}
+
+nlohmann::json AccuracyJson(const AccuracyReport& report) {
+  nlohmann::json frames = nlohmann::json::array();
+  for (const auto& f : report.frames) {
+    frames.push_back({{"from", f.from},
+                      {"truth_area_m2", f.truth_area_m2},
+                      {"area_m2", f.area_m2},
+                      {"area_abs_error_m2", f.area_abs_error_m2},
+                      {"edge_rmse_m", f.edge_rmse_m},
+                      {"edge_p95_m", f.edge_p95_m},
+                      {"edge_ptz_limit_m", f.edge_ptz_limit_m},
+                      {"coverage", f.coverage},
+                      {"seconds", f.seconds}});
+  }
+  return {{"scenario", report.scenario},
+          {"method", report.method},
+          {"frames", frames},
+          {"summary",
+           {{"max_area_abs_error_m2", report.max_area_abs_error_m2},
+            {"max_area_error_pct_of_reservoir", report.max_area_error_pct_of_reservoir},
+            {"median_edge_rmse_m", report.median_edge_rmse_m}}}};
+}
+
+std::string AccuracyTable(const AccuracyReport& r) {
+  std::string out;
+  char line[320];
+  std::snprintf(line, sizeof(line), "scenario %s, method %s, %zu stations, reservoir %.0f m2\n",
+                r.scenario.c_str(), r.method.c_str(), r.plan.stations.size(), r.reservoir_area_m2);
+  out += line;
+  std::snprintf(line, sizeof(line), "%-22s %10s %10s %9s %6s %8s %8s %8s %6s %7s\n", "from",
+                "truth_m2", "area_m2", "err_m2", "err%", "rmse_m", "p95_m", "ptzlim_m", "cover",
+                "sec");
+  out += line;
+  for (const auto& f : r.frames) {
+    std::snprintf(line, sizeof(line), "%-22s %10.1f %10.1f %9.1f %6.3f %8.3f %8.3f %8.3f %6.3f %7.2f\n",
+                  f.from.c_str(), f.truth_area_m2, f.area_m2, f.area_abs_error_m2,
+                  100.0 * f.area_abs_error_m2 / std::max(r.reservoir_area_m2, 1e-9),
+                  f.edge_rmse_m, f.edge_p95_m, f.edge_ptz_limit_m, f.coverage, f.seconds);
+    out += line;
+  }
+  std::snprintf(line, sizeof(line),
+                "summary: max area error %.1f m2 (%.3f %% of the reservoir), median edge RMSE "
+                "%.3f m\n",
+                r.max_area_abs_error_m2, r.max_area_error_pct_of_reservoir, r.median_edge_rmse_m);
+  out += line;
+  return out;
+}
+
+}  // namespace icewatch::bench

@@ -1,0 +1,81 @@
+// The accuracy benchmark (issue 5): the full pipeline in-process with the simulated cameras on
+// every ice epoch of a scenario (calibration from GCPs, a patrol planned from the shoreline,
+// reference keyframes, per station move + render + segment + refine + triangulate, merge), scored
+// against the truth polygons. The measuring side gets only SiteKnowledge, reported poses and
+// frames; the scorer (ScoreIceMap, edge_ptz_limit) reads the truth.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "bench/sim_calibration.h"
+#include "measure/ice_map.h"
+#include "measure/patrol_plan.h"
+#include "measure/station_pipeline.h"
+#include "sim/scenario.h"
+
+namespace icewatch::bench {
+
+struct AccuracyOptions {
+  measure::PipelineMethod method = measure::PipelineMethod::kStereoRefined;
+  unsigned seed = 1;
+  double gsd_m = 0.05;          // patrol GSD at the station aim points
+  int max_stations = 40;
+  int keyframe_captures = 4;    // reference frames per station and camera (alternating approach)
+  double bev_cell_m = 0.25;
+  int max_epochs = -1;          // < 0: every ice epoch
+  double edge_sample_m = 0.5;   // truth-edge sampling step
+  double shore_exclusion_m = 1.0;  // truth edge this close to the shoreline is the shore, not an edge
+  SimCalibrationOptions calibration;
+  measure::StationPipelineOptions pipeline;
+  bool verbose = false;  // progress on stderr
+  void Check() const;
+};
+
+struct FrameScore {
+  std::string from;
+  double truth_area_m2 = 0.0;
+  double area_m2 = 0.0;
+  double area_abs_error_m2 = 0.0;
+  double edge_rmse_m = 0.0;
+  double edge_p95_m = 0.0;
+  double edge_ptz_limit_m = 0.0;
+  double coverage = 0.0;
+  double seconds = 0.0;  // measuring side only (pipeline + merge), not rendering
+  int edge_samples = 0;
+  int stations = 0;
+  double render_seconds = 0.0;
+};
+
+struct AccuracyReport {
+  std::string scenario;
+  std::string method;
+  std::vector<FrameScore> frames;
+  double reservoir_area_m2 = 0.0;
+  double max_area_abs_error_m2 = 0.0;
+  double max_area_error_pct_of_reservoir = 0.0;
+  double median_edge_rmse_m = 0.0;
+  std::vector<SimCameraCalibration> calibrations;
+  measure::PatrolPlan plan;
+};
+
+AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions& options);
+
+// The scorer's view of one map against one epoch's truth.
+struct EdgeScore {
+  double rmse_m = 0.0;
+  double p95_m = 0.0;
+  int samples = 0;
+};
+// Distances from the true ice edge (sampled every step_m inside the reservoir, farther than
+// shore_exclusion_m from the shoreline) to the map's 0.5 contour of the fused ice probability.
+EdgeScore ScoreEdge(const measure::IceMap& map, const std::vector<sim::Polygon>& truth,
+                    const measure::Ring2& shoreline, double step_m, double shore_exclusion_m);
+
+// {"scenario", "method", "frames": [...], "summary": {...}} exactly as issue 5 specifies.
+nlohmann::json AccuracyJson(const AccuracyReport& report);
+std::string AccuracyTable(const AccuracyReport& report);
+
+}  // namespace icewatch::bench

@@ -1,0 +1,115 @@
+// The per-station measurement pipeline (issue 5): for each camera of a patrol station, the
+// reservoir ROI from the surveyed shoreline, pose refinement against the station's reference
+// keyframe, ice segmentation, the sub-pixel ice edge; then stereo triangulation of each camera's
+// edge in the other camera's mask, whose anchors correct each frame's residual depression.
+// The patrol's merge (MergePatrol) fuses every station on the shoreline-bounded BEV ice map.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "measure/calibration.h"
+#include "measure/edge_triangulation.h"
+#include "measure/ice_edge.h"
+#include "measure/ice_map.h"
+#include "measure/registration.h"
+#include "measure/segmentation.h"
+
+namespace icewatch::measure {
+
+enum class PipelineMethod {
+  kMono,           // each camera's mask projected monocularly at its reported pose
+  kStereo,         // + depression corrections from stereo edge anchors
+  kStereoRefined,  // + pan/tilt/roll refinement against per-station reference keyframes
+};
+const char* PipelineMethodName(PipelineMethod method);
+// "mono", "stereo", "stereo-refined"; nullopt otherwise.
+std::optional<PipelineMethod> ParsePipelineMethod(const std::string& name);
+
+struct PipelineCamera {
+  std::string id;
+  Eigen::Vector3d center_in_enu = Eigen::Vector3d::Zero();
+  LensDatasheet lens;
+  CameraCalibration calibration;
+  ViewErrorModel error;  // residual errors after refinement (weights, search bounds)
+};
+
+struct StationPipelineOptions {
+  PipelineMethod method = PipelineMethod::kStereoRefined;
+  SegmentationOptions segmentation;
+  IceEdgeOptions edge;
+  RegistrationOptions registration;
+  EdgeTriangulationOptions triangulation;
+  int roi_step_px = 4;          // the ROI is ray-cast on this pixel grid, then upsampled
+  double roi_erode_px = 4.0;    // keeps the shoreline's own pixels out of the segmentation
+  double land_margin_m = 3.0;   // land for registration: this far outside the shoreline
+  double max_depression_correction_deg = 0.5;  // larger stereo corrections are not trusted
+  int min_correction_samples = 15;
+  int stereo_iterations = 2;    // A corrects from B and B from A, repeated
+  void Check() const;           // throws std::invalid_argument naming the field
+};
+
+// One camera's frame at a station as the camera delivered it.
+struct StationFrame {
+  int camera = 0;  // index into the pipeline cameras
+  cv::Mat image;   // BGR 8UC3
+  double pan_deg = 0.0, tilt_deg = 0.0, zoom = 0.0;  // reported
+};
+
+struct StationTimings {
+  double roi_s = 0.0, refinement_s = 0.0, segmentation_s = 0.0, edge_s = 0.0,
+         correspondence_s = 0.0;  // stereo (correspondence + triangulation)
+  double Total() const { return roi_s + refinement_s + segmentation_s + edge_s + correspondence_s; }
+};
+
+struct StationCameraResult {
+  int camera = 0;
+  CameraView reported_view;  // from the reported pose and the calibration
+  CameraView view;           // after refinement and depression correction
+  cv::Mat1b roi;             // 255 = reservoir surface
+  cv::Mat1b mask;            // SegLabel
+  SegmentationStats segmentation;
+  std::vector<EdgePolyline> edges;
+  std::optional<PoseCorrection> refinement;
+  double depression_correction_deg = 0.0;
+  int correction_samples = 0;
+  TriangulatedEdge triangulated;  // this camera's edge triangulated with the other camera
+};
+
+struct StationResult {
+  std::string station;
+  std::vector<StationCameraResult> cameras;
+  StationTimings timings;
+};
+
+// ROI (255 = the pixel's ground point is inside the shoreline) and static land (255 = ground
+// point more than land_margin_m outside it) of a view, ray-cast every step_px pixels.
+void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surface_up_m,
+                    int step_px, double land_margin_m, cv::Mat1b* roi, cv::Mat1b* land);
+
+// Processes one station. keyframes: used for refinement (kStereoRefined) when one is stored
+// for (station, camera); may be null.
+StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
+                             const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
+                             double surface_up_m, const KeyframeStore* keyframes,
+                             const StationPipelineOptions& options);
+
+// Reference keyframe of one station and camera from K frames taken on separate moves: the first
+// is the image, its pointing is the reported one corrected by the mean registered offset of all
+// K (the per-move pointing errors average out; approach from alternating directions to cancel
+// backlash too). Returns nullopt if no frame registers.
+std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFrame>& frames,
+                                                     const PipelineCamera& camera,
+                                                     const Ring2& shoreline, double surface_up_m,
+                                                     const StationPipelineOptions& options);
+
+// Fuses all stations on the BEV ice map.
+IceMap MergePatrol(const std::vector<StationResult>& stations,
+                   const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
+                   double surface_up_m, const IceMapOptions& options = {});
+
+}  // namespace icewatch::measure

@@ -1,0 +1,117 @@
+// icewatch bench accuracy|speed: the issue-5 benchmarks with the simulated cameras in-process.
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "bench/accuracy.h"
+#include "bench/speed.h"
+#include "tools/common/args.h"
+#include "tools/icewatch/commands.h"
+
+namespace icewatch::cli {
+
+namespace {
+
+constexpr const char* kUsage =
+    "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
+    "                               [--seed N] [--json OUT] [--gsd M] [--epochs N]\n"
+    "                               [--keyframes K] [--cell M] [--quiet]\n"
+    "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
+    "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
+    "  measured with the simulated cameras and scored against the truth polygons.\n"
+    "  speed: per-stage time of one station (two frames) and of a patrol's merge, one thread.\n";
+
+sim::Scenario LoadScenarioArg(const tools::Args& args) {
+  const std::string path = args.Str("scenario");
+  try {
+    return sim::LoadScenario(path);
+  } catch (const sim::ScenarioError& e) {
+    throw tools::UsageError(std::string("--scenario: ") + e.what());
+  }
+}
+
+void WriteJson(const std::string& path, const nlohmann::json& j) {
+  std::ofstream out(path);
+  if (!out) throw std::runtime_error("--json " + path + ": cannot open for writing");
+  out << j.dump(2) << "\n";
+  if (!out) throw std::runtime_error("--json " + path + ": write failed");
+}
+
+int RunAccuracyCmd(const tools::Args& args) {
+  args.RejectUnknown({"help", "scenario", "method", "seed", "json", "gsd", "epochs", "keyframes",
+                      "cell", "quiet"});
+  bench::AccuracyOptions options;
+  const std::string method = args.Str("method", "stereo-refined");
+  const auto m = measure::ParsePipelineMethod(method);
+  if (!m) {
+    throw tools::UsageError("--method " + method + ": must be mono, stereo or stereo-refined");
+  }
+  options.method = *m;
+  const long seed = args.Int("seed", 1);
+  if (seed < 0) throw tools::UsageError("--seed must be >= 0, got " + std::to_string(seed));
+  options.seed = static_cast<unsigned>(seed);
+  options.gsd_m = args.Num("gsd", options.gsd_m);
+  if (!(options.gsd_m > 0.0)) throw tools::UsageError("--gsd must be > 0");
+  options.max_epochs = static_cast<int>(args.Int("epochs", -1));
+  options.keyframe_captures = static_cast<int>(args.Int("keyframes", options.keyframe_captures));
+  if (options.keyframe_captures < 1 || options.keyframe_captures > 16) {
+    throw tools::UsageError("--keyframes must be in 1..16");
+  }
+  options.bev_cell_m = args.Num("cell", options.bev_cell_m);
+  if (!(options.bev_cell_m > 0.0)) throw tools::UsageError("--cell must be > 0");
+  options.verbose = !args.Flag("quiet");
+  const sim::Scenario scenario = LoadScenarioArg(args);
+  cv::setNumThreads(1);
+  const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
+  std::fputs(bench::AccuracyTable(report).c_str(), stdout);
+  if (auto path = args.OptStr("json")) WriteJson(*path, bench::AccuracyJson(report));
+  return 0;
+}
+
+int RunSpeedCmd(const tools::Args& args) {
+  args.RejectUnknown({"help", "scenario", "repeats", "json"});
+  bench::SpeedOptions options;
+  options.repeats = static_cast<int>(args.Int("repeats", options.repeats));
+  if (options.repeats < 1) throw tools::UsageError("--repeats must be >= 1");
+  sim::Scenario scenario;
+  if (args.Has("scenario")) {
+    scenario = LoadScenarioArg(args);
+  } else {
+    const std::string fallback = std::string(ICEWATCH_DEFAULT_SCENARIO);
+    try {
+      scenario = sim::LoadScenario(fallback);
+    } catch (const sim::ScenarioError& e) {
+      throw tools::UsageError(std::string("--scenario not given and the default failed: ") +
+                              e.what());
+    }
+  }
+  cv::setNumThreads(1);
+  const bench::SpeedReport report = bench::RunSpeed(scenario, options);
+  std::fputs(bench::SpeedTable(report).c_str(), stdout);
+  if (auto path = args.OptStr("json")) WriteJson(*path, bench::SpeedJson(report));
+  return 0;
+}
+
+}  // namespace
+
+int RunBench(const Argv& argv) {
+  if (argv.empty() || argv[0] == "--help" || argv[0] == "help") {
+    std::fputs(kUsage, argv.empty() ? stderr : stdout);
+    return argv.empty() ? 2 : 0;
+  }
+  const std::string sub = argv[0];
+  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet"});
+  if (args.HelpRequested()) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (sub == "accuracy") return RunAccuracyCmd(args);
+  if (sub == "speed") return RunSpeedCmd(args);
+  throw tools::UsageError("bench: unknown benchmark '" + sub + "' (accuracy or speed)");
+}
+
+}  // namespace icewatch::cli
