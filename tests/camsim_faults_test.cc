@@ -1,6 +1,7 @@
 // Each injected fault of icewatch-camsim can be switched on at runtime and is observed by a
 // client (libcurl, pugixml, OpenCV), and the camera recovers when it is switched off.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cstdlib>
@@ -228,6 +229,62 @@ TEST_F(CamsimFaults, NeverReachStaysMovingShortOfTarget) {
   s = Status();
   EXPECT_FALSE(s["moving"].get<bool>()) << s;
   EXPECT_NEAR(s["reported"]["pan_deg"].get<double>(), -36.0, 0.02) << s;
+}
+
+}  // namespace
+}  // namespace icewatch::testing
+
+namespace icewatch::testing {
+namespace {
+
+std::string RunCamsim(const std::string& args, int* exit_code) {
+  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch-camsim " + args + " 2>&1";
+  std::string out;
+  FILE* p = popen(cmd.c_str(), "r");
+  char buf[1024];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) out.append(buf, n);
+  const int status = pclose(p);
+  *exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+TEST(CamsimStart, FaultsFileAppliesAtStart) {
+  char path[] = "/tmp/camsim-faults-XXXXXX";
+  const int fd = mkstemp(path);
+  ASSERT_GE(fd, 0);
+  const std::string json = R"({"cam-east": {"http_500": true, "clock_skew_s": 7}})";
+  ASSERT_EQ(write(fd, json.data(), json.size()), static_cast<ssize_t>(json.size()));
+  close(fd);
+  CamsimProcess camsim({"--faults", path});
+  unlink(path);
+  const auto& east = camsim.cameras().at(1);
+  ASSERT_EQ(east.id, "cam-east");
+  const nlohmann::json f = nlohmann::json::parse(HttpRequest("GET", east.control + "/faults").body);
+  EXPECT_EQ(f.at("http_500"), true);
+  EXPECT_EQ(f.at("clock_skew_s"), 7.0);
+  long status = 0;
+  PostSoap(east.onvif, kGetDateTime, {}, {}, &status);
+  EXPECT_EQ(status, 500);
+  PostSoap(camsim.cameras().at(0).onvif, kGetDateTime, {}, {}, &status);
+  EXPECT_EQ(status, 200) << "cam-west has no faults";
+}
+
+TEST(CamsimStart, BadArgumentsExit2NamingThem) {
+  int code = 0;
+  std::string out = RunCamsim("--scenario /nonexistent/s.json", &code);
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("/nonexistent/s.json"), std::string::npos) << out;
+  out = RunCamsim(std::string("--scenario ") + ICEWATCH_SHARED_DIR +
+                      "/scenarios/reservoir-a.json --time-scale -3",
+                  &code);
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("--time-scale"), std::string::npos) << out;
+  out = RunCamsim(
+      std::string("--scenario ") + ICEWATCH_SHARED_DIR + "/scenarios/reservoir-a.json --bogus 1",
+      &code);
+  EXPECT_EQ(code, 2) << out;
+  EXPECT_NE(out.find("bogus"), std::string::npos) << out;
 }
 
 }  // namespace

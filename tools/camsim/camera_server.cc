@@ -138,6 +138,7 @@ void CameraServer::RegisterRoutes(httplib::Server* server) {
         }
       }
       SendReply(f, true, 200, kSoapType, SoapEnvelope(HandleOnvifOp(*camera_, request)), &res);
+      spdlog::info("{} ONVIF {} ok", camera_->id, request.op_name);
     } catch (const SoapFault& fault) {
       spdlog::info("{} ONVIF {} fault {} {}: {}", camera_->id, request.op_name, fault.code(),
                    fault.subcode(), fault.what());
