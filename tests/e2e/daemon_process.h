@@ -1,0 +1,56 @@
+// Starts the real icewatchd binary for end-to-end tests: writes its config into a private temp
+// dir, waits for the "api listening" line, keeps its stderr, and stops it by pid.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace icewatch::e2e {
+
+// A valid config with two "fake" cameras (options in the fake:// URLs) and one patrol.
+nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_url,
+                              const std::string& east_url, double interval_s);
+
+class DaemonProcess {
+ public:
+  explicit DaemonProcess(std::string dir) : dir_(std::move(dir)) {}
+  ~DaemonProcess();
+
+  std::string WriteConfig(const nlohmann::json& config, const std::string& name = "icewatch.json");
+  // Starts icewatchd --config path; true once the ready line appeared (port() is then valid).
+  bool Start(const std::string& config_path, std::map<std::string, std::string> env = {},
+             std::chrono::seconds timeout = std::chrono::seconds(15));
+  // Sends sig; returns the exit status (WEXITSTATUS, or 128+signal), -1 on timeout.
+  int Signal(int sig);
+  int StopAndWait(int sig, std::chrono::seconds timeout);
+  bool WaitForLog(const std::string& needle, std::chrono::milliseconds timeout);
+  std::string Log() const;
+  int port() const { return port_; }
+  pid_t pid() const { return pid_; }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  void ReadLoop(int fd);
+
+  std::string dir_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+  std::thread reader_;
+  mutable std::mutex mutex_;
+  std::string log_;
+};
+
+// Runs icewatchd with args; returns the exit code and fills output (stdout + stderr).
+int RunIcewatchd(const std::vector<std::string>& args, std::string* output);
+
+std::string MakeTempDir(const std::string& name);
+
+}  // namespace icewatch::e2e
