@@ -428,7 +428,9 @@ StaticScene MakeStaticScene(const Scenario& scenario, const RenderOptions& optio
   sc.land_coarse = MakeNoiseTexture(256, 2.0, 0x4d5e6f, {4.0, 12.0});
   sc.ripple = MakeNoiseTexture(256, 0.05, 0x7f8091, {1.5, 4.0});
   cv::RNG rng(0x5eed);
-  sc.gauss.resize(1 << 16);
+  int widest = 0;
+  for (const auto& c : scenario.cameras) widest = std::max(widest, c.sensor.width);
+  sc.gauss.resize((1 << 16) + 3 * static_cast<std::size_t>(widest));  // AddSensorNoise's span
   for (float& g : sc.gauss) g = static_cast<float>(rng.gaussian(1.0));
   return sc;
 }

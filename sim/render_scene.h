@@ -24,7 +24,7 @@ struct StaticScene {
   NoiseTexture land;
   NoiseTexture land_coarse;
   NoiseTexture ripple;
-  std::vector<float> gauss;  // standard normal samples for sensor noise
+  std::vector<float> gauss;  // standard normal samples for sensor noise (65536 + 3 x widest)
 };
 
 StaticScene MakeStaticScene(const Scenario& scenario, const RenderOptions& options);

@@ -107,18 +107,18 @@ std::uint64_t Mix64(std::uint64_t z) {
 
 void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t seed,
                     cv::Mat* image) {
-  const std::size_t mask = gauss.size() - 1;  // power of two
+  const int n = image->cols * 3;
+  const std::size_t span = gauss.size() - static_cast<std::size_t>(n);  // >= 1 (see MakeStaticScene)
+  const float s = static_cast<float>(sigma);
   for (int v = 0; v < image->rows; ++v) {
     std::uint8_t* px = image->ptr<std::uint8_t>(v);
-    // A random start and odd stride per row: rows are decorrelated at no per-sample RNG cost.
+    // A random start per row into a long table: rows are decorrelated at no per-sample RNG
+    // cost, and the inner loop is a plain contiguous add.
     const std::uint64_t h = Mix64(seed + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(v + 1));
-    std::size_t idx = h & mask;
-    const std::size_t stride = ((h >> 32) & 0xff) * 2 + 1;
-    const int n = image->cols * 3;
+    const float* g = gauss.data() + (h % span);
     for (int i = 0; i < n; ++i) {
-      const float value = px[i] + static_cast<float>(sigma) * gauss[idx];
-      px[i] = static_cast<std::uint8_t>(std::clamp(value + 0.5f, 0.0f, 255.0f));
-      idx = (idx + stride) & mask;
+      const float value = px[i] + s * g[i] + 0.5f;
+      px[i] = static_cast<std::uint8_t>(value < 0.0f ? 0.0f : (value > 255.0f ? 255.0f : value));
     }
   }
 }

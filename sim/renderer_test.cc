@@ -151,8 +151,8 @@ TEST_F(RendererTest, GcpMarkerDetectedAtPredictedPixels) {
   Eigen::Vector2d mean = Eigen::Vector2d::Zero();
   for (int k = 0; k < 4; ++k) {
     const Eigen::Vector2d want = tc.Project(boards[index].MarkerCorner(k));
-    EXPECT_NEAR(c[k].x, want.x(), 1.0) << "corner " << k;
-    EXPECT_NEAR(c[k].y, want.y(), 1.0) << "corner " << k;
+    EXPECT_NEAR(c[k].x, want.x(), 0.5) << "corner " << k;
+    EXPECT_NEAR(c[k].y, want.y(), 0.5) << "corner " << k;
     mean += Eigen::Vector2d(c[k].x, c[k].y) / 4.0;
   }
   EXPECT_NEAR(mean.x(), predicted.x(), 1.0);
