@@ -19,6 +19,7 @@ struct RtspService::Mount {
   GstRTSPServer* server = nullptr;
   std::mutex mutex;  // guards appsrc and last_frame
   GstElement* appsrc = nullptr;
+  const void* media = nullptr;  // the media appsrc belongs to (identity only)
   cv::Mat last_frame;
   std::atomic<bool> unavailable{false};
   std::atomic<bool> stop{false};
@@ -30,11 +31,13 @@ namespace {
 
 using Mount = RtspService::Mount;
 
-void OnUnprepared(GstRTSPMedia*, gpointer user) {
+void OnUnprepared(GstRTSPMedia* media, gpointer user) {
   auto* m = static_cast<Mount*>(user);
   std::lock_guard lock(m->mutex);
+  if (m->media != media) return;  // an older media, already replaced by a newer one
   if (m->appsrc) gst_object_unref(m->appsrc);
   m->appsrc = nullptr;
+  m->media = nullptr;
   spdlog::info("{} RTSP media stopped", m->camera->id);
 }
 
@@ -47,6 +50,7 @@ void OnMediaConfigure(GstRTSPMediaFactory*, GstRTSPMedia* media, gpointer user) 
   std::lock_guard lock(m->mutex);
   if (m->appsrc) gst_object_unref(m->appsrc);
   m->appsrc = src;
+  m->media = media;
   spdlog::info("{} RTSP media started", m->camera->id);
 }
 
