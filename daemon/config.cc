@@ -24,6 +24,35 @@ std::string Resolve(const std::string& base_dir, const std::string& p) {
   return (fs::path(base_dir) / p).lexically_normal().string();
 }
 
+// "${NAME}" in a path is replaced by the environment variable (systemd sets STATE_DIRECTORY,
+// CONFIGURATION_DIRECTORY and CREDENTIALS_DIRECTORY); then relative paths resolve against base.
+std::string PathValue(JsonChecker& c, const Json& j, const std::string& p, const std::string& key,
+                      bool required, const std::string& base) {
+  std::optional<std::string> v = c.String(j, p, key, required);
+  if (!v) return {};
+  std::string out;
+  for (size_t i = 0; i < v->size();) {
+    if (v->compare(i, 2, "${") == 0) {
+      size_t end = v->find('}', i);
+      if (end == std::string::npos) {
+        c.Add(Join(p, key), Json(*v), "a path with balanced ${NAME}");
+        return {};
+      }
+      std::string name = v->substr(i + 2, end - i - 2);
+      const char* value = std::getenv(name.c_str());
+      if (value == nullptr) {
+        c.Add(Join(p, key), Json(*v), "a path whose ${" + name + "} is set in the environment");
+        return {};
+      }
+      out += value;
+      i = end + 1;
+    } else {
+      out += (*v)[i++];
+    }
+  }
+  return Resolve(base, out);
+}
+
 double RingArea(const std::vector<Eigen::Vector2d>& ring) {
   double twice = 0.0;
   for (size_t i = 0; i < ring.size(); ++i) {
@@ -62,7 +91,7 @@ void ParseSite(JsonChecker& c, const Json& j, const std::string& p, const std::s
     site->surface_up_m = c.Number(*s, sp, "up_m", true, -1000, 1000).value_or(0);
     site->surface_source = c.OneOf(*s, sp, "source", false, {"fixed", "file"}).value_or("fixed");
     if (site->surface_source == "file") {
-      site->surface_file = Resolve(base, c.String(*s, sp, "file", true).value_or(""));
+      site->surface_file = PathValue(c, *s, sp, "file", true, base);
     }
   }
   if (const Json* ring = c.Array(j, p, "shoreline_enu", true, 3)) {
@@ -99,7 +128,7 @@ void ParseSite(JsonChecker& c, const Json& j, const std::string& p, const std::s
       site->gcps.push_back(gcp);
     }
   }
-  site->calibration_file = Resolve(base, c.String(j, p, "calibration_file", false).value_or(""));
+  site->calibration_file = PathValue(c, j, p, "calibration_file", false, base);
 }
 
 void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std::string& base,
@@ -119,7 +148,7 @@ void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std:
     c.Add(Join(p, "password"), std::string("<redacted>"),
           "no inline password: use password_file or credential");
   }
-  cam->password_file = Resolve(base, c.String(j, p, "password_file", false).value_or(""));
+  cam->password_file = PathValue(c, j, p, "password_file", false, base);
   cam->credential = c.String(j, p, "credential", false).value_or("");
   if (!cam->password_file.empty() && !cam->credential.empty()) {
     c.Add(Join(p, "credential"), Json(cam->credential),
@@ -379,8 +408,8 @@ Config ParseConfig(const std::string& json_text, const std::string& source,
   }
   if (const Json* s = c.Object(root, "$", "storage", true)) {
     c.RejectUnknown(*s, "$.storage", {"database", "image_dir", "retention"});
-    cfg.storage.database = Resolve(base_dir, c.String(*s, "$.storage", "database", true).value_or(""));
-    cfg.storage.image_dir = Resolve(base_dir, c.String(*s, "$.storage", "image_dir", true).value_or(""));
+    cfg.storage.database = PathValue(c, *s, "$.storage", "database", true, base_dir);
+    cfg.storage.image_dir = PathValue(c, *s, "$.storage", "image_dir", true, base_dir);
     if (const Json* r = c.Object(*s, "$.storage", "retention", false)) {
       const std::string rp = "$.storage.retention";
       c.RejectUnknown(*r, rp, {"max_age_days", "max_total_mb"});
@@ -392,8 +421,8 @@ Config ParseConfig(const std::string& json_text, const std::string& source,
     c.RejectUnknown(*a, "$.api", {"bind", "port", "token_file", "web_dir"});
     cfg.api.bind = c.String(*a, "$.api", "bind", false).value_or("127.0.0.1");
     cfg.api.port = static_cast<int>(c.Integer(*a, "$.api", "port", false, 0, 65535).value_or(8080));
-    cfg.api.token_file = Resolve(base_dir, c.String(*a, "$.api", "token_file", false).value_or(""));
-    cfg.api.web_dir = Resolve(base_dir, c.String(*a, "$.api", "web_dir", false).value_or(""));
+    cfg.api.token_file = PathValue(c, *a, "$.api", "token_file", false, base_dir);
+    cfg.api.web_dir = PathValue(c, *a, "$.api", "web_dir", false, base_dir);
   }
   if (const Json* m = c.Object(root, "$", "measurement", false)) {
     c.RejectUnknown(*m, "$.measurement", {"method", "fixed_area_m2"});

@@ -86,3 +86,30 @@ TEST(DaemonConfigTest, ClockwiseShorelineIsRejected) {
 
 }  // namespace
 }  // namespace icewatch::daemon
+
+namespace icewatch::daemon {
+namespace {
+
+TEST(DaemonConfigTest, ShippedConfigsAreValid) {
+  setenv("STATE_DIRECTORY", "/var/lib/icewatch", 1);
+  setenv("CREDENTIALS_DIRECTORY", "/run/credentials/icewatchd.service", 1);
+  for (const char* name : {"icewatch.example.json", "demo.json"}) {
+    const std::string path = std::string(ICEWATCH_SOURCE_DIR) + "/config/" + name;
+    try {
+      Config cfg = LoadConfig(path);
+      EXPECT_EQ(cfg.cameras.size(), 2u) << name;
+    } catch (const ConfigError& e) {
+      ADD_FAILURE() << e.what();
+    }
+  }
+  Config ex = LoadConfig(std::string(ICEWATCH_SOURCE_DIR) + "/config/icewatch.example.json");
+  EXPECT_EQ(ex.storage.database, "/var/lib/icewatch/icewatch.db");
+  EXPECT_EQ(ex.api.token_file, "/run/credentials/icewatchd.service/api-token");
+  // The WGS84 camera position lands near the ENU one the scenario gives (-90, -125, 8.24).
+  EXPECT_NEAR(ex.cameras[0].position_enu.x(), -90, 1.0);
+  EXPECT_NEAR(ex.cameras[0].position_enu.y(), -125, 1.0);
+  EXPECT_NEAR(ex.cameras[0].position_enu.z(), 8.24, 0.1);
+}
+
+}  // namespace
+}  // namespace icewatch::daemon
