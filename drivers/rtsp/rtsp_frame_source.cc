@@ -10,9 +10,13 @@ namespace icewatch::drivers {
 
 namespace {
 void UseTcpTransportOnce() {
-  // OpenCV reads this when a capture opens; an operator's own setting wins.
+  // OpenCV reads this when a capture opens; an operator's own setting wins. A short probe keeps
+  // (re)connects fast: FFmpeg's default analysis of a low-rate stream can eat the open timeout.
   static std::once_flag once;
-  std::call_once(once, [] { setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp", 0); });
+  std::call_once(once, [] {
+    setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS",
+           "rtsp_transport;tcp|analyzeduration;1000000|probesize;500000", 0);
+  });
 }
 
 std::string Encode(const std::string& s) {

@@ -1,5 +1,6 @@
 // RTSP (H.264/H.265) frames through OpenCV's FFmpeg backend over RTSP/TCP, with open and read
-// timeouts, in the shared background reader.
+// timeouts, in the shared background reader. Sets OPENCV_FFMPEG_CAPTURE_OPTIONS (TCP, short
+// probe) for the process unless the environment already has it.
 #pragma once
 
 #include <chrono>

@@ -6,7 +6,7 @@
 namespace icewatch::drivers {
 namespace {
 
-constexpr std::size_t kTruthsKept = 8;
+constexpr std::size_t kTruthsKept = 4;  // each holds a 2 MB truth mask
 
 sim::PtzMechanics::Options MechanicsOptions(const SimCameraOptions& o) {
   sim::PtzMechanics::Options m;

@@ -80,7 +80,7 @@ class SimCamera : public std::enable_shared_from_this<SimCamera> {
   std::shared_ptr<PtzDriver> MakePtzDriver();
   std::shared_ptr<FrameSource> MakeFrameSource();
 
-  // The truth of a recently delivered frame (the last 8 are kept).
+  // The truth of a recently delivered frame (the last 4 are kept).
   std::optional<SimFrameTruth> TruthFor(std::uint64_t sequence) const;
   // The scenario time corresponding to a wall time (the scaled clock).
   sim::Clock::time_point ScenarioTimeAt(Clock::time_point wall) const;

@@ -227,7 +227,8 @@ int RunProbe(const Argv& argv) {
           throw drivers::DriverError(drivers::ErrorKind::kUnsupported, c.camera_id, "frame",
                                      error + "no stream URI");
         }
-        setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS", "rtsp_transport;tcp", 0);
+        setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS",
+               "rtsp_transport;tcp|analyzeduration;1000000|probesize;500000", 0);
         cv::VideoCapture cap;
         const std::vector<int> params = {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, static_cast<int>(timeout_ms),
                                          cv::CAP_PROP_READ_TIMEOUT_MSEC, static_cast<int>(timeout_ms)};
