@@ -3,11 +3,10 @@
 // v down, pixel centres at integer coordinates; OpenCV radial model on normalised coordinates.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace icewatch::measure {
 
@@ -34,7 +33,7 @@ struct LensDatasheet {
 
 // Per-camera calibration of the lens (from ground control points).
 struct LensCalibration {
-  double focal_scale = 1.0;                                      // true focal = nominal x this
+  double focal_scale = 1.0;                                       // true focal = nominal x this
   Eigen::Vector2d principal_offset_px = Eigen::Vector2d::Zero();  // added to the image centre
 };
 

@@ -1,9 +1,9 @@
 #include "measure/camera_model.h"
 
+#include <gtest/gtest.h>
+
 #include <random>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {

@@ -1,14 +1,13 @@
 #include "measure/edge_triangulation.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 #include <optional>
 #include <stdexcept>
 #include <string>
-
-#include <Eigen/Dense>
-#include <opencv2/imgproc.hpp>
 
 #include "measure/stereo.h"
 
@@ -57,8 +56,8 @@ Eigen::Matrix2d MonoPointCovariance(const CameraView& view, const ViewErrorModel
   const double r = std::max(d.norm(), 1e-6);
   const Eigen::Vector2d u = d / r, n(-u.y(), u.x());
   const double h = std::max(view.center_in_enu.z() - surface_up_m, 1e-6);
-  const double s_lat = LateralPrecision(r, DegToRad(error.bearing_deg), error.col_px,
-                                        view.intrinsics.fx);
+  const double s_lat =
+      LateralPrecision(r, DegToRad(error.bearing_deg), error.col_px, view.intrinsics.fx);
   const double s_rad = RadialPrecision(r, h, DegToRad(error.depression_deg), view.intrinsics.fy,
                                        error.row_px, error.height_m);
   return s_lat * s_lat * n * n.transpose() + s_rad * s_rad * u * u.transpose();
@@ -170,9 +169,9 @@ struct Crossing {
 // Walks A's ground line t in [t_lo, t_hi] through B's image and returns the ice/water crossing
 // nearest to t_mono.
 std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen::Vector2d& dir_a,
-                                     double surface_up_m, double t_lo, double t_hi,
-                                     double t_mono, const CameraView& view_b,
-                                     const Indicator& ind, double step_px) {
+                                     double surface_up_m, double t_lo, double t_hi, double t_mono,
+                                     const CameraView& view_b, const Indicator& ind,
+                                     double step_px) {
   auto project = [&](double t) -> std::optional<Eigen::Vector2d> {
     const Eigen::Vector2d g = foot_a + t * dir_a;
     const Projection p = PixelFromEnuPoint(view_b, {g.x(), g.y(), surface_up_m});
@@ -225,28 +224,31 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
 
 }  // namespace
 
-TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
-                                 const CameraView& view_a, const ViewErrorModel& error_a,
-                                 const CameraView& view_b, const ViewErrorModel& error_b,
-                                 const cv::Mat1b& mask_b, double surface_up_m,
-                                 const EdgeTriangulationOptions& options) {
+TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
+                                 const ViewErrorModel& error_a, const CameraView& view_b,
+                                 const ViewErrorModel& error_b, const cv::Mat1b& mask_b,
+                                 double surface_up_m, const EdgeTriangulationOptions& options) {
   options.Check();
   error_a.Check();
   error_b.Check();
-  if (!mask_b.empty() && (mask_b.cols != view_b.intrinsics.width ||
-                          mask_b.rows != view_b.intrinsics.height)) {
+  if (!mask_b.empty() &&
+      (mask_b.cols != view_b.intrinsics.width || mask_b.rows != view_b.intrinsics.height)) {
     throw std::invalid_argument("TriangulateEdge: mask_b is " + std::to_string(mask_b.cols) + "x" +
                                 std::to_string(mask_b.rows) + ", camera B image is " +
                                 std::to_string(view_b.intrinsics.width) + "x" +
                                 std::to_string(view_b.intrinsics.height));
   }
   TriangulatedEdge out;
-  const Indicator ind = mask_b.empty() ? Indicator{} : MakeIndicator(mask_b, options.mask_sigma_along_rows_px, options.mask_sigma_px);
+  const Indicator ind = mask_b.empty() ? Indicator{}
+                                       : MakeIndicator(mask_b, options.mask_sigma_along_rows_px,
+                                                       options.mask_sigma_px);
   const Eigen::Vector2d foot_a = view_a.center_in_enu.head<2>();
   const Eigen::Vector2d foot_b = view_b.center_in_enu.head<2>();
   const double h_a = view_a.center_in_enu.z() - surface_up_m;
-  const double sig_a = std::hypot(DegToRad(error_a.bearing_deg), error_a.col_px / view_a.intrinsics.fx);
-  const double sig_b = std::hypot(DegToRad(error_b.bearing_deg), error_b.col_px / view_b.intrinsics.fx);
+  const double sig_a =
+      std::hypot(DegToRad(error_a.bearing_deg), error_a.col_px / view_a.intrinsics.fx);
+  const double sig_b =
+      std::hypot(DegToRad(error_b.bearing_deg), error_b.col_px / view_b.intrinsics.fx);
   const double min_gamma = DegToRad(options.min_gamma_deg);
   std::vector<double> corrections, correction_weights;
 
@@ -284,18 +286,19 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
           Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
           const Eigen::Vector3d ray_b = EnuRayFromPixel(view_b, crossing->pixel_b);
           if (options.method == TriangulationMethod::kExactRays) {
-            const RayIntersection x = IntersectGroundRays(
-                {{foot_a, HorizontalAzimuth(ray_a), sig_a},
-                 {foot_b, HorizontalAzimuth(ray_b), sig_b}},
-                IntersectOptions{min_gamma, 0.0});
+            const RayIntersection x =
+                IntersectGroundRays({{foot_a, HorizontalAzimuth(ray_a), sig_a},
+                                     {foot_b, HorizontalAzimuth(ray_b), sig_b}},
+                                    IntersectOptions{min_gamma, 0.0});
             ok = x.ok;
             fix = x.point_en;
             cov = x.covariance;
             gamma = x.gamma_rad;
           } else {
             // The study's pixel yaw ignores the depression: yaw = azimuth + atan((u-u0)/fx).
-            const double yaw_a = view_a.angles.azimuth_rad +
-                                 std::atan((pixel.x() - view_a.intrinsics.cx) / view_a.intrinsics.fx);
+            const double yaw_a =
+                view_a.angles.azimuth_rad +
+                std::atan((pixel.x() - view_a.intrinsics.cx) / view_a.intrinsics.fx);
             const double yaw_b =
                 view_b.angles.azimuth_rad +
                 std::atan((crossing->pixel_b.x() - view_b.intrinsics.cx) / view_b.intrinsics.fx);
@@ -332,8 +335,8 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
               const Eigen::Vector2d dir = (fix - foot_a) / std::max(r_stereo, 1e-9);
               // Sigma of the stereo range along A's ray (B's constraint projected on it).
               const double sigma_stereo = cb.sigma_px / std::max(std::abs(cb.g.dot(dir)), 1e-12);
-              const bool fuse = options.fuse_mono_range &&
-                                options.method == TriangulationMethod::kExactRays;
+              const bool fuse =
+                  options.fuse_mono_range && options.method == TriangulationMethod::kExactRays;
               Eigen::Matrix2d info = InfoFromA(view_a, error_a, fix, sigma_mono, fuse) +
                                      cb.g * cb.g.transpose() / (cb.sigma_px * cb.sigma_px);
               if (options.method == TriangulationMethod::kLawOfSines) {

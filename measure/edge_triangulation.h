@@ -5,10 +5,9 @@
 // cannot confirm fall back to A's monocular ground point, flagged and with its larger covariance.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "measure/ice_edge.h"
 #include "measure/ptz_pose.h"
@@ -26,8 +25,8 @@ struct ViewErrorModel {
 };
 
 enum class TriangulationMethod {
-  kExactRays,    // exact ENU bearings of both pixels, least-squares ray intersection (default)
-  kLawOfSines,   // the study's reference: pixel yaw = azimuth + atan((u - u0)/fx), law of sines
+  kExactRays,   // exact ENU bearings of both pixels, least-squares ray intersection (default)
+  kLawOfSines,  // the study's reference: pixel yaw = azimuth + atan((u - u0)/fx), law of sines
 };
 
 struct EdgeTriangulationOptions {
@@ -64,7 +63,7 @@ struct TriangulatedEdgePoint {
   double confidence = 0.0;  // A's edge confidence
   Eigen::Vector2d pixel_a = Eigen::Vector2d::Zero();
   Eigen::Vector2d pixel_b = Eigen::Vector2d::Zero();  // valid for kStereo
-  double mono_range_m = 0.0;    // A's monocular horizontal range
+  double mono_range_m = 0.0;                          // A's monocular horizontal range
   double stereo_range_m = 0.0;  // horizontal range from A of the stereo fix (kStereo)
   double gamma_deg = 0.0;       // intersection angle (kStereo)
 };
@@ -81,11 +80,10 @@ struct TriangulatedEdge {
 };
 
 // B's ice mask: CV_8U codes 0 undecided/outside, 1 water, 2 ice (SegLabel).
-TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a,
-                                 const CameraView& view_a, const ViewErrorModel& error_a,
-                                 const CameraView& view_b, const ViewErrorModel& error_b,
-                                 const cv::Mat1b& mask_b, double surface_up_m,
-                                 const EdgeTriangulationOptions& options = {});
+TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
+                                 const ViewErrorModel& error_a, const CameraView& view_b,
+                                 const ViewErrorModel& error_b, const cv::Mat1b& mask_b,
+                                 double surface_up_m, const EdgeTriangulationOptions& options = {});
 
 // Covariance of a monocular ground point: lateral (bearing) and radial (depression, row, water
 // level) precision of DESIGN.md section 3 along / across the horizontal line of sight.

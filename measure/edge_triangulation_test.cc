@@ -1,10 +1,10 @@
 #include "measure/edge_triangulation.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {
@@ -179,8 +179,7 @@ TEST_F(EdgeTriangulationTest, BadInputs) {
   EXPECT_THROW(TriangulateEdge(edges_a_, a_, {}, b_, {}, small, 0.0), std::invalid_argument);
   EdgeTriangulationOptions opt;
   opt.step_px = 0.0;
-  EXPECT_THROW(TriangulateEdge(edges_a_, a_, {}, b_, {}, mask_b_, 0.0, opt),
-               std::invalid_argument);
+  EXPECT_THROW(TriangulateEdge(edges_a_, a_, {}, b_, {}, mask_b_, 0.0, opt), std::invalid_argument);
   // Edge pixels above the horizon are dropped, not ranged.
   EdgePolyline sky;
   sky.points = {{480, 0}};

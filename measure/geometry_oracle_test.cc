@@ -1,12 +1,12 @@
 // measure/ geometry against the independent oracle: the sim renderer's truth masks of the shared
 // scenario (sim/ implements its own projection; DESIGN.md section 6). Uses the cameras' truth
 // installation so that only the conventions and the mathematics are under test.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
-
-#include <gtest/gtest.h>
 
 #include "measure/edge_triangulation.h"
 #include "measure/georef.h"
@@ -39,12 +39,11 @@ struct Shot {
 // Aims a camera (with its true installation) at a ground point and renders it noise-free.
 Shot Render(const sim::Scenario& s, const sim::Renderer& renderer, const sim::ScenarioCamera& c,
             const Eigen::Vector2d& target, double gsd_m, sim::Clock::time_point t) {
-  const MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg,
-                           c.truth.roll_deg};
+  const MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
   const LensCalibration calib{c.truth.focal_scale, c.truth.principal_offset_px};
   const LensDatasheet lens = LensOf(c);
-  const AimResult aim = AimAtGroundPoint(c.enu, mount, lens, calib,
-                                         {target.x(), target.y(), s.surface_up_m}, gsd_m);
+  const AimResult aim =
+      AimAtGroundPoint(c.enu, mount, lens, calib, {target.x(), target.y(), s.surface_up_m}, gsd_m);
   Shot shot;
   shot.view.center_in_enu = c.enu;
   shot.view.angles = ViewAnglesFromPtz(mount, aim.pan_deg, aim.tilt_deg);
@@ -205,10 +204,10 @@ TEST_F(GeometryOracle, StereoEdgeMatchesTruthPolygon) {
   }
   ASSERT_GT(stereo.size(), 50u);
   const double median = Median(stereo);
-  std::printf("oracle: %zu stereo points, median distance to the truth edge %.3f m; %zu mono "
-              "(median %.3f m); depression correction %.4f deg\n",
-              stereo.size(), median, mono.size(), Median(mono),
-              RadToDeg(e.depression_correction_a_rad));
+  std::printf(
+      "oracle: %zu stereo points, median distance to the truth edge %.3f m; %zu mono "
+      "(median %.3f m); depression correction %.4f deg\n",
+      stereo.size(), median, mono.size(), Median(mono), RadToDeg(e.depression_correction_a_rad));
   // Measured 0.009 m at 5 cm/px (exact poses); the error model allows ~0.1 m where the edge
   // faces both cameras (r^2/(H fy) * 0.3 px).
   EXPECT_LT(median, 0.05);

@@ -1,11 +1,10 @@
 #include "measure/georef.h"
 
+#include <GeographicLib/Geodesic.hpp>
+#include <GeographicLib/PolygonArea.hpp>
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
-
-#include <GeographicLib/Geodesic.hpp>
-#include <GeographicLib/PolygonArea.hpp>
 
 namespace icewatch::measure {
 
@@ -34,8 +33,7 @@ Eigen::Vector3d EnuFrame::EnuFromWgs84(const Wgs84& p) const {
 
 Wgs84 EnuFrame::Wgs84FromEnu(const Eigen::Vector3d& point_in_enu) const {
   Wgs84 p;
-  frame_.Reverse(point_in_enu.x(), point_in_enu.y(), point_in_enu.z(), p.lat_deg, p.lon_deg,
-                 p.h_m);
+  frame_.Reverse(point_in_enu.x(), point_in_enu.y(), point_in_enu.z(), p.lat_deg, p.lon_deg, p.h_m);
   return p;
 }
 
@@ -59,7 +57,7 @@ double SignedRingArea(const Ring2& ring) {
   if (n < 3) return 0.0;
   // Relative to the first vertex: keeps precision for rings far from the origin.
   double twice = 0.0;
-  const Eigen::Vector2d o = ring[0];
+  const Eigen::Vector2d& o = ring[0];
   for (size_t i = 1; i + 1 < n; ++i) {
     const Eigen::Vector2d a = ring[i] - o, b = ring[i + 1] - o;
     twice += a.x() * b.y() - a.y() * b.x();
@@ -134,10 +132,10 @@ nlohmann::json GeoJsonMultiPolygon(const std::vector<Polygon2>& polygons, const 
 nlohmann::json GeoJsonFeatureCollection(const std::vector<Polygon2>& polygons,
                                         const EnuFrame& frame, double surface_up_m,
                                         const nlohmann::json& properties) {
-  nlohmann::json feature = {{"type", "Feature"},
-                            {"geometry", GeoJsonMultiPolygon(polygons, frame, surface_up_m)},
-                            {"properties", properties.is_null() ? nlohmann::json::object()
-                                                                : properties}};
+  nlohmann::json feature = {
+      {"type", "Feature"},
+      {"geometry", GeoJsonMultiPolygon(polygons, frame, surface_up_m)},
+      {"properties", properties.is_null() ? nlohmann::json::object() : properties}};
   return {{"type", "FeatureCollection"}, {"features", nlohmann::json::array({feature})}};
 }
 

@@ -2,12 +2,11 @@
 // RTK fixes, polygon areas (planar ENU and ellipsoidal cross-check), GeoJSON (RFC 7946).
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <GeographicLib/LocalCartesian.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 namespace icewatch::measure {
 
@@ -35,12 +34,12 @@ class EnuFrame {
 
 // Between two RTK fixes: the geodesic on the ellipsoid and the ENU vector at the first fix.
 struct Baseline {
-  double geodesic_m = 0.0;         // ellipsoidal distance (heights ignored)
-  double azimuth_deg = 0.0;        // at the first fix, clockwise from north, [0, 360)
-  double back_azimuth_deg = 0.0;   // forward azimuth at the second fix
+  double geodesic_m = 0.0;        // ellipsoidal distance (heights ignored)
+  double azimuth_deg = 0.0;       // at the first fix, clockwise from north, [0, 360)
+  double back_azimuth_deg = 0.0;  // forward azimuth at the second fix
   Eigen::Vector3d enu = Eigen::Vector3d::Zero();  // second fix in ENU at the first
-  double horizontal_m = 0.0;       // |enu.e, enu.n|
-  double slant_m = 0.0;            // |enu|
+  double horizontal_m = 0.0;                      // |enu.e, enu.n|
+  double slant_m = 0.0;                           // |enu|
 };
 Baseline BaselineBetween(const Wgs84& first, const Wgs84& second);
 

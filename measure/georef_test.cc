@@ -1,10 +1,10 @@
 #include "measure/georef.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {

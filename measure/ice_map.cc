@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/imgproc.hpp>
 
 #include "measure/stereo.h"
 
@@ -307,11 +306,13 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
 }
 
 nlohmann::json IceMapGeoJson(const IceMap& map, const EnuFrame& frame, double surface_up_m) {
-  const nlohmann::json props = {
-      {"ice_area_m2", map.ice_area_m2},         {"area_sigma_m2", map.area_sigma_m2},
-      {"ice_fraction", map.ice_fraction},       {"coverage", map.coverage},
-      {"reservoir_area_m2", map.reservoir_area_m2},
-      {"observed_area_m2", map.observed_area_m2}, {"cell_m", map.cell_m}};
+  const nlohmann::json props = {{"ice_area_m2", map.ice_area_m2},
+                                {"area_sigma_m2", map.area_sigma_m2},
+                                {"ice_fraction", map.ice_fraction},
+                                {"coverage", map.coverage},
+                                {"reservoir_area_m2", map.reservoir_area_m2},
+                                {"observed_area_m2", map.observed_area_m2},
+                                {"cell_m", map.cell_m}};
   return GeoJsonFeatureCollection(map.ice_polygons, frame, surface_up_m, props);
 }
 

@@ -4,11 +4,10 @@
 // coverage, and GeoJSON. Open water gives zero ice, not an error.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "measure/edge_triangulation.h"
 #include "measure/georef.h"
@@ -17,21 +16,21 @@
 namespace icewatch::measure {
 
 struct IceMapOptions {
-  double cell_m = 0.25;             // BEV cell size
-  int shoreline_supersample = 4;    // per cell side, for partial shoreline cells
-  double mask_sigma_px = 1.0;       // smoothing of each mask before sampling (sub-pixel edge)
-  double min_valid = 0.3;           // smoothed validity needed for a pixel to vote
-  double simplify_m = 0.15;         // Douglas-Peucker tolerance of the output polygons
-  double min_polygon_area_m2 = 2.0; // smaller ice specks / holes are not output as polygons
-  double max_range_m = 2000.0;      // cells farther than this from a camera get no vote from it
+  double cell_m = 0.25;              // BEV cell size
+  int shoreline_supersample = 4;     // per cell side, for partial shoreline cells
+  double mask_sigma_px = 1.0;        // smoothing of each mask before sampling (sub-pixel edge)
+  double min_valid = 0.3;            // smoothed validity needed for a pixel to vote
+  double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
+  double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons
+  double max_range_m = 2000.0;       // cells farther than this from a camera get no vote from it
   void Check() const;
 };
 
 // One camera at one station: where it was, how it pointed (refined), and its ice mask.
 struct IceObservation {
   CameraView view;
-  cv::Mat1b mask;               // 0 undecided/outside, 1 water, 2 ice; size = image size
-  ViewErrorModel error;         // weights the vote by the inverse monocular range variance
+  cv::Mat1b mask;        // 0 undecided/outside, 1 water, 2 ice; size = image size
+  ViewErrorModel error;  // weights the vote by the inverse monocular range variance
   double depression_correction_rad = 0.0;  // e.g. TriangulatedEdge::depression_correction_a_rad
 };
 
@@ -47,13 +46,13 @@ struct IceMap {
   std::vector<Polygon2> ice_polygons;  // ENU, exterior CCW, holes CW, inside the shoreline
   double reservoir_area_m2 = 0.0;      // shoreline polygon (shoelace)
   double observed_area_m2 = 0.0;
-  double ice_area_m2 = 0.0;            // observed ice, sub-cell (soft fusion)
-  double area_sigma_m2 = 0.0;          // random part from the edge points' covariances
-  double ice_fraction = 0.0;           // ice / observed (0 if nothing observed)
-  double coverage = 0.0;               // observed / reservoir
+  double ice_area_m2 = 0.0;    // observed ice, sub-cell (soft fusion)
+  double area_sigma_m2 = 0.0;  // random part from the edge points' covariances
+  double ice_fraction = 0.0;   // ice / observed (0 if nothing observed)
+  double coverage = 0.0;       // observed / reservoir
   // BEV raster (IceMapCell); row 0 is the northern edge, column 0 the western edge.
   cv::Mat1b raster;
-  cv::Mat1f ice_probability;           // fused soft ice share per cell (0 where unobserved)
+  cv::Mat1f ice_probability;  // fused soft ice share per cell (0 where unobserved)
   Eigen::Vector2d raster_origin_en = Eigen::Vector2d::Zero();  // NW corner of cell (0, 0)
   double cell_m = 0.0;
   Eigen::Vector2d CellCentre(int row, int col) const;

@@ -1,10 +1,10 @@
 #include "measure/ice_map.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <functional>
 #include <stdexcept>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {
@@ -47,8 +47,8 @@ cv::Mat1b RenderMask(const CameraView& view, const IceTruth& is_ice) {
 
 // A floe (disc R = 50 m) with an open lead (disc r = 10 m) and shore ice along the south bank.
 bool DiscAndBand(const Eigen::Vector2d& g) {
-  const bool floe = (g - Eigen::Vector2d(0, 125)).norm() < 50 &&
-                    (g - Eigen::Vector2d(10, 130)).norm() >= 10;
+  const bool floe =
+      (g - Eigen::Vector2d(0, 125)).norm() < 50 && (g - Eigen::Vector2d(10, 130)).norm() >= 10;
   return floe || g.y() < 20;
 }
 const double kDiscAndBandArea = M_PI * (50 * 50 - 10 * 10) + 200 * 20;
@@ -83,9 +83,8 @@ TEST(IceMap, FloeWithLeadAndShoreIce) {
 }
 
 TEST(IceMap, OpenWaterIsZeroIce) {
-  const IceMap map = BuildIceMap(kReservoir, 0.0,
-                                 {Observe(TopDownView(), [](const Eigen::Vector2d&) { return false; })},
-                                 {});
+  const IceMap map = BuildIceMap(
+      kReservoir, 0.0, {Observe(TopDownView(), [](const Eigen::Vector2d&) { return false; })}, {});
   EXPECT_EQ(map.ice_area_m2, 0.0);
   EXPECT_EQ(map.ice_fraction, 0.0);
   EXPECT_TRUE(map.ice_polygons.empty());
@@ -158,7 +157,8 @@ TEST(IceMap, ObliqueStationWithDepressionCorrection) {
   EdgePolyline edge;
   for (int i = 0; i <= 90; ++i) {
     const double t = M_PI * (1.1 + 0.8 * i / 90.0);
-    const Eigen::Vector2d g = Eigen::Vector2d(0, 150) + 30 * Eigen::Vector2d(std::cos(t), std::sin(t));
+    const Eigen::Vector2d g =
+        Eigen::Vector2d(0, 150) + 30 * Eigen::Vector2d(std::cos(t), std::sin(t));
     const Projection p = PixelFromEnuPoint(a, {g.x(), g.y(), 0.0});
     if (p.ok()) edge.points.emplace_back(p.pixel.x(), p.pixel.y());
   }

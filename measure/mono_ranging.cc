@@ -23,7 +23,8 @@ MonoRange SeedMonoRange(const SeedRangingInput& in) {
     return r;
   }
   r.ground_distance_m = in.height_m / std::tan(angle);
-  r.lateral_m = (in.u - in.cx) * in.height_m / (std::sqrt(in.fx * in.fx + dv * dv) * std::sin(angle));
+  r.lateral_m =
+      (in.u - in.cx) * in.height_m / (std::sqrt(in.fx * in.fx + dv * dv) * std::sin(angle));
   r.ok = true;
   return r;
 }
@@ -49,8 +50,7 @@ MonoRange ExactMonoRange(const CameraView& view, const Eigen::Vector2d& pixel,
 }
 
 double MonoRangeSigma(double ground_distance_m, double height_m, double sigma_theta_rad) {
-  return (ground_distance_m * ground_distance_m + height_m * height_m) / height_m *
-         sigma_theta_rad;
+  return (ground_distance_m * ground_distance_m + height_m * height_m) / height_m * sigma_theta_rad;
 }
 
 }  // namespace icewatch::measure

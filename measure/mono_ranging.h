@@ -2,9 +2,8 @@
 // model (DESIGN.md section 3). Radians inside; the CLI converts.
 #pragma once
 
-#include <optional>
-
 #include <Eigen/Core>
+#include <optional>
 
 #include "measure/ptz_pose.h"
 
@@ -35,8 +34,7 @@ MonoRange SeedMonoRange(const SeedRangingInput& in);
 
 // Exact ray model: the pixel's ground point expressed in the camera's horizontal frame
 // (Y forward along the optical-axis azimuth, X to the right), from the camera foot.
-MonoRange ExactMonoRange(const CameraView& view, const Eigen::Vector2d& pixel,
-                         double surface_up_m);
+MonoRange ExactMonoRange(const CameraView& view, const Eigen::Vector2d& pixel, double surface_up_m);
 
 // Range precision of the vertical model: sigma_Y = (Y^2 + H^2) / H * sigma_theta.
 double MonoRangeSigma(double ground_distance_m, double height_m, double sigma_theta_rad);

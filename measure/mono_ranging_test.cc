@@ -1,9 +1,9 @@
 #include "measure/mono_ranging.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {

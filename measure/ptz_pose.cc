@@ -1,11 +1,10 @@
 #include "measure/ptz_pose.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
-
-#include <Eigen/Geometry>
 
 namespace icewatch::measure {
 
@@ -32,10 +31,10 @@ Eigen::Matrix3d EnuFromCam(double azimuth_rad, double depression_rad, double rol
   const Eigen::Vector3d fwd_h(std::sin(azimuth_rad), std::cos(azimuth_rad), 0.0);
   const Eigen::Vector3d right_h(std::cos(azimuth_rad), -std::sin(azimuth_rad), 0.0);
   const double cd = std::cos(depression_rad), sd = std::sin(depression_rad);
-  const Eigen::Vector3d z = cd * fwd_h - sd * up;       // optical axis
-  const Eigen::Vector3d y0 = -cd * up - sd * fwd_h;     // image down before roll
+  const Eigen::Vector3d z = cd * fwd_h - sd * up;    // optical axis
+  const Eigen::Vector3d y0 = -cd * up - sd * fwd_h;  // image down before roll
   const double cr = std::cos(roll_rad), sr = std::sin(roll_rad);
-  const Eigen::Vector3d x = cr * right_h + sr * y0;     // right axis dips for roll > 0
+  const Eigen::Vector3d x = cr * right_h + sr * y0;  // right axis dips for roll > 0
   const Eigen::Vector3d y = -sr * right_h + cr * y0;
   Eigen::Matrix3d enu_from_cam;
   enu_from_cam.col(0) = x;
@@ -54,9 +53,12 @@ Eigen::Vector3d EnuRayFromPixel(const CameraView& view, const Eigen::Vector2d& p
 
 const char* GroundStatusName(GroundStatus status) {
   switch (status) {
-    case GroundStatus::kOk: return "ok";
-    case GroundStatus::kAtOrAboveHorizon: return "ray at or above the horizon: no ground point";
-    case GroundStatus::kCameraNotAbove: return "camera not above the surface plane";
+    case GroundStatus::kOk:
+      return "ok";
+    case GroundStatus::kAtOrAboveHorizon:
+      return "ray at or above the horizon: no ground point";
+    case GroundStatus::kCameraNotAbove:
+      return "camera not above the surface plane";
   }
   return "unknown";
 }
@@ -88,9 +90,12 @@ GroundHit GroundPointFromPixel(const CameraView& view, const Eigen::Vector2d& pi
 
 const char* ProjectStatusName(ProjectStatus status) {
   switch (status) {
-    case ProjectStatus::kOk: return "ok";
-    case ProjectStatus::kBehindCamera: return "point behind the camera";
-    case ProjectStatus::kOutsideImage: return "point outside the image";
+    case ProjectStatus::kOk:
+      return "ok";
+    case ProjectStatus::kBehindCamera:
+      return "point behind the camera";
+    case ProjectStatus::kOutsideImage:
+      return "point outside the image";
   }
   return "unknown";
 }

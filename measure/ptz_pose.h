@@ -6,10 +6,9 @@
 // roll about the optical axis. Degrees at the boundary (structs named *_deg), radians inside.
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
-
-#include <Eigen/Core>
 
 #include "measure/camera_model.h"
 
@@ -49,8 +48,8 @@ Eigen::Vector3d EnuRayFromPixel(const CameraView& view, const Eigen::Vector2d& p
 
 enum class GroundStatus {
   kOk,
-  kAtOrAboveHorizon,   // the ray never reaches the surface
-  kCameraNotAbove,     // the camera is at or below the surface plane
+  kAtOrAboveHorizon,  // the ray never reaches the surface
+  kCameraNotAbove,    // the camera is at or below the surface plane
 };
 const char* GroundStatusName(GroundStatus status);
 
@@ -84,7 +83,7 @@ Projection PixelFromEnuPoint(const CameraView& view, const Eigen::Vector3d& poin
 // distance. GSD here is the lateral footprint of one pixel (slant range / fx); the radial
 // footprint is larger by 1 / sin(depression).
 struct AimResult {
-  double pan_deg = 0.0;   // in [-180, 180)
+  double pan_deg = 0.0;  // in [-180, 180)
   double tilt_deg = 0.0;
   double zoom = 0.0;      // normalised, clamped to [0, 1]
   double focal_mm = 0.0;  // nominal focal length wanted (before focal_scale)

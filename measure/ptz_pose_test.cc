@@ -1,10 +1,10 @@
 #include "measure/ptz_pose.h"
 
-#include <cmath>
-#include <random>
+#include <gtest/gtest.h>
 
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
+#include <cmath>
+#include <random>
 
 namespace icewatch::measure {
 namespace {
@@ -61,8 +61,7 @@ CameraView TestView() {
 
 TEST(PtzPose, PrincipalPointHitsExpectedGround) {
   const CameraView view = TestView();
-  const GroundHit hit =
-      GroundPointFromPixel(view, {view.intrinsics.cx, view.intrinsics.cy}, 100.0);
+  const GroundHit hit = GroundPointFromPixel(view, {view.intrinsics.cx, view.intrinsics.cy}, 100.0);
   ASSERT_TRUE(hit.ok());
   const double dist = 10.0 / std::tan(DegToRad(4.0));
   EXPECT_NEAR(hit.point_in_enu.x(), 10.0 + dist * std::sin(DegToRad(35)), 1e-9);
@@ -105,12 +104,10 @@ TEST(PtzPose, HorizonGivesNoGroundPoint) {
 
 TEST(PtzPose, ProjectionStatuses) {
   const CameraView view = TestView();
-  const Eigen::Vector3d behind =
-      view.center_in_enu - 100.0 * view.EnuFromCamRotation().col(2);
+  const Eigen::Vector3d behind = view.center_in_enu - 100.0 * view.EnuFromCamRotation().col(2);
   EXPECT_EQ(PixelFromEnuPoint(view, behind).status, ProjectStatus::kBehindCamera);
-  const Eigen::Vector3d far_right =
-      view.center_in_enu + 100.0 * view.EnuFromCamRotation().col(2) +
-      200.0 * view.EnuFromCamRotation().col(0);
+  const Eigen::Vector3d far_right = view.center_in_enu + 100.0 * view.EnuFromCamRotation().col(2) +
+                                    200.0 * view.EnuFromCamRotation().col(0);
   EXPECT_EQ(PixelFromEnuPoint(view, far_right).status, ProjectStatus::kOutsideImage);
 }
 

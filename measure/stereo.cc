@@ -1,11 +1,10 @@
 #include "measure/stereo.h"
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
-
-#include <Eigen/Dense>
 
 namespace icewatch::measure {
 

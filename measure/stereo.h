@@ -3,10 +3,9 @@
 // and the edge-normal precision s_n of the error model. Radians inside.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace icewatch::measure {
 

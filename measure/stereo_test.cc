@@ -1,10 +1,10 @@
 #include "measure/stereo.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <numbers>
 #include <random>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::measure {
 namespace {
@@ -59,8 +59,8 @@ TEST(Stereo, IntersectionExactAndCovarianceMatchesBound) {
 TEST(Stereo, CovarianceMatchesMonteCarlo) {
   const Eigen::Vector2d a(0, 0), b(150, 20), o(60, 240);
   const double sa = Deg(0.05), sb = Deg(0.08);
-  const RayIntersection truth = IntersectGroundRays(
-      {{a, Azimuth(a, o), sa}, {b, Azimuth(b, o), sb}});
+  const RayIntersection truth =
+      IntersectGroundRays({{a, Azimuth(a, o), sa}, {b, Azimuth(b, o), sb}});
   ASSERT_TRUE(truth.ok);
   std::mt19937 rng(42);
   std::normal_distribution<double> na(0, sa), nb(0, sb);
@@ -94,8 +94,8 @@ TEST(Stereo, IntersectionDegenerate) {
 TEST(Stereo, ThreeRaysLeastSquares) {
   const Eigen::Vector2d o(10, 200);
   std::vector<GroundRay> rays;
-  for (const Eigen::Vector2d& c : {Eigen::Vector2d(-100, 0), Eigen::Vector2d(0, -10),
-                                  Eigen::Vector2d(120, 5)}) {
+  for (const Eigen::Vector2d& c :
+       {Eigen::Vector2d(-100, 0), Eigen::Vector2d(0, -10), Eigen::Vector2d(120, 5)}) {
     rays.push_back({c, Azimuth(c, o), Deg(0.01)});
   }
   const RayIntersection x = IntersectGroundRays(rays);

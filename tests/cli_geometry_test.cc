@@ -1,5 +1,6 @@
 // Runs the icewatch binary's geometry subcommands (range, pitch-sensitivity, geo) and checks the
 // study's numbers and the bad-input contract (exit 2, message naming the argument).
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -8,10 +9,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace {
 
@@ -40,8 +39,8 @@ nlohmann::json Json(const RunResult& r) {
 
 TEST(CliGeometry, RangeMonoStudyFigures) {
   for (const char* model : {"exact", "seed"}) {
-    auto j = Json(Icewatch(std::string("range mono --height 8.24 --depression 1.679 --model ") +
-                           model));
+    auto j =
+        Json(Icewatch(std::string("range mono --height 8.24 --depression 1.679 --model ") + model));
     EXPECT_NEAR(j["ground_distance_m"].get<double>(), 281.11, 0.01) << model;
     j = Json(Icewatch(std::string("range mono --height 8.24 --depression 2.749 --model ") + model));
     EXPECT_NEAR(j["ground_distance_m"].get<double>(), 171.61, 0.01) << model;
@@ -57,8 +56,8 @@ TEST(CliGeometry, RangeMonoPixel) {
   EXPECT_NEAR(j["lateral_m"].get<double>(),
               100 * 10 / (std::sqrt(1000.0 * 1000 + 100 * 100) * std::sin(angle)), 1e-3);
   // Exact model (image v down): the same ray is the pixel 100 px above the centre, v = 439.5.
-  const auto e = Json(Icewatch(
-      "range mono --height 10 --depression 10 --u 1059.5 --v 439.5 --fx 1000"));
+  const auto e =
+      Json(Icewatch("range mono --height 10 --depression 10 --u 1059.5 --v 439.5 --fx 1000"));
   EXPECT_NEAR(e["ground_distance_m"].get<double>(), j["ground_distance_m"].get<double>(), 1e-3);
   EXPECT_NEAR(e["lateral_m"].get<double>(), j["lateral_m"].get<double>(), 1e-3);
 }
@@ -82,23 +81,23 @@ TEST(CliGeometry, BadInputExits2NamingTheArgument) {
     const char* args;
     const char* names;
   };
-  for (const Case& c : {Case{"range mono --depression 3", "--height"},
-                        Case{"range mono --height -1 --depression 3", "--height"},
-                        Case{"range mono --height 8 --depression abc", "--depression"},
-                        Case{"range mono --height 8 --depression 3 --bogus 1", "--bogus"},
-                        Case{"range mono --height 8 --depression 3 --v 0 --fx 1000", "horizon"},
-                        Case{"range stereo --baseline 150 --alpha 60", "--beta"},
-                        Case{"range stereo --baseline 150 --alpha 100 --beta 85", "--alpha"},
-                        Case{"range sideways", "sideways"},
-                        Case{"pitch-sensitivity --from 1", "--height"},
-                        Case{"pitch-sensitivity --height 8 --from 5 --to 2", "--to"},
-                        Case{"geo enu --lat 46 --lon 9 --h 0 --origin-lat 95 --origin-lon 9 "
-                             "--origin-h 0",
-                             "--origin-lat"},
-                        Case{"geo baseline --lat1 46 --lon1 9 --h1 0 --lat2 46", "--lon2"},
-                        Case{"geo wgs84 --e 1 --n x --u 0 --origin-lat 46 --origin-lon 9 "
-                             "--origin-h 0",
-                             "--n"}}) {
+  for (const Case& c :
+       {Case{"range mono --depression 3", "--height"},
+        Case{"range mono --height -1 --depression 3", "--height"},
+        Case{"range mono --height 8 --depression abc", "--depression"},
+        Case{"range mono --height 8 --depression 3 --bogus 1", "--bogus"},
+        Case{"range mono --height 8 --depression 3 --v 0 --fx 1000", "horizon"},
+        Case{"range stereo --baseline 150 --alpha 60", "--beta"},
+        Case{"range stereo --baseline 150 --alpha 100 --beta 85", "--alpha"},
+        Case{"range sideways", "sideways"}, Case{"pitch-sensitivity --from 1", "--height"},
+        Case{"pitch-sensitivity --height 8 --from 5 --to 2", "--to"},
+        Case{"geo enu --lat 46 --lon 9 --h 0 --origin-lat 95 --origin-lon 9 "
+             "--origin-h 0",
+             "--origin-lat"},
+        Case{"geo baseline --lat1 46 --lon1 9 --h1 0 --lat2 46", "--lon2"},
+        Case{"geo wgs84 --e 1 --n x --u 0 --origin-lat 46 --origin-lon 9 "
+             "--origin-h 0",
+             "--n"}}) {
     const RunResult r = Icewatch(c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
     EXPECT_NE(r.out.find(c.names), std::string::npos) << c.args << "\n" << r.out;
@@ -118,8 +117,10 @@ TEST(CliGeometry, PitchSensitivityCsvAndPng) {
                    ("icewatch_cli_geometry_" + std::to_string(::getpid()));
   std::filesystem::create_directories(dir);
   const std::string csv = (dir / "ps.csv").string(), png = (dir / "ps.png").string();
-  const auto j = Json(Icewatch("pitch-sensitivity --height 8.24 --from 0.5 --to 30 --step 0.1 "
-                               "--csv " + csv + " --png " + png));
+  const auto j =
+      Json(Icewatch("pitch-sensitivity --height 8.24 --from 0.5 --to 30 --step 0.1 "
+                    "--csv " +
+                    csv + " --png " + png));
   EXPECT_EQ(j["rows"].get<int>(), 296);
   std::ifstream f(csv);
   std::string line;
@@ -144,8 +145,9 @@ TEST(CliGeometry, PitchSensitivityCsvAndPng) {
 }
 
 TEST(CliGeometry, GeoRoundTripAndBaseline) {
-  const auto e = Json(Icewatch("geo enu --lat 46.501 --lon 9.801 --h 1805 --origin-lat 46.5 "
-                               "--origin-lon 9.8 --origin-h 1800"));
+  const auto e =
+      Json(Icewatch("geo enu --lat 46.501 --lon 9.801 --h 1805 --origin-lat 46.5 "
+                    "--origin-lon 9.8 --origin-h 1800"));
   const double east = e["enu"]["e"], north = e["enu"]["n"], up = e["enu"]["u"];
   EXPECT_NEAR(north, 111.193, 0.005);  // (M + h) * 1e-3 deg, see georef_test
   const auto w = Json(Icewatch("geo wgs84 --e " + std::to_string(east) + " --n " +
@@ -154,8 +156,9 @@ TEST(CliGeometry, GeoRoundTripAndBaseline) {
   EXPECT_NEAR(w["wgs84"]["lat"].get<double>(), 46.501, 1e-8);
   EXPECT_NEAR(w["wgs84"]["lon"].get<double>(), 9.801, 1e-8);
   EXPECT_NEAR(w["wgs84"]["h"].get<double>(), 1805.0, 1e-4);
-  const auto b = Json(Icewatch("geo baseline --lat1 46.5 --lon1 9.8 --h1 1800 --lat2 46.501 "
-                               "--lon2 9.801 --h2 1805"));
+  const auto b =
+      Json(Icewatch("geo baseline --lat1 46.5 --lon1 9.8 --h1 1800 --lat2 46.501 "
+                    "--lon2 9.801 --h2 1805"));
   EXPECT_NEAR(b["horizontal_m"].get<double>(), std::hypot(east, north), 1e-3);
   EXPECT_NEAR(b["azimuth_deg"].get<double>(), std::atan2(east, north) * 180 / M_PI, 0.01);
   EXPECT_LT(b["geodesic_m"].get<double>(), b["horizontal_m"].get<double>());

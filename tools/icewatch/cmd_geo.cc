@@ -1,10 +1,9 @@
 // icewatch geo enu|wgs84|baseline: WGS84 <-> local ENU and RTK baselines, for installers.
 #include <cmath>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <nlohmann/json.hpp>
 
 #include "measure/georef.h"
 #include "tools/common/args.h"
@@ -15,7 +14,8 @@ namespace {
 
 using tools::UsageError;
 
-constexpr const char* kHelp = R"(usage: icewatch geo enu --lat D --lon D --h M --origin-lat D --origin-lon D --origin-h M
+constexpr const char* kHelp =
+    R"(usage: icewatch geo enu --lat D --lon D --h M --origin-lat D --origin-lon D --origin-h M
        icewatch geo wgs84 --e M --n M --u M --origin-lat D --origin-lon D --origin-h M
        icewatch geo baseline --lat1 D --lon1 D --h1 M --lat2 D --lon2 D --h2 M
 

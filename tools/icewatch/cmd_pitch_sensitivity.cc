@@ -4,12 +4,11 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "measure/mono_ranging.h"
 #include "measure/ptz_pose.h"
@@ -21,7 +20,8 @@ namespace {
 
 using tools::UsageError;
 
-constexpr const char* kHelp = R"(usage: icewatch pitch-sensitivity --height H [--from 0.5] [--to 30] [--step 0.1]
+constexpr const char* kHelp =
+    R"(usage: icewatch pitch-sensitivity --height H [--from 0.5] [--to 30] [--step 0.1]
                                  [--delta-deg 0.1] [--csv F] [--png F]
 
 Monocular ground distance Y = H / tan(alpha) of the principal ray against the depression alpha
@@ -66,9 +66,7 @@ void DrawPlot(const std::vector<Row>& rows, double height, double delta_deg,
   }
   const double l0 = std::floor(std::log10(vmin)), l1 = std::ceil(std::log10(vmax));
   auto px = [&](double x) { return left + (x - x0) / (x1 - x0) * (w - left - right); };
-  auto py = [&](double v) {
-    return top + (l1 - std::log10(v)) / (l1 - l0) * (h - top - bottom);
-  };
+  auto py = [&](double v) { return top + (l1 - std::log10(v)) / (l1 - l0) * (h - top - bottom); };
   const cv::Scalar grid(225, 225, 225), axis(0, 0, 0), text(30, 30, 30);
   const int font = cv::FONT_HERSHEY_SIMPLEX;
   // Decades and their minor lines.
@@ -80,16 +78,18 @@ void DrawPlot(const std::vector<Row>& rows, double height, double delta_deg,
       cv::line(img, {left, y}, {w - right, y}, m == 1 ? cv::Scalar(190, 190, 190) : grid, 1);
       if (m == 1) {
         const std::string label = l >= 0 ? Fmt(v, 0) : Fmt(v, static_cast<int>(-l));
-        cv::putText(img, label, {left - 12 - 11 * static_cast<int>(label.size()), y + 5}, font,
-                    0.5, text, 1, cv::LINE_AA);
+        cv::putText(img, label, {left - 12 - 11 * static_cast<int>(label.size()), y + 5}, font, 0.5,
+                    text, 1, cv::LINE_AA);
       }
     }
   }
   // X ticks: a step that gives ~10 ticks.
   const double span = x1 - x0;
   double tick = std::pow(10.0, std::floor(std::log10(span / 10.0)));
-  if (span / tick > 25) tick *= 5;
-  else if (span / tick > 12) tick *= 2;
+  if (span / tick > 25)
+    tick *= 5;
+  else if (span / tick > 12)
+    tick *= 2;
   for (double x = std::ceil(x0 / tick) * tick; x <= x1 + 1e-9; x += tick) {
     const int xx = static_cast<int>(std::lround(px(x)));
     cv::line(img, {xx, top}, {xx, h - bottom}, grid, 1);
@@ -114,8 +114,8 @@ void DrawPlot(const std::vector<Row>& rows, double height, double delta_deg,
   curve([](const Row& r) { return r.dy_m; }, red);
   cv::putText(img, "Monocular range vs depression, camera height H = " + Fmt(height, 2) + " m",
               {left, 35}, font, 0.7, axis, 2, cv::LINE_AA);
-  cv::putText(img, "optical-axis depression alpha (deg)", {w / 2 - 150, h - 25}, font, 0.6, axis,
-              1, cv::LINE_AA);
+  cv::putText(img, "optical-axis depression alpha (deg)", {w / 2 - 150, h - 25}, font, 0.6, axis, 1,
+              cv::LINE_AA);
   cv::Mat ylab(30, 260, CV_8UC3, cv::Scalar(255, 255, 255));
   cv::putText(ylab, "metres (log scale)", {10, 21}, font, 0.6, axis, 1, cv::LINE_AA);
   cv::rotate(ylab, ylab, cv::ROTATE_90_COUNTERCLOCKWISE);

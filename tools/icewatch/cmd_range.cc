@@ -1,9 +1,8 @@
 // icewatch range mono|stereo: the study's ranging formulas and the exact models, as JSON.
 #include <cmath>
 #include <cstdio>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "measure/mono_ranging.h"
 #include "measure/ptz_pose.h"
@@ -49,8 +48,8 @@ double Round(double v, double unit) {
 }
 
 int RunMono(const tools::Args& a) {
-  a.RejectUnknown({"height", "depression", "u", "v", "fx", "fy", "cx", "cy", "model", "roll-deg",
-                   "sigma-deg"});
+  a.RejectUnknown(
+      {"height", "depression", "u", "v", "fx", "fy", "cx", "cy", "model", "roll-deg", "sigma-deg"});
   const double height = Positive(a, "height");
   const double depression_deg = a.Num("depression");
   if (depression_deg <= -90.0 || depression_deg >= 90.0) {
