@@ -21,9 +21,11 @@ namespace icewatch::measure {
 
 struct RegistrationOptions {
   int pyramid_levels = 3;       // ECC levels below full resolution (each halves the size)
-  int finest_level = 0;         // 0: finish at full resolution; 1: at half resolution (faster)
+  // Finest level ECC runs at: 0 full resolution, 1 half (4x cheaper, but on simulated shore
+  // strips with little vertical structure it settled 0.08 deg off in tilt; full resolution did not).
+  int finest_level = 0;
   int max_iterations = 60;      // ECC iterations per level
-  double eps = 1e-6;            // ECC convergence threshold
+  double eps = 1e-6;            // ECC convergence threshold (change of the warp per iteration)
   double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame

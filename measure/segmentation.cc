@@ -235,7 +235,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
                                   std::to_string(frame_bgr.rows) + "), got " +
                                   std::to_string(roi_in.cols) + "x" + std::to_string(roi_in.rows));
     }
-    roi_full = roi_in != 0;
+    roi_full = roi_in;  // shared, read only: nonzero = inside
   }
 
   // Work resolution.
@@ -250,9 +250,10 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
                       std::max(1, static_cast<int>(std::lround(frame_bgr.rows * scale))));
     cv::resize(frame_bgr, work, ws, 0, 0, cv::INTER_AREA);
     cv::resize(roi_full, roi, ws, 0, 0, cv::INTER_NEAREST);
+    roi = roi != 0;
   } else {
     work = frame_bgr;
-    roi = roi_full.clone();
+    roi = roi_full != 0;
   }
   const Features f = ComputeFeatures(work, roi, options.texture_radius);
 
@@ -357,20 +358,30 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     cv::Mat1b grown;
     cv::dilate(ice8, grown, cv::Mat());
     grown.copyTo(ice8, roi == 0);
+    // One pass at full resolution (fresh full-size temporaries are costly: page faults).
     cv::Mat1b ice_full;
     cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
     result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
-    if (n_roi >= 50) {
-      result.mask.setTo(kSegWater, roi_full);
-      result.mask.setTo(kSegIce, roi_full & (ice_full >= 128));
+    const bool any = n_roi >= 50;
+    for (int r = 0; r < result.mask.rows; ++r) {
+      const unsigned char* m = roi_full[r];
+      const unsigned char* ic = ice_full[r];
+      unsigned char* o = result.mask[r];
+      for (int c = 0; c < result.mask.cols; ++c) {
+        if (!m[c]) continue;
+        ++st.roi_pixels;
+        if (!any) continue;
+        const bool ice = ic[c] >= 128;
+        o[c] = ice ? kSegIce : kSegWater;
+        ++(ice ? st.ice_pixels : st.water_pixels);
+      }
     }
   } else {
     result.mask = labels;
+    st.roi_pixels = cv::countNonZero(roi_full);
+    st.ice_pixels = cv::countNonZero(result.mask == kSegIce);
+    st.water_pixels = cv::countNonZero(result.mask == kSegWater);
   }
-  st.roi_pixels = cv::countNonZero(roi_full);
-  const cv::Mat1b decided_ice = result.mask == kSegIce;
-  st.ice_pixels = cv::countNonZero(decided_ice);
-  st.water_pixels = cv::countNonZero(result.mask == kSegWater);
   st.undecided_pixels = st.roi_pixels - st.ice_pixels - st.water_pixels;
   const long decided = st.ice_pixels + st.water_pixels;
   st.ice_fraction = decided > 0 ? static_cast<double>(st.ice_pixels) / decided : 0.0;
