@@ -18,6 +18,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "measure/ice_edge.h"
+#include "measure/registration.h"
 #include "measure/segmentation.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
@@ -182,6 +183,40 @@ int main(int argc, char** argv) {
                        {"edge_median_px", Percentile(a.edge, 0.5)},
                        {"edge_p95_px", Percentile(a.edge, 0.95)},
                        {"segment_cpu_ms_median", Percentile(a.ms, 0.5)}});
+  }
+  // Registration cost for one 1080p frame pair on the land (ECC, the default options).
+  {
+    const auto& cam = scenario.cameras.front();
+    const Eigen::Vector2d d = -cam.enu.head<2>();
+    sim::TruePointing p;
+    p.azimuth_deg = std::atan2(d.x(), d.y()) * 180.0 / M_PI;
+    p.depression_deg = std::atan2(cam.enu.z() - scenario.surface_up_m, 1.6 * d.norm()) * 180.0 / M_PI;
+    p.zoom = 0.25;
+    const Clock::time_point t = scenario.ice.empty() ? Clock::time_point() : scenario.ice.front().from;
+    const auto key = renderer.Render(cam, p, t);
+    p.azimuth_deg += 0.05;
+    const auto frame = renderer.Render(cam, p, t);
+    cv::Mat kg, fg;
+    cv::cvtColor(key.image, kg, cv::COLOR_BGR2GRAY);
+    cv::cvtColor(frame.image, fg, cv::COLOR_BGR2GRAY);
+    cv::Mat1b land = key.truth_mask == sim::kMaskLand;
+    const auto k = sim::TrueIntrinsicsAt(cam, p.zoom);
+    std::vector<double> ms;
+    measure::ImageMotion m;
+    for (int i = 0; i < 3; ++i) {
+      const double c0 = ThreadCpuMs();
+      m = measure::EstimateImageMotion(kg, fg, land, {k.f_px, k.f_px, k.cx, k.cy});
+      ms.push_back(ThreadCpuMs() - c0);
+    }
+    std::printf("registration (%s, %dx%d, land %.0f %% of frame): %.1f ms CPU median of 3, "
+                "finest level 0; pan step 0.05 deg -> dx %.2f px\n",
+                m.ok ? m.method.c_str() : "failed", kg.cols, kg.rows,
+                100.0 * cv::countNonZero(land) / land.total(), Percentile(ms, 0.5), m.dx_px);
+    measure::RegistrationOptions half;
+    half.finest_level = 1;
+    const double c0 = ThreadCpuMs();
+    m = measure::EstimateImageMotion(kg, fg, land, {k.f_px, k.f_px, k.cx, k.cy}, half);
+    std::printf("registration finest level 1 (half resolution): %.1f ms CPU\n", ThreadCpuMs() - c0);
   }
   if (!json_out.empty()) {
     std::ofstream out(json_out);

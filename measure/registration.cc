@@ -180,11 +180,23 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
     m.failure = "land mask covers " + std::to_string(100 * frac) + " % of the frame";
     return m;
   }
+  // ECC works on whole images: crop both to the land's bounding box (plus a margin for the
+  // motion) so its cost follows the land area, not the frame.
+  cv::Rect box = cv::boundingRect(mask);
+  const int margin = 48;
+  box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
+        cv::Rect(0, 0, mask.cols, mask.rows);
   cv::Matx23f f2k;
   double rho = 0;
   std::string failure;
-  if (EccPyramid(keyframe, frame, mask, options, f2k, rho, failure) &&
-      rho >= options.min_correlation) {
+  const bool ecc_ok = EccPyramid(keyframe(box), frame(box), mask(box), options, f2k, rho, failure);
+  if (ecc_ok) {
+    // Back to full-frame coordinates: key = R (x - o) + t + o, with o the crop origin.
+    const double ox = box.x, oy = box.y;
+    f2k(0, 2) += static_cast<float>(ox - (f2k(0, 0) * ox + f2k(0, 1) * oy));
+    f2k(1, 2) += static_cast<float>(oy - (f2k(1, 0) * ox + f2k(1, 1) * oy));
+  }
+  if (ecc_ok && rho >= options.min_correlation) {
     cv::Mat inv;
     cv::invertAffineTransform(cv::Mat(cv::Matx23d(f2k)), inv);
     m.keyframe_to_frame = cv::Matx23d(inv);
