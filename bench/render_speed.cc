@@ -29,15 +29,21 @@ struct Timing {
 };
 
 Timing MedianMs(const icewatch::sim::Renderer& renderer, const icewatch::sim::ScenarioCamera& cam,
-                const icewatch::sim::RenderOptions& options, Clock::time_point t, int n) {
+                const icewatch::sim::RenderOptions& options, Clock::time_point t, int n,
+                bool reuse) {
   std::vector<double> ms, cpu;
+  icewatch::sim::RenderedFrame frame;
   for (int i = 0; i < n; ++i) {
     // Vary the pose: pan across the reservoir, two zoom levels.
     icewatch::sim::PtzPose pose{10.0 + 7.0 * (i % 8), 4.0 + 0.5 * (i % 3), (i % 2) ? 0.0 : 0.3};
     const auto pointing = icewatch::sim::TruePointingFor(cam, pose);
     const double c0 = ThreadCpuMs();
     const auto t0 = std::chrono::steady_clock::now();
-    const auto frame = renderer.Render(cam, pointing, t + std::chrono::milliseconds(200 * i), options);
+    if (reuse) {
+      renderer.RenderInto(cam, pointing, t + std::chrono::milliseconds(200 * i), options, &frame);
+    } else {
+      frame = renderer.Render(cam, pointing, t + std::chrono::milliseconds(200 * i), options);
+    }
     const auto t1 = std::chrono::steady_clock::now();
     cpu.push_back(ThreadCpuMs() - c0);
     if (frame.image.empty()) std::fprintf(stderr, "empty frame\n");
@@ -79,8 +85,9 @@ int main(int argc, char** argv) {
               cam.id.c_str(), cam.sensor.width, cam.sensor.height, n);
   std::printf("  setup (static scene + first epoch raster + 1 frame): %.1f ms\n", setup_ms);
   // Thread CPU time too: on a shared machine the wall time includes waiting for a core.
-  const auto print = [&](const char* what, const icewatch::sim::RenderOptions& options) {
-    const Timing tm = MedianMs(renderer, cam, options, t, n);
+  const auto print = [&](const char* what, const icewatch::sim::RenderOptions& options,
+                         bool reuse = false) {
+    const Timing tm = MedianMs(renderer, cam, options, t, n, reuse);
     std::printf("  %-40s %6.1f ms/frame wall, %6.1f ms/frame thread CPU\n", what, tm.wall_ms,
                 tm.cpu_ms);
   };
@@ -88,5 +95,7 @@ int main(int argc, char** argv) {
   print("render, no noise, no jpeg, no mask:", no_mask);
   print("render + sensor noise:", noisy);
   print("render + noise + jpeg encode/decode:", full);
+  print("as the first line, buffers reused (RenderInto):", plain, true);
+  print("render + noise, buffers reused:", noisy, true);
   return 0;
 }

@@ -127,8 +127,20 @@ void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t
 
 RenderedFrame Renderer::Render(const ScenarioCamera& camera, const TruePointing& pointing,
                                Clock::time_point t, const RenderOptions& options) const {
-  options.Check();
   RenderedFrame f;
+  RenderInto(camera, pointing, t, options, &f);
+  return f;
+}
+
+void Renderer::RenderInto(const ScenarioCamera& camera, const TruePointing& pointing,
+                          Clock::time_point t, const RenderOptions& options,
+                          RenderedFrame* frame) const {
+  options.Check();
+  // Writing into a buffer another Mat shares would change that frame: drop it instead.
+  for (cv::Mat* m : {&frame->image, &frame->truth_mask}) {
+    if (m->u && m->u->refcount > 1) m->release();
+  }
+  RenderedFrame& f = *frame;
   f.pointing = pointing;
   f.time = t;
   const IceEpoch* epoch = scenario_.IceAt(t);
@@ -146,7 +158,11 @@ RenderedFrame Renderer::Render(const ScenarioCamera& camera, const TruePointing&
 
   const CameraRays rays = MakeCameraRays(camera, pointing);
   f.image.create(camera.sensor.height, camera.sensor.width, CV_8UC3);
-  if (options.truth_mask) f.truth_mask.create(f.image.size(), CV_8U);
+  if (options.truth_mask) {
+    f.truth_mask.create(f.image.size(), CV_8U);
+  } else {
+    f.truth_mask.release();
+  }
   cv::Mat* mask = options.truth_mask ? &f.truth_mask : nullptr;
   RenderGround(ctx, rays, &f.image, mask);
   RenderObjects(ctx, rays, &f.image, mask);
@@ -159,9 +175,8 @@ RenderedFrame Renderer::Render(const ScenarioCamera& camera, const TruePointing&
   if (options.jpeg) {
     std::vector<std::uint8_t> jpeg;
     cv::imencode(".jpg", f.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, ctx.appearance.jpeg_quality});
-    f.image = cv::imdecode(jpeg, cv::IMREAD_COLOR);
+    cv::imdecode(jpeg, cv::IMREAD_COLOR, &f.image);
   }
-  return f;
 }
 
 RenderedFrame RenderFrame(const Scenario& scenario, const ScenarioCamera& camera,

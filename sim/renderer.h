@@ -74,6 +74,10 @@ class Renderer {
                        Clock::time_point t) const;
   RenderedFrame Render(const ScenarioCamera& camera, const TruePointing& pointing,
                        Clock::time_point t, const RenderOptions& options) const;
+  // Like Render, but reuses frame's image and mask buffers when they have the right size and
+  // nobody else shares them (saves the page faults of fresh 8 MB allocations per frame).
+  void RenderInto(const ScenarioCamera& camera, const TruePointing& pointing,
+                  Clock::time_point t, const RenderOptions& options, RenderedFrame* frame) const;
 
   const Scenario& scenario() const { return scenario_; }
   const RenderOptions& options() const { return options_; }
