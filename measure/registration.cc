@@ -57,7 +57,11 @@ bool EccPyramid(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& ma
       rho = cv::findTransformECC(
           frame_pyr[static_cast<size_t>(l)], key_pyr[static_cast<size_t>(l)], warp,
           cv::MOTION_EUCLIDEAN,
-          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, o.max_iterations, o.eps),
+          // The coarse levels do the travelling; the finest only polishes (iterations there
+          // cost the most).
+          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
+                           l == o.finest_level ? std::max(5, o.max_iterations / 6) : o.max_iterations,
+                           l == o.finest_level ? std::max(o.eps, 1e-4) : o.eps),
           mask_pyr[static_cast<size_t>(l)], 5);
     } catch (const cv::Exception& e) {
       failure = std::string("ECC did not converge at pyramid level ") + std::to_string(l);
