@@ -25,14 +25,15 @@ CamsimProcess::CamsimProcess(const std::vector<std::string>& extra_args, double 
                                    std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json",
                                    "--port-base", "0"};
   args.insert(args.end(), extra_args.begin(), extra_args.end());
+  std::vector<char*> argv;  // built before fork: the child only execs
+  argv.reserve(args.size() + 1);
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
   pid_ = fork();
   if (pid_ == 0) {
     dup2(out[1], 1);
     dup2(log_fd, 2);
     close(out[0]);
-    std::vector<char*> argv;
-    for (auto& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
     execv(argv[0], argv.data());
     _exit(127);
   }

@@ -32,7 +32,9 @@ void ApplyFaultsJson(const nlohmann::json& update, const std::string& context, C
   CameraFaults f = *faults;
   FaultActions a;
   for (const auto& [key, value] : update.items()) {
-    const std::string where = context + "." + key;
+    std::string where = context;
+    where += ".";
+    where += key;
     if (key == "http_500") {
       f.http_500 = GetBool(value, where);
     } else if (key == "timeout") {

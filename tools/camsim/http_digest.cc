@@ -104,7 +104,7 @@ DigestAuth::Result DigestAuth::Check(const std::string& authorization, const std
     return Result::kBad;
   }
   if (get("response") != expected) return Result::kBad;
-  if (NowSeconds() - issued > nonce_lifetime_s_) return Result::kStale;
+  if (static_cast<double>(NowSeconds() - issued) > nonce_lifetime_s_) return Result::kStale;
   return Result::kOk;
 }
 

@@ -216,7 +216,7 @@ std::string HandlePtzOp(const CameraContext& camera, const SoapRequest& request)
       throw SoapFault("env:Sender", "ter:NoEntity",
                       "GetNode: no PTZ node '" + token_arg("NodeToken") + "'");
     }
-    const char* el = op == "GetNodes" ? "tptz:PTZNode" : "tptz:PTZNode";
+    const char* el = "tptz:PTZNode";  // the element name in both responses
     return "<tptz:" + op + "Response><" + el + " token=\"" + kPtzNodeToken +
            "\" FixedHomePosition=\"false\" GeoMove=\"false\"><tt:Name>PTZ head</tt:Name>"
            "<tt:SupportedPTZSpaces>" +

@@ -70,8 +70,9 @@ bool ParseSoapRequest(const std::string& text, SoapRequest* request, std::string
   return true;
 }
 
-SoapFault::SoapFault(std::string code, std::string subcode, std::string reason, int http_status)
-    : std::runtime_error(std::move(reason)),
+SoapFault::SoapFault(std::string code, std::string subcode, const std::string& reason,
+                     int http_status)
+    : std::runtime_error(reason),
       code_(std::move(code)),
       subcode_(std::move(subcode)),
       http_status_(http_status ? http_status : (code_ == "env:Sender" ? 400 : 500)) {}

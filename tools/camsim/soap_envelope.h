@@ -31,7 +31,7 @@ bool ParseSoapRequest(const std::string& text, SoapRequest* request, std::string
 // Receiver -> 500) unless told otherwise.
 class SoapFault : public std::runtime_error {
  public:
-  SoapFault(std::string code, std::string subcode, std::string reason, int http_status = 0);
+  SoapFault(std::string code, std::string subcode, const std::string& reason, int http_status = 0);
   const std::string& code() const { return code_; }        // "env:Sender" / "env:Receiver"
   const std::string& subcode() const { return subcode_; }  // "ter:NotAuthorized", ...
   int http_status() const { return http_status_; }

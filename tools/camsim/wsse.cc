@@ -116,13 +116,15 @@ std::optional<std::chrono::system_clock::time_point> ParseXsDateTime(const std::
 
 std::string FormatXsDateTime(std::chrono::system_clock::time_point t) {
   const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(t.time_since_epoch());
-  const time_t secs = static_cast<time_t>(std::floor(ms.count() / 1000.0));
+  const long long millis = ms.count();
+  const long long floor_s = millis >= 0 ? millis / 1000 : -((-millis + 999) / 1000);
+  const time_t secs = static_cast<time_t>(floor_s);
   std::tm tm{};
   gmtime_r(&secs, &tm);
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
                 tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
-                static_cast<int>(ms.count() - static_cast<long long>(secs) * 1000));
+                static_cast<int>(millis - floor_s * 1000));
   return buf;
 }
 
