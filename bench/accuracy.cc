@@ -282,18 +282,46 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     std::vector<measure::StationResult> results;
     for (const auto& st : report.plan.stations) {
       std::vector<measure::StationFrame> frames;
+      std::vector<sim::TruePointing> truths;
       const auto t_render = std::chrono::steady_clock::now();
       for (const auto& pose : st.poses) {
         const Capture cap =
             cams[pose.camera].MoveAndCapture({pose.pan_deg, pose.tilt_deg, pose.zoom}, render);
         frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
                           cap.reported.tilt_deg, cap.reported.zoom});
+        truths.push_back(cap.frame.pointing);
       }
       fs.render_seconds += WallSince(t_render);
       const auto t0 = std::chrono::steady_clock::now();
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
                                                 site.surface_up_m, &keyframes, options.pipeline));
       fs.seconds += WallSince(t0);
+      if (options.verbose) {
+        // Scorer diagnostics: pose errors before/after the pipeline, stage times.
+        const auto& res = results.back();
+        for (std::size_t k = 0; k < res.cameras.size(); ++k) {
+          const auto& c = res.cameras[k];
+          auto err = [&](const measure::ViewAngles& a) {
+            return Eigen::Vector2d(
+                std::remainder(measure::RadToDeg(a.azimuth_rad) - truths[k].azimuth_deg, 360.0),
+                measure::RadToDeg(a.depression_rad) - truths[k].depression_deg);
+          };
+          const Eigen::Vector2d e0 = err(c.reported_view.angles), e1 = err(c.view.angles);
+          std::fprintf(stderr,
+                       "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s, "
+                       "dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
+                       st.name.c_str(), pipe_cams[c.camera].id.c_str(), e0.x(), e0.y(), e1.x(),
+                       e1.y(),
+                       c.refinement ? c.refinement->reason.c_str() : "-",
+                       c.depression_correction_deg, c.correction_samples,
+                       c.triangulated.stereo_points, c.triangulated.mono_points,
+                       c.segmentation.ice_fraction, c.segmentation.decision.c_str());
+        }
+        std::fprintf(stderr,
+                     "[bench]  %s times: roi %.2f refine %.2f seg %.2f edge %.2f stereo %.2f s\n",
+                     st.name.c_str(), res.timings.roi_s, res.timings.refinement_s,
+                     res.timings.segmentation_s, res.timings.edge_s, res.timings.correspondence_s);
+      }
     }
     const auto t0 = std::chrono::steady_clock::now();
     const measure::IceMap map =

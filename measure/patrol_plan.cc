@@ -182,7 +182,7 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
     }
     for (std::size_t k = 0; k < order.size(); ++k) {
       Station st = cands[order[k]].station;
-      char name[16];
+      char name[32];
       std::snprintf(name, sizeof(name), "s%02zu", k + 1);
       st.name = name;
       plan.stations.push_back(std::move(st));

@@ -42,12 +42,21 @@ struct StationPipelineOptions {
   PipelineMethod method = PipelineMethod::kStereoRefined;
   SegmentationOptions segmentation;
   IceEdgeOptions edge;
-  RegistrationOptions registration;
+  // Corrections larger than a few sigmas of the head's pointing noise are registration
+  // failures, not pointing; half resolution keeps a station within the time budget.
+  RegistrationOptions registration = [] {
+    RegistrationOptions o;
+    o.max_correction_deg = 0.3;
+    o.finest_level = 1;
+    o.max_iterations = 40;
+    o.feature_fallback = false;
+    return o;
+  }();
   EdgeTriangulationOptions triangulation;
   int roi_step_px = 4;          // the ROI is ray-cast on this pixel grid, then upsampled
   double roi_erode_px = 4.0;    // keeps the shoreline's own pixels out of the segmentation
   double land_margin_m = 3.0;   // land for registration: this far outside the shoreline
-  double max_depression_correction_deg = 0.5;  // larger stereo corrections are not trusted
+  double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
   int stereo_iterations = 2;    // A corrects from B and B from A, repeated
   void Check() const;           // throws std::invalid_argument naming the field
