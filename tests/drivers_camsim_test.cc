@@ -2,7 +2,11 @@
 // fault camsim injects a typed error within the timeout and recovery when the fault ends.
 #include <gtest/gtest.h>
 
+#include <sys/wait.h>
+
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -247,6 +251,57 @@ TEST_F(DriversCamsim, RtspStallAndDropAreDetectedAndReconnected) {
   EXPECT_TRUE(resumed) << "not reconnected after the drop";
   EXPECT_LT(Steady::now() - drop_start, o.read_timeout + o.open_timeout + 4s);
   source.Stop();
+}
+
+// Runs `icewatch probe ... --json`; returns the exit code and the parsed report.
+int Probe(const std::string& args, nlohmann::json* report) {
+  const std::string pw = ::testing::TempDir() + "/drivers_probe_password";
+  std::ofstream(pw) << kCamsimPassword << "\n";
+  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch probe " + args +
+                          " --user admin --password-file " + pw + " --json 2>/dev/null";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return -1;
+  std::string out;
+  char buf[4096];
+  for (std::size_t n; (n = fread(buf, 1, sizeof(buf), p)) > 0;) out.append(buf, n);
+  const int status = pclose(p);
+  *report = nlohmann::json::parse(out, nullptr, /*allow_exceptions=*/false);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+const nlohmann::json* Step(const nlohmann::json& report, const std::string& name) {
+  if (!report.is_object() || !report.contains("steps")) return nullptr;
+  for (const auto& s : report.at("steps")) {
+    if (s.value("step", "") == name) return &s;
+  }
+  return nullptr;
+}
+
+TEST_F(DriversCamsim, ProbeWorksForOnvifAndIsapi) {
+  nlohmann::json r;
+  ASSERT_EQ(Probe("--driver onvif --url " + cam().onvif, &r), 0) << r.dump(2);
+  EXPECT_EQ(Step(r, "stream_uri")->at("result"), cam().rtsp);
+  EXPECT_EQ(Step(r, "frame")->at("result").at("width"), 1920);
+  EXPECT_TRUE(Step(r, "device")->at("result").at("pan_tilt_space").at("degrees").get<bool>());
+
+  ASSERT_EQ(Probe("--driver hikvision --url " + cam().http_base + " --frame snapshot", &r), 0)
+      << r.dump(2);
+  EXPECT_EQ(Step(r, "frame")->at("result").at("height"), 1080);
+  EXPECT_TRUE(Step(r, "status")->at("ok").get<bool>());
+}
+
+TEST_F(DriversCamsim, ProbeNamesTheFailedStep) {
+  nlohmann::json r;
+  Faults(R"({"auth_fail": true})");
+  EXPECT_EQ(Probe("--driver onvif --url " + cam().onvif, &r), 1);
+  const nlohmann::json* connect = Step(r, "connect");
+  ASSERT_NE(connect, nullptr) << r.dump(2);
+  EXPECT_EQ(connect->at("error").at("kind"), "auth");
+  EXPECT_NE(connect->at("error").at("diagnosis").get<std::string>().find("wrong user or password"),
+            std::string::npos);
+  TearDown();
+  EXPECT_EQ(Probe("--driver onvif --url http://127.0.0.1:1/", &r), 1);
+  EXPECT_EQ(Step(r, "connect")->at("error").at("kind"), "unreachable");
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
 #include "drivers/describable.h"
@@ -143,8 +144,9 @@ int RunProbe(const Argv& argv) {
   }
   args.RejectUnknown({"json", "list-drivers", "camera-id", "driver", "url", "user",
                       "password-file", "options", "timeout-ms", "frame"});
-  if (!json) spdlog::set_level(spdlog::level::warn);
-  else spdlog::set_level(spdlog::level::err);
+  // Logs go to stderr: stdout carries the report.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("probe"));
+  spdlog::set_level(json ? spdlog::level::err : spdlog::level::warn);
 
   std::unique_ptr<drivers::PtzDriver> driver;
   try {
