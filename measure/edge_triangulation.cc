@@ -172,12 +172,15 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
                                      double surface_up_m, double t_lo, double t_hi, double t_mono,
                                      const CameraView& view_b, const Indicator& ind,
                                      double step_px) {
+  // The rotation once per walk (PixelFromEnuPoint would rebuild it per sample).
+  const Eigen::Matrix3d cam_from_enu = view_b.EnuFromCamRotation().transpose();
   auto project = [&](double t) -> std::optional<Eigen::Vector2d> {
     const Eigen::Vector2d g = foot_a + t * dir_a;
-    const Projection p = PixelFromEnuPoint(view_b, {g.x(), g.y(), surface_up_m});
-    if (p.status == ProjectStatus::kBehindCamera) return std::nullopt;
-    if (!view_b.intrinsics.Contains(p.pixel, 1.0)) return std::nullopt;
-    return p.pixel;
+    const Eigen::Vector3d pc =
+        cam_from_enu * (Eigen::Vector3d(g.x(), g.y(), surface_up_m) - view_b.center_in_enu);
+    const auto pixel = PixelFromCamPoint(view_b.intrinsics, pc);
+    if (!pixel || !view_b.intrinsics.Contains(*pixel, 1.0)) return std::nullopt;
+    return pixel;
   };
   std::optional<Crossing> best;
   double prev_t = 0.0, prev_f = 0.0;
@@ -200,8 +203,9 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
         best = Crossing{tc, prev_px + s * (*px - prev_px)};
       }
     }
-    // Adaptive step: about step_px in B's image (perspective compresses range unevenly).
-    double dt = dt0;
+    // Adaptive step: about step_px in B's image (perspective compresses range unevenly);
+    // coarse steps where the line is outside B's image.
+    double dt = (t_hi - t_lo) / 256.0;
     if (px) {
       const auto px2 = project(t + dt0);
       if (px2) {

@@ -115,6 +115,20 @@ void CheckRing(const Ring2& reservoir) {
   }
 }
 
+// Even-odd point-in-polygon test.
+bool InRing(const Ring2& ring, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Eigen::Vector2d& a = ring[i];
+    const Eigen::Vector2d& b = ring[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
 Ring2 ContourToRing(const std::vector<cv::Point>& contour, const IceMap& map) {
   Ring2 ring;
   ring.reserve(contour.size());
@@ -152,26 +166,44 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   }
   map.raster_origin_en = {lo.x() - 2 * cell, hi.y() + 2 * cell};
 
-  // Share of each cell inside the shoreline, from a supersampled fill.
-  const int ss = options.shoreline_supersample;
-  cv::Mat1b fine(rows * ss, cols * ss, static_cast<unsigned char>(0));
+  // Share of each cell inside the shoreline: a fill at cell resolution, then supersampled
+  // point-in-polygon tests only in the band of cells along the shoreline.
+  cv::Mat1f inside(rows, cols, 0.0f);
   {
+    cv::Mat1b coarse(rows, cols, static_cast<unsigned char>(0));
     constexpr int kShift = 8;
     std::vector<cv::Point> pts;
     for (const auto& v : reservoir) {
-      const double x = (v.x() - map.raster_origin_en.x()) / cell * ss - 0.5;
-      const double y = (map.raster_origin_en.y() - v.y()) / cell * ss - 0.5;
+      const double x = (v.x() - map.raster_origin_en.x()) / cell - 0.5;
+      const double y = (map.raster_origin_en.y() - v.y()) / cell - 0.5;
       pts.emplace_back(static_cast<int>(std::lround(x * (1 << kShift))),
                        static_cast<int>(std::lround(y * (1 << kShift))));
     }
-    cv::fillPoly(fine, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(255), cv::LINE_8,
+    cv::fillPoly(coarse, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1), cv::LINE_8,
                  kShift);
+    cv::Mat1b grown, shrunk;
+    const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5));
+    cv::dilate(coarse, grown, kernel);
+    cv::erode(coarse, shrunk, kernel);
+    const int ss = options.shoreline_supersample;
+    for (int r = 0; r < rows; ++r) {
+      for (int col = 0; col < cols; ++col) {
+        if (shrunk(r, col)) {
+          inside(r, col) = 1.0f;
+        } else if (grown(r, col)) {
+          int in = 0;
+          for (int i = 0; i < ss; ++i) {
+            for (int j = 0; j < ss; ++j) {
+              const Eigen::Vector2d q(map.raster_origin_en.x() + (col + (j + 0.5) / ss) * cell,
+                                      map.raster_origin_en.y() - (r + (i + 0.5) / ss) * cell);
+              in += InRing(reservoir, q);
+            }
+          }
+          inside(r, col) = static_cast<float>(in) / static_cast<float>(ss * ss);
+        }
+      }
+    }
   }
-  cv::Mat1f inside;
-  cv::Mat fine_f;
-  fine.convertTo(fine_f, CV_32F, 1.0 / 255.0);
-  cv::resize(fine_f, inside, cv::Size(cols, rows), 0, 0, cv::INTER_AREA);
-  fine.release();
 
   cv::Mat1f sum_w(rows, cols, 0.0f), sum_ice(rows, cols, 0.0f);
   for (size_t k = 0; k < observations.size(); ++k) {
@@ -196,16 +228,58 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     const double xmax = 1.3 * std::max(in.cx + 1, in.width - in.cx) / in.fx;
     const double ymax = 1.3 * std::max(in.cy + 1, in.height - in.cy) / in.fy;
     const double sd = DegToRad(obs.error.depression_deg);
-    for (int r = 0; r < rows; ++r) {
+    // Only cells inside the view's ground footprint (bounding box of the image border's ground
+    // points, rays above the horizon cut at max_range_m) need the exact projection.
+    int r_lo = rows, r_hi = -1, c_lo = cols, c_hi = -1;
+    double reach = 0.0;  // farthest shoreline vertex: no cell lies beyond it
+    for (const auto& v : reservoir) reach = std::max(reach, (v - c.head<2>()).norm());
+    reach = std::min(reach + 2 * cell, options.max_range_m);
+    {
+      const CameraView corrected{obs.view.center_in_enu, angles, in};
+      auto extend = [&](const Eigen::Vector2d& g) {
+        const int cc = static_cast<int>(std::floor((g.x() - map.raster_origin_en.x()) / cell));
+        const int rr = static_cast<int>(std::floor((map.raster_origin_en.y() - g.y()) / cell));
+        c_lo = std::min(c_lo, cc);
+        c_hi = std::max(c_hi, cc);
+        r_lo = std::min(r_lo, rr);
+        r_hi = std::max(r_hi, rr);
+      };
+      extend(c.head<2>());
+      constexpr int kSamples = 32;
+      for (int i = 0; i <= kSamples; ++i) {
+        const double f = static_cast<double>(i) / kSamples;
+        for (const Eigen::Vector2d& px : {Eigen::Vector2d(f * (in.width - 1), 0.0),
+                                          Eigen::Vector2d(f * (in.width - 1), in.height - 1.0),
+                                          Eigen::Vector2d(0.0, f * (in.height - 1)),
+                                          Eigen::Vector2d(in.width - 1.0, f * (in.height - 1))}) {
+          const Eigen::Vector3d ray = EnuRayFromPixel(corrected, px);
+          const GroundHit hit = IntersectSurface(c, ray, surface_up_m);
+          const Eigen::Vector2d h = ray.head<2>().norm() > 1e-12
+                                        ? Eigen::Vector2d(ray.head<2>().normalized())
+                                        : Eigen::Vector2d::Zero();
+          if (hit.ok() &&
+              (hit.point_in_enu.head<2>() - c.head<2>()).norm() <= options.max_range_m) {
+            extend(hit.point_in_enu.head<2>());
+          } else {
+            extend(c.head<2>() + options.max_range_m * h);
+          }
+        }
+      }
+      r_lo = std::max(r_lo - 2, 0);
+      c_lo = std::max(c_lo - 2, 0);
+      r_hi = std::min(r_hi + 2, rows - 1);
+      c_hi = std::min(c_hi + 2, cols - 1);
+    }
+    for (int r = r_lo; r <= r_hi; ++r) {
       const float* pin = inside.ptr<float>(r);
       float* pw = sum_w.ptr<float>(r);
       float* pi = sum_ice.ptr<float>(r);
-      for (int col = 0; col < cols; ++col) {
+      for (int col = c_lo; col <= c_hi; ++col) {
         if (pin[col] <= 0.0f) continue;
         const Eigen::Vector2d g = map.CellCentre(r, col);
         const Eigen::Vector3d d(g.x() - c.x(), g.y() - c.y(), surface_up_m - c.z());
         const double range = d.head<2>().norm();
-        if (range > options.max_range_m) continue;
+        if (range > reach) continue;
         const Eigen::Vector3d pc = cam_from_enu * d;
         if (pc.z() <= 0.0) continue;
         const double x = pc.x() / pc.z(), y = pc.y() / pc.z();
