@@ -194,7 +194,22 @@ void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std:
   }
   if (const Json* lens = c.Object(j, p, "lens", true)) {
     const std::string lp = Join(p, "lens");
-    c.RejectUnknown(*lens, lp, {"width_px", "height_px", "pixel_um", "zoom_curve_mm"});
+    c.RejectUnknown(*lens, lp, {"width_px", "height_px", "pixel_um", "zoom_curve_mm", "k1", "k2"});
+    for (const char* key : {"k1", "k2"}) {
+      const Json* curve = c.Array(*lens, lp, key, false, 1);
+      if (curve == nullptr) continue;
+      auto& out = std::string(key) == "k1" ? cam->lens.k1 : cam->lens.k2;
+      out.clear();
+      for (size_t i = 0; i < curve->size(); ++i) {
+        auto v = c.NumberArray((*curve)[i], Join(Join(lp, key), i), 2);
+        if (!v) continue;
+        if ((*v)[0] < 0 || (*v)[0] > 1 || (!out.empty() && (*v)[0] <= out.back().first)) {
+          c.Add(Join(Join(lp, key), i), (*curve)[i], "[zoom in 0..1 increasing, coefficient]");
+          continue;
+        }
+        out.emplace_back((*v)[0], (*v)[1]);
+      }
+    }
     cam->lens.width_px = static_cast<int>(c.Integer(*lens, lp, "width_px", true, 16, 20000).value_or(0));
     cam->lens.height_px = static_cast<int>(c.Integer(*lens, lp, "height_px", true, 16, 20000).value_or(0));
     cam->lens.pixel_um = c.Number(*lens, lp, "pixel_um", true, 0.1, 50).value_or(0);

@@ -41,6 +41,8 @@ struct LensConfig {
   int height_px = 1080;
   double pixel_um = 2.9;
   std::vector<std::pair<double, double>> zoom_curve_mm;  // [[zoom 0..1, focal mm], ...]
+  std::vector<std::pair<double, double>> k1 = {{0.0, 0.0}};  // radial distortion by zoom
+  std::vector<std::pair<double, double>> k2 = {{0.0, 0.0}};
 };
 
 // How the camera's reported pan/tilt map to the world (DESIGN.md section 2).

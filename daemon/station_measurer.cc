@@ -2,6 +2,9 @@
 
 namespace icewatch::daemon {
 
+// station_measurer_stereo.cc
+std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config);
+
 namespace {
 
 // A stand-in that makes the daemon's plumbing testable without a vision pipeline: the area is
@@ -38,31 +41,6 @@ class FixedMeasurer : public StationMeasurer {
   }
 };
 
-// The measure/ pipeline (segmentation -> edge -> stereo yaw triangulation -> ice map) is not
-// wired yet: until it is, the daemon records the observations and an empty measurement that
-// says so, rather than a made-up number.
-class StereoMeasurer : public StationMeasurer {
- public:
-  IceMeasurement Measure(const std::vector<StationObservations>& stations,
-                         const Config&) override {
-    IceMeasurement m;
-    m.method = "stereo";
-    m.coverage = StationCoverage(stations);
-    m.note = "stereo pipeline not wired into icewatchd yet";
-    for (const auto& st : stations) {
-      for (const auto& c : st.captures) {
-        if (!c.ok() || !c.frame) continue;
-        CameraObservationStats s;
-        s.camera_id = c.camera_id;
-        s.station = st.station;
-        s.overlay = c.frame->image;
-        m.stats.push_back(s);
-      }
-    }
-    return m;
-  }
-};
-
 }  // namespace
 
 double StationCoverage(const std::vector<StationObservations>& stations) {
@@ -78,7 +56,7 @@ double StationCoverage(const std::vector<StationObservations>& stations) {
 
 std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config) {
   if (config.measurement.method == "fixed") return std::make_unique<FixedMeasurer>();
-  return std::make_unique<StereoMeasurer>();
+  return MakePipelineMeasurer(config);
 }
 
 }  // namespace icewatch::daemon

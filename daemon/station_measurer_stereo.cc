@@ -1,0 +1,135 @@
+// measurement.method "stereo": the measure/ pipeline per station (ROI, segmentation, edge,
+// stereo depression anchors), fused over the patrol on the BEV ice map.
+#include <fstream>
+#include <map>
+
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include "daemon/station_measurer.h"
+#include "measure/calibration.h"
+#include "measure/station_pipeline.h"
+
+namespace icewatch::daemon {
+
+namespace {
+
+measure::CameraCalibration DefaultCalibration(const CameraConfig& c) {
+  measure::CameraCalibration cal;
+  cal.mount.pan_zero_azimuth_deg = c.mapping.pan_zero_azimuth_deg;
+  cal.mount.tilt_offset_deg = c.mapping.tilt_offset_deg;
+  cal.focal_scale_by_zoom = {{0.0, 1.0}};
+  return cal;
+}
+
+class PipelineMeasurer : public StationMeasurer {
+ public:
+  explicit PipelineMeasurer(const Config& config) {
+    if (config.site.calibration_file.empty()) return;
+    std::ifstream in(config.site.calibration_file);
+    if (!in) {
+      spdlog::warn("calibration file {} not readable: using the configured mount offsets",
+                   config.site.calibration_file);
+      return;
+    }
+    try {
+      nlohmann::json j = nlohmann::json::parse(in);
+      for (auto it = j.at("cameras").begin(); it != j.at("cameras").end(); ++it) {
+        calibrations_[it.key()] = measure::CalibrationFromJson(
+            it.value(), config.site.calibration_file + ": $.cameras." + it.key());
+      }
+    } catch (const std::exception& e) {
+      spdlog::error("calibration file {}: {}: using the configured mount offsets",
+                    config.site.calibration_file, e.what());
+      calibrations_.clear();
+    }
+  }
+
+  IceMeasurement Measure(const std::vector<StationObservations>& stations,
+                         const Config& config) override {
+    IceMeasurement m;
+    m.method = "stereo";
+    std::vector<measure::PipelineCamera> cameras;
+    std::map<std::string, int> index;
+    for (const auto& c : config.cameras) {
+      measure::PipelineCamera pc;
+      pc.id = c.id;
+      pc.center_in_enu = c.position_enu;
+      pc.lens.width = c.lens.width_px;
+      pc.lens.height = c.lens.height_px;
+      pc.lens.pixel_um = c.lens.pixel_um;
+      pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
+      pc.lens.k1 = c.lens.k1;
+      pc.lens.k2 = c.lens.k2;
+      auto cal = calibrations_.find(c.id);
+      pc.calibration = cal != calibrations_.end() ? cal->second : DefaultCalibration(c);
+      index[c.id] = static_cast<int>(cameras.size());
+      cameras.push_back(pc);
+    }
+    measure::StationPipelineOptions options;
+    options.method = measure::PipelineMethod::kStereo;  // no reference keyframes stored yet
+    std::vector<measure::StationResult> results;
+    for (const auto& st : stations) {
+      std::vector<measure::StationFrame> frames;
+      for (const auto& c : st.captures) {
+        if (!c.ok() || !c.frame || !c.reported || !index.count(c.camera_id)) continue;
+        frames.push_back({index[c.camera_id], c.frame->image, c.reported->pan_deg,
+                          c.reported->tilt_deg, c.reported->zoom});
+      }
+      if (frames.empty()) continue;
+      try {
+        results.push_back(measure::ProcessStation(st.station, frames, cameras,
+                                                  config.site.shoreline_enu,
+                                                  config.site.surface_up_m, nullptr, options));
+      } catch (const std::exception& e) {
+        spdlog::error("station {}: measurement failed: {}", st.station, e.what());
+        continue;
+      }
+      for (const auto& r : results.back().cameras) {
+        CameraObservationStats s;
+        s.camera_id = cameras[r.camera].id;
+        s.station = st.station;
+        s.segmentation = {{"roi_pixels", r.segmentation.roi_pixels},
+                          {"ice_pixels", r.segmentation.ice_pixels},
+                          {"water_pixels", r.segmentation.water_pixels},
+                          {"ice_fraction", r.segmentation.ice_fraction},
+                          {"decision", r.segmentation.decision},
+                          {"edges", r.edges.size()},
+                          {"depression_correction_deg", r.depression_correction_deg}};
+        for (const auto& f : frames) {
+          if (f.camera != r.camera) continue;
+          s.overlay = f.image.clone();
+          for (const auto& e : r.edges) {
+            std::vector<cv::Point> pts;
+            for (const auto& p : e.points) pts.emplace_back(cvRound(p.x), cvRound(p.y));
+            cv::polylines(s.overlay, pts, false, cv::Scalar(0, 0, 255), 2);
+          }
+        }
+        m.stats.push_back(std::move(s));
+      }
+    }
+    if (results.empty()) {
+      m.note = "no station gave frames to measure";
+      return m;
+    }
+    measure::IceMap map = measure::MergePatrol(results, cameras, config.site.shoreline_enu,
+                                               config.site.surface_up_m);
+    m.area_m2 = map.ice_area_m2;
+    m.area_sigma_m2 = map.area_sigma_m2;
+    m.ice_fraction = map.ice_fraction;
+    m.coverage = map.coverage;
+    m.polygons = map.ice_polygons;
+    return m;
+  }
+
+ private:
+  std::map<std::string, measure::CameraCalibration> calibrations_;
+};
+
+}  // namespace
+
+std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config) {
+  return std::make_unique<PipelineMeasurer>(config);
+}
+
+}  // namespace icewatch::daemon
