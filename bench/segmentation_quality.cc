@@ -9,13 +9,12 @@
 #include <ctime>
 #include <fstream>
 #include <map>
-#include <string>
-#include <vector>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "measure/ice_edge.h"
 #include "measure/registration.h"
@@ -77,7 +76,8 @@ int main(int argc, char** argv) {
     } else if (!a.empty() && a[0] != '-') {
       path = a;
     } else {
-      std::fprintf(stderr, "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]\n");
+      std::fprintf(stderr,
+                   "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]\n");
       return 2;
     }
   }
@@ -122,7 +122,8 @@ int main(int argc, char** argv) {
           const cv::Mat1b truth = f.truth_mask;
           const double iou =
               measure::LabelIoU(seg.mask, truth, measure::kSegIce, sim::kMaskIce, roi);
-          const auto dist = measure::EdgeDistancesToMask(edges, truth, sim::kMaskIce, sim::kMaskWater);
+          const auto dist =
+              measure::EdgeDistancesToMask(edges, truth, sim::kMaskIce, sim::kMaskWater);
           const long truth_ice = cv::countNonZero(truth == sim::kMaskIce);
           Acc& acc = by_cond[cond];
           acc.iou.push_back(iou);
@@ -147,15 +148,18 @@ int main(int argc, char** argv) {
           frames.push_back(j);
           if (!dump_dir.empty()) {
             const std::string base = dump_dir + "/e" + std::to_string(ei) + "_" + cam.id + "_t" +
-                                     std::to_string(ti) + "_z" + std::to_string(static_cast<int>(zoom * 100));
+                                     std::to_string(ti) + "_z" +
+                                     std::to_string(static_cast<int>(zoom * 100));
             cv::Mat small;
             cv::resize(f.image, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
             cv::imwrite(base + ".png", small);
             cv::Mat vis(seg.mask.size(), CV_8UC3, cv::Scalar(0, 0, 0));
             vis.setTo(cv::Scalar(255, 128, 0), seg.mask == measure::kSegWater);
             vis.setTo(cv::Scalar(255, 255, 255), seg.mask == measure::kSegIce);
-            vis.setTo(cv::Scalar(0, 0, 255), (seg.mask == measure::kSegIce) & (truth != sim::kMaskIce));
-            vis.setTo(cv::Scalar(0, 255, 0), (seg.mask == measure::kSegWater) & (truth == sim::kMaskIce));
+            vis.setTo(cv::Scalar(0, 0, 255),
+                      (seg.mask == measure::kSegIce) & (truth != sim::kMaskIce));
+            vis.setTo(cv::Scalar(0, 255, 0),
+                      (seg.mask == measure::kSegWater) & (truth == sim::kMaskIce));
             cv::resize(vis, small, cv::Size(), 0.5, 0.5, cv::INTER_NEAREST);
             cv::imwrite(base + "_seg.png", small);
             cv::resize(truth, small, cv::Size(), 0.5, 0.5, cv::INTER_NEAREST);
@@ -179,7 +183,10 @@ int main(int argc, char** argv) {
     const double mn = *std::min_element(a.iou.begin(), a.iou.end());
     std::printf("%-26s %6d %9.3f %9.3f %11.2f %10.2f %9.1f\n", cond.c_str(), a.frames, mean, mn,
                 Percentile(a.edge, 0.5), Percentile(a.edge, 0.95), Percentile(a.ms, 0.5));
-    summary.push_back({{"condition", cond}, {"frames", a.frames}, {"iou_mean", mean}, {"iou_min", mn},
+    summary.push_back({{"condition", cond},
+                       {"frames", a.frames},
+                       {"iou_mean", mean},
+                       {"iou_min", mn},
                        {"edge_median_px", Percentile(a.edge, 0.5)},
                        {"edge_p95_px", Percentile(a.edge, 0.95)},
                        {"segment_cpu_ms_median", Percentile(a.ms, 0.5)}});
@@ -190,9 +197,11 @@ int main(int argc, char** argv) {
     const Eigen::Vector2d d = -cam.enu.head<2>();
     sim::TruePointing p;
     p.azimuth_deg = std::atan2(d.x(), d.y()) * 180.0 / M_PI;
-    p.depression_deg = std::atan2(cam.enu.z() - scenario.surface_up_m, 1.6 * d.norm()) * 180.0 / M_PI;
+    p.depression_deg =
+        std::atan2(cam.enu.z() - scenario.surface_up_m, 1.6 * d.norm()) * 180.0 / M_PI;
     p.zoom = 0.25;
-    const Clock::time_point t = scenario.ice.empty() ? Clock::time_point() : scenario.ice.front().from;
+    const Clock::time_point t =
+        scenario.ice.empty() ? Clock::time_point() : scenario.ice.front().from;
     const auto key = renderer.Render(cam, p, t);
     p.azimuth_deg += 0.05;
     const auto frame = renderer.Render(cam, p, t);
@@ -208,10 +217,11 @@ int main(int argc, char** argv) {
       m = measure::EstimateImageMotion(kg, fg, land, {k.f_px, k.f_px, k.cx, k.cy});
       ms.push_back(ThreadCpuMs() - c0);
     }
-    std::printf("registration (%s, %dx%d, land %.0f %% of frame): %.1f ms CPU median of 3, "
-                "finest level 0; pan step 0.05 deg -> dx %.2f px\n",
-                m.ok ? m.method.c_str() : "failed", kg.cols, kg.rows,
-                100.0 * cv::countNonZero(land) / land.total(), Percentile(ms, 0.5), m.dx_px);
+    std::printf(
+        "registration (%s, %dx%d, land %.0f %% of frame): %.1f ms CPU median of 3, "
+        "finest level 0; pan step 0.05 deg -> dx %.2f px\n",
+        m.ok ? m.method.c_str() : "failed", kg.cols, kg.rows,
+        100.0 * cv::countNonZero(land) / land.total(), Percentile(ms, 0.5), m.dx_px);
     measure::RegistrationOptions half;
     half.finest_level = 1;
     const double c0 = ThreadCpuMs();

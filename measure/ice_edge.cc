@@ -2,10 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
-
-#include <opencv2/imgproc.hpp>
 
 #include "measure/segmentation.h"
 
@@ -28,7 +27,8 @@ float Sample(const cv::Mat1f& img, double x, double y) {
   const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
   const float* r0 = img[y0];
   const float* r1 = img[y0 + 1];
-  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) + fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
+  return (1 - fy) * ((1 - fx) * r0[x0] + fx * r0[x0 + 1]) +
+         fy * ((1 - fx) * r1[x0] + fx * r1[x0 + 1]);
 }
 
 bool TouchesLabel(const cv::Mat1b& mask, int x, int y, unsigned char label) {
@@ -53,7 +53,8 @@ void Simplify(const std::vector<cv::Point2d>& p, size_t first, size_t last, doub
   size_t idx = first;
   for (size_t i = first + 1; i < last; ++i) {
     const cv::Point2d ap = p[i] - a;
-    const double d = len > 1e-9 ? std::abs(ab.x * ap.y - ab.y * ap.x) / len : std::hypot(ap.x, ap.y);
+    const double d =
+        len > 1e-9 ? std::abs(ab.x * ap.y - ab.y * ap.x) / len : std::hypot(ap.x, ap.y);
     if (d > worst) {
       worst = d;
       idx = i;
@@ -125,7 +126,8 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
   for (const auto& contour : contours) {
     const size_t n = contour.size();
     std::vector<bool> on(n);
-    for (size_t i = 0; i < n; ++i) on[i] = TouchesLabel(mask_box, contour[i].x, contour[i].y, kSegWater);
+    for (size_t i = 0; i < n; ++i)
+      on[i] = TouchesLabel(mask_box, contour[i].x, contour[i].y, kSegWater);
     // Start at a point that is off the transition so runs do not wrap (closed contours that are
     // all transition start anywhere).
     size_t start = 0;
@@ -178,8 +180,8 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
           std::vector<double> d(static_cast<size_t>(2 * steps + 1));
           for (int k = -steps; k <= steps; ++k) {
             const double x = q.x + k * nrm.x, y = q.y + k * nrm.y;
-            d[static_cast<size_t>(k + steps)] =
-                0.5 * std::abs(Sample(gray, x + nrm.x, y + nrm.y) - Sample(gray, x - nrm.x, y - nrm.y));
+            d[static_cast<size_t>(k + steps)] = 0.5 * std::abs(Sample(gray, x + nrm.x, y + nrm.y) -
+                                                               Sample(gray, x - nrm.x, y - nrm.y));
           }
           const size_t best = static_cast<size_t>(std::max_element(d.begin(), d.end()) - d.begin());
           double t_best = static_cast<double>(best) - steps;
@@ -189,7 +191,8 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
             if (den < 0) t_best += 0.5 * (a - c) / den;
           }
           const double contrast = std::min(1.0, d[best] / options.full_contrast);
-          const double agree = std::exp(-std::pow(t_best / std::max(1.0, 0.5 * options.search_px), 2));
+          const double agree =
+              std::exp(-std::pow(t_best / std::max(1.0, 0.5 * options.search_px), 2));
           // Move onto the image edge only where it is clear; else keep the mask edge.
           if (options.move_to_gradient && contrast > 0.3) q += nrm * t_best;
           conf = std::clamp(contrast * (0.5 + 0.5 * agree), 0.0, 1.0);

@@ -3,9 +3,8 @@
 // edge) there is no observable ice edge.
 #pragma once
 
-#include <vector>
-
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace icewatch::measure {
 

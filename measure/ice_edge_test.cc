@@ -1,8 +1,8 @@
 #include "measure/ice_edge.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "measure/segmentation.h"
 

@@ -1,15 +1,14 @@
 #include "measure/registration.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <stdexcept>
-#include <vector>
-
-#include <Eigen/Dense>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
+#include <stdexcept>
+#include <vector>
 
 namespace icewatch::measure {
 
@@ -59,9 +58,10 @@ bool EccPyramid(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& ma
           cv::MOTION_EUCLIDEAN,
           // The coarse levels do the travelling; the finest only polishes (iterations there
           // cost the most).
-          cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
-                           l == o.finest_level ? std::max(5, o.max_iterations / 6) : o.max_iterations,
-                           l == o.finest_level ? std::max(o.eps, 1e-4) : o.eps),
+          cv::TermCriteria(
+              cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
+              l == o.finest_level ? std::max(5, o.max_iterations / 6) : o.max_iterations,
+              l == o.finest_level ? std::max(o.eps, 1e-4) : o.eps),
           mask_pyr[static_cast<size_t>(l)], 5);
     } catch (const cv::Exception& e) {
       failure = std::string("ECC did not converge at pyramid level ") + std::to_string(l);
@@ -132,8 +132,8 @@ void RegistrationOptions::Check() const {
   Require(min_correlation > 0 && min_correlation < 1, "min_correlation", min_correlation,
           "must be in (0, 1)");
   Require(max_correction_deg > 0, "max_correction_deg", max_correction_deg, "must be > 0");
-  Require(min_mask_fraction >= 0 && min_mask_fraction < 1, "min_mask_fraction",
-          min_mask_fraction, "must be in [0, 1)");
+  Require(min_mask_fraction >= 0 && min_mask_fraction < 1, "min_mask_fraction", min_mask_fraction,
+          "must be in [0, 1)");
   Require(min_inliers >= 3, "min_inliers", min_inliers, "must be >= 3");
 }
 
@@ -237,7 +237,8 @@ PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIn
                                       const Pointing& frame_reported,
                                       const RegistrationOptions& options) {
   options.Check();
-  if (!(k.fx > 0 && k.fy > 0)) throw std::invalid_argument("MotionToPoseCorrection: fx, fy must be > 0");
+  if (!(k.fx > 0 && k.fy > 0))
+    throw std::invalid_argument("MotionToPoseCorrection: fx, fy must be > 0");
   PoseCorrection c;
   c.motion = motion;
   if (!motion.ok) {
@@ -262,13 +263,15 @@ PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIn
   d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
   const Eigen::Matrix3d frame_from_key = svd.matrixV() * d * svd.matrixU().transpose();
   // r_frame = R_frame^T R_key r_key  =>  R_frame = R_key frame_from_key^T.
-  const Eigen::Matrix3d enu_from_frame = EnuFromCamera(keyframe_pointing) * frame_from_key.transpose();
+  const Eigen::Matrix3d enu_from_frame =
+      EnuFromCamera(keyframe_pointing) * frame_from_key.transpose();
   c.refined = PointingFromRotation(enu_from_frame);
   c.dpan_deg = Wrap180(c.refined.azimuth_deg - frame_reported.azimuth_deg);
   c.dtilt_deg = c.refined.depression_deg - frame_reported.depression_deg;
   c.droll_deg = Wrap180(c.refined.roll_deg - frame_reported.roll_deg);
   c.quality = std::clamp(motion.correlation, 0.0, 1.0);
-  const double worst = std::max({std::abs(c.dpan_deg), std::abs(c.dtilt_deg), std::abs(c.droll_deg)});
+  const double worst =
+      std::max({std::abs(c.dpan_deg), std::abs(c.dtilt_deg), std::abs(c.droll_deg)});
   if (worst > options.max_correction_deg) {
     c.reason = "implausible correction " + std::to_string(worst) + " deg > max_correction_deg " +
                std::to_string(options.max_correction_deg);
@@ -300,7 +303,8 @@ std::optional<PoseCorrection> KeyframeStore::Refine(const std::string& station,
                                                     const RegistrationOptions& options) const {
   const Keyframe* kf = Find(station, camera);
   if (!kf) return std::nullopt;
-  const ImageMotion m = EstimateImageMotion(kf->gray, frame_gray, kf->land_mask, kf->intrinsics, options);
+  const ImageMotion m =
+      EstimateImageMotion(kf->gray, frame_gray, kf->land_mask, kf->intrinsics, options);
   return MotionToPoseCorrection(m, kf->intrinsics, kf->pointing, reported, options);
 }
 

@@ -10,22 +10,22 @@
 // roll about the optical axis). No small-angle pan ~ dx / fx / cos(depression) shortcut.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 namespace icewatch::measure {
 
 struct RegistrationOptions {
-  int pyramid_levels = 3;       // ECC levels below full resolution (each halves the size)
+  int pyramid_levels = 3;  // ECC levels below full resolution (each halves the size)
   // Finest level ECC runs at: 0 full resolution, 1 half (4x cheaper, but on simulated shore
-  // strips with little vertical structure it settled 0.08 deg off in tilt; full resolution did not).
+  // strips with little vertical structure it settled 0.08 deg off in tilt; full resolution did
+  // not).
   int finest_level = 0;
-  int max_iterations = 60;      // ECC iterations per level
-  double eps = 1e-6;            // ECC convergence threshold (change of the warp per iteration)
+  int max_iterations = 60;          // ECC iterations per level
+  double eps = 1e-6;                // ECC convergence threshold (change of the warp per iteration)
   double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame
@@ -59,12 +59,12 @@ struct ImageMotion {
 
 struct PoseCorrection {
   bool accepted = false;
-  std::string reason;        // rejection reason, or "ok"
-  double dpan_deg = 0.0;     // add to the reported pan (= azimuth change)
-  double dtilt_deg = 0.0;    // add to the reported tilt (= depression change)
+  std::string reason;      // rejection reason, or "ok"
+  double dpan_deg = 0.0;   // add to the reported pan (= azimuth change)
+  double dtilt_deg = 0.0;  // add to the reported tilt (= depression change)
   double droll_deg = 0.0;
-  Pointing refined;          // the frame's pointing after the correction
-  double quality = 0.0;      // 0..1
+  Pointing refined;      // the frame's pointing after the correction
+  double quality = 0.0;  // 0..1
   ImageMotion motion;
 };
 
@@ -90,9 +90,9 @@ PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIn
 class KeyframeStore {
  public:
   struct Keyframe {
-    cv::Mat gray;        // CV_8U
-    cv::Mat land_mask;   // CV_8U
-    Pointing pointing;   // its (refined) pointing
+    cv::Mat gray;       // CV_8U
+    cv::Mat land_mask;  // CV_8U
+    Pointing pointing;  // its (refined) pointing
     PinholeIntrinsics intrinsics;
   };
   void Set(const std::string& station, const std::string& camera, Keyframe keyframe);

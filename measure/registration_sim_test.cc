@@ -1,11 +1,11 @@
 // Pose refinement against the simulator: the same station rendered at two slightly different true
 // pointings; registration on the land must recover the known difference.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "measure/registration.h"
 #include "sim/renderer.h"

@@ -1,11 +1,11 @@
 #include "measure/registration.h"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <random>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
 
 namespace icewatch::measure {
 namespace {

@@ -4,10 +4,9 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <vector>
-
-#include <opencv2/imgproc.hpp>
 
 namespace icewatch::measure {
 
@@ -26,7 +25,8 @@ struct Features {
 };
 
 // Masked local mean and std: land outside the ROI must not leak texture into the border.
-void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius, cv::Mat1f& std_out) {
+void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius,
+                    cv::Mat1f& std_out) {
   const cv::Size k(2 * radius + 1, 2 * radius + 1);
   cv::Mat1f vw = value.mul(weight), v2w = value.mul(value).mul(weight);
   cv::Mat1f sw, s1, s2;
@@ -70,7 +70,8 @@ Features ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius) {
 // ice/water contrast; brightness is down-weighted because it drifts with range (sky reflection,
 // fog); texture is compressed (sqrt) so glints do not dominate.
 constexpr int kDims = 4;
-inline void FeatureVector(const Features& f, const SegmentationOptions& o, int r, int c, float* out) {
+inline void FeatureVector(const Features& f, const SegmentationOptions& o, int r, int c,
+                          float* out) {
   out[0] = static_cast<float>(o.weight_l) * f.l(r, c);
   out[1] = static_cast<float>(o.weight_texture) * std::sqrt(f.texture(r, c));
   out[2] = static_cast<float>(o.weight_a) * f.a(r, c);
@@ -91,7 +92,8 @@ void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, in
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(bin, cc, stats, centroids, 8, CV_32S);
   std::vector<bool> small(static_cast<size_t>(n), false);
-  for (int i = 1; i < n; ++i) small[static_cast<size_t>(i)] = stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
+  for (int i = 1; i < n; ++i)
+    small[static_cast<size_t>(i)] = stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
   for (int r = 0; r < labels.rows; ++r) {
     const int* p = cc[r];
     unsigned char* o = labels[r];
@@ -100,7 +102,6 @@ void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, in
     }
   }
 }
-
 
 // One clustering attempt with k clusters: the least blue cluster is the ice candidate, all the
 // others water. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
@@ -152,7 +153,8 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   double min_db = 1e9;
   for (size_t c = 0; c < raw.size(); ++c) {
     if (c == ice) continue;
-    for (int d = 0; d < kDims; ++d) water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
+    for (int d = 0; d < kDims; ++d)
+      water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
     n_water += cnt[c];
     min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
   }
@@ -179,7 +181,8 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   }
   t.fisher = std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
   const double ice_frac = static_cast<double>(n[1]) / std::max(1, samples.rows);
-  const bool neutral = std::abs(raw[ice][3]) <= o.ice_max_chroma && std::abs(raw[ice][2]) <= o.ice_max_chroma;
+  const bool neutral =
+      std::abs(raw[ice][3]) <= o.ice_max_chroma && std::abs(raw[ice][2]) <= o.ice_max_chroma;
   if (std::min(ice_frac, 1.0 - ice_frac) < o.min_cluster_fraction) {
     t.why = "one class (smaller cluster too small)";
   } else if (t.fisher < o.min_split_fisher) {
@@ -288,7 +291,8 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     st.fisher = trial.fisher;
     if (trial.split) {
       st.split = true;
-      st.decision = "two classes (" + std::to_string(trial.k) + " clusters): the neutral one is ice";
+      st.decision =
+          "two classes (" + std::to_string(trial.k) + " clusters): the neutral one is ice";
       const float glare_l = static_cast<float>(trial.ice_l + options.glare_l_margin);
       const float glare_t = static_cast<float>(2.0 * trial.ice_texture + 1.0);
       for (const cv::Point& p : pts) {
@@ -298,7 +302,8 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
         double best_d = 1e30;
         for (int c = 0; c < trial.k; ++c) {
           double d2 = 0;
-          for (int d = 0; d < kDims; ++d) d2 += (v[d] - trial.centres(c, d)) * (v[d] - trial.centres(c, d));
+          for (int d = 0; d < kDims; ++d)
+            d2 += (v[d] - trial.centres(c, d)) * (v[d] - trial.centres(c, d));
           if (d2 < best_d) {
             best_d = d2;
             nearest = c;
@@ -385,8 +390,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
   st.undecided_pixels = st.roi_pixels - st.ice_pixels - st.water_pixels;
   const long decided = st.ice_pixels + st.water_pixels;
   st.ice_fraction = decided > 0 ? static_cast<double>(st.ice_pixels) / decided : 0.0;
-  st.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }
 

@@ -4,9 +4,8 @@
 // ice cover must come out as one class), then morphology and small-component removal.
 #pragma once
 
-#include <string>
-
 #include <opencv2/core.hpp>
+#include <string>
 
 namespace icewatch::measure {
 
@@ -60,8 +59,8 @@ struct SegmentationStats {
   std::string decision;       // short reason for the decision, for logs and JSON
   double ice_mean_l = 0.0;    // mean Lab L (0..100) of each class; 0 if absent
   double water_mean_l = 0.0;
-  double fisher = 0.0;        // separation of the two clusters before the decision
-  double seconds = 0.0;       // wall time of the call
+  double fisher = 0.0;   // separation of the two clusters before the decision
+  double seconds = 0.0;  // wall time of the call
 };
 
 struct SegmentationResult {

@@ -1,11 +1,11 @@
 // Segmentation and edge quality on frames of the simulator (the oracle), against its truth mask.
 // Thresholds sit below what bench/segmentation_quality measured on the same views (in brackets).
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "measure/ice_edge.h"
 #include "measure/segmentation.h"
@@ -54,8 +54,8 @@ class SegmentationSim : public ::testing::Test {
     const auto seg = SegmentIce(f.image, roi);
     cv::Mat gray;
     cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
-    auto d = EdgeDistancesToMask(ExtractIceEdge(seg.mask, gray), truth, sim::kMaskIce,
-                                 sim::kMaskWater);
+    auto d =
+        EdgeDistancesToMask(ExtractIceEdge(seg.mask, gray), truth, sim::kMaskIce, sim::kMaskWater);
     Scored s;
     s.iou = LabelIoU(seg.mask, truth, kSegIce, sim::kMaskIce, roi);
     s.ice_fraction = seg.stats.ice_fraction;

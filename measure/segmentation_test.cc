@@ -1,11 +1,11 @@
 #include "measure/segmentation.h"
 
-#include <random>
-#include <string>
-
 #include <gtest/gtest.h>
+
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <random>
+#include <string>
 
 namespace icewatch::measure {
 namespace {

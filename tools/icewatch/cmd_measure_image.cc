@@ -1,12 +1,11 @@
 // icewatch measure-image: segment ice/water in one real frame (no camera geometry) and print
 // JSON; optionally write the label mask, an overlay, and compare with a reference label mask.
 #include <cstdio>
-#include <set>
-#include <string>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
+#include <string>
 
 #include "measure/ice_edge.h"
 #include "measure/segmentation.h"
@@ -69,8 +68,9 @@ cv::Mat MakeOverlay(const cv::Mat& frame, const cv::Mat1b& roi, const cv::Mat1b&
   }
   for (const auto& pl : edges) {
     std::vector<cv::Point> pts;
-    for (const auto& p : pl.points) pts.emplace_back(cv::Point(static_cast<int>(std::lround(p.x * s)),
-                                                               static_cast<int>(std::lround(p.y * s))));
+    for (const auto& p : pl.points)
+      pts.emplace_back(cv::Point(static_cast<int>(std::lround(p.x * s)),
+                                 static_cast<int>(std::lround(p.y * s))));
     cv::polylines(out, pts, false, cv::Scalar(0, 0, 255), thick, cv::LINE_AA);
   }
   return out;
@@ -84,7 +84,8 @@ int RunMeasureImage(const Argv& argv) {
     std::fputs(kUsage, stdout);
     return 0;
   }
-  args.RejectUnknown({"help", "image", "roi", "mask-out", "overlay-out", "overlay-width", "compare"});
+  args.RejectUnknown(
+      {"help", "image", "roi", "mask-out", "overlay-out", "overlay-width", "compare"});
   const std::string image_path = args.Str("image");
   const cv::Mat frame = ReadImage(image_path, cv::IMREAD_COLOR, "image");
   cv::Mat1b roi;
