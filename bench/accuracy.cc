@@ -262,6 +262,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   }
 
   // 4. Every ice epoch: one patrol.
+  measure::StationPipelineOptions pipeline = options.pipeline;
+  pipeline.method = options.method;
   measure::IceMapOptions map_opts;
   map_opts.cell_m = options.bev_cell_m;
   const int n_epochs = options.max_epochs < 0
@@ -294,7 +296,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       fs.render_seconds += WallSince(t_render);
       const auto t0 = std::chrono::steady_clock::now();
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
-                                                site.surface_up_m, &keyframes, options.pipeline));
+                                                site.surface_up_m, &keyframes, pipeline));
       fs.seconds += WallSince(t0);
       if (options.verbose) {
         // Scorer diagnostics: pose errors before/after the pipeline, stage times.
