@@ -19,8 +19,9 @@ double Number(const CameraConnection& c, const nlohmann::json& o, const std::str
   if (!v.is_number()) Bad(c, key, "expected a number, got " + v.dump());
   const double value = v.get<double>();
   if (!std::isfinite(value) || value < min || value > max) {
-    Bad(c, key, "value " + v.dump() + " is outside [" + std::to_string(min) + ", " +
-                    std::to_string(max) + "]");
+    Bad(c, key,
+        "value " + v.dump() + " is outside [" + std::to_string(min) + ", " + std::to_string(max) +
+            "]");
   }
   return value;
 }
@@ -46,8 +47,8 @@ onvif::Range RangeOf(const CameraConnection& c, const nlohmann::json& o, const s
 
 std::chrono::milliseconds Ms(const CameraConnection& c, const nlohmann::json& o,
                              const std::string& key, std::chrono::milliseconds fallback) {
-  return std::chrono::milliseconds(static_cast<long long>(
-      Number(c, o, key, static_cast<double>(fallback.count()), 1.0, 3.6e6)));
+  return std::chrono::milliseconds(
+      static_cast<long long>(Number(c, o, key, static_cast<double>(fallback.count()), 1.0, 3.6e6)));
 }
 
 }  // namespace
@@ -55,7 +56,8 @@ std::chrono::milliseconds Ms(const CameraConnection& c, const nlohmann::json& o,
 void DriverOptions::Check() const {
   mapping.Check();
   http.Check();
-  if (stable_position.count() <= 0 || idle_timeout < stable_position || poll_interval.count() <= 0) {
+  if (stable_position.count() <= 0 || idle_timeout < stable_position ||
+      poll_interval.count() <= 0) {
     throw std::invalid_argument(
         "driver options: need stable_position_ms > 0, idle_timeout_ms >= stable_position_ms, "
         "poll_interval_ms > 0");
@@ -68,11 +70,24 @@ DriverOptions ParseDriverOptions(const CameraConnection& connection) {
     throw std::invalid_argument("camera '" + connection.camera_id +
                                 "': options must be a JSON object, got " + o.dump());
   }
-  static const std::set<std::string> kKnown = {
-      "profile", "soap11_fallback", "password_text", "pan_range_deg", "tilt_range_deg",
-      "pan_direction", "tilt_direction", "connect_timeout_ms", "timeout_ms", "http_auth",
-      "stable_position_ms", "idle_timeout_ms", "poll_interval_ms", "position_tolerance_deg",
-      "channel", "max_zoom_ratio", "stream_uri", "snapshot_uri"};
+  static const std::set<std::string> kKnown = {"profile",
+                                               "soap11_fallback",
+                                               "password_text",
+                                               "pan_range_deg",
+                                               "tilt_range_deg",
+                                               "pan_direction",
+                                               "tilt_direction",
+                                               "connect_timeout_ms",
+                                               "timeout_ms",
+                                               "http_auth",
+                                               "stable_position_ms",
+                                               "idle_timeout_ms",
+                                               "poll_interval_ms",
+                                               "position_tolerance_deg",
+                                               "channel",
+                                               "max_zoom_ratio",
+                                               "stream_uri",
+                                               "snapshot_uri"};
   for (const auto& [key, value] : o.items()) {
     if (kKnown.count(key) == 0) Bad(connection, key, "unknown option");
   }
@@ -84,7 +99,8 @@ DriverOptions ParseDriverOptions(const CameraConnection& connection) {
   for (const char* key : {"stream_uri", "snapshot_uri"}) {
     if (!o.contains(key)) continue;
     if (!o.at(key).is_string()) Bad(connection, key, "expected a URL string");
-    (std::string(key) == "stream_uri" ? d.stream_uri : d.snapshot_uri) = o.at(key).get<std::string>();
+    (std::string(key) == "stream_uri" ? d.stream_uri : d.snapshot_uri) =
+        o.at(key).get<std::string>();
   }
   d.soap11_fallback = Bool(connection, o, "soap11_fallback", false);
   d.password_text = Bool(connection, o, "password_text", false);
@@ -105,11 +121,16 @@ DriverOptions ParseDriverOptions(const CameraConnection& connection) {
   if (o.contains("http_auth")) {
     const auto& v = o.at("http_auth");
     const std::string s = v.is_string() ? v.get<std::string>() : "";
-    if (s == "digest") d.http.auth = http::AuthMethod::kDigest;
-    else if (s == "basic") d.http.auth = http::AuthMethod::kBasic;
-    else if (s == "any") d.http.auth = http::AuthMethod::kAny;
-    else if (s == "none") d.http.auth = http::AuthMethod::kNone;
-    else Bad(connection, "http_auth", "expected digest|basic|any|none, got " + v.dump());
+    if (s == "digest")
+      d.http.auth = http::AuthMethod::kDigest;
+    else if (s == "basic")
+      d.http.auth = http::AuthMethod::kBasic;
+    else if (s == "any")
+      d.http.auth = http::AuthMethod::kAny;
+    else if (s == "none")
+      d.http.auth = http::AuthMethod::kNone;
+    else
+      Bad(connection, "http_auth", "expected digest|basic|any|none, got " + v.dump());
   }
   d.stable_position = Ms(connection, o, "stable_position_ms", d.stable_position);
   d.idle_timeout = Ms(connection, o, "idle_timeout_ms", d.idle_timeout);

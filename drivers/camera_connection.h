@@ -2,9 +2,8 @@
 #pragma once
 
 #include <chrono>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "drivers/http/http_client.h"
 #include "drivers/onvif/position_space.h"
@@ -32,7 +31,7 @@ struct DriverOptions {
   bool soap11_fallback = false;
   bool password_text = false;
   onvif::PositionMapping mapping;
-  bool pan_range_configured = false;   // else ONVIF takes the advertised degree space's range
+  bool pan_range_configured = false;  // else ONVIF takes the advertised degree space's range
   bool tilt_range_configured = false;
   http::HttpOptions http;
   std::chrono::milliseconds stable_position{1500};

@@ -3,25 +3,24 @@
 
 #include <chrono>
 #include <cstdint>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
-
-#include <opencv2/core.hpp>
 
 #include "drivers/ptz_driver.h"
 
 namespace icewatch::drivers {
 
 struct Frame {
-  cv::Mat image;                    // BGR, 8UC3
-  Clock::time_point captured_at;    // our clock when the frame was decoded
-  std::uint64_t sequence = 0;       // increases by one per decoded frame
+  cv::Mat image;                  // BGR, 8UC3
+  Clock::time_point captured_at;  // our clock when the frame was decoded
+  std::uint64_t sequence = 0;     // increases by one per decoded frame
 };
 
 struct FrameSourceHealth {
   bool connected = false;
-  bool stalled = false;   // no new frame for stall_after
-  bool frozen = false;    // identical frames for frozen_after
+  bool stalled = false;  // no new frame for stall_after
+  bool frozen = false;   // identical frames for frozen_after
   std::uint64_t frames = 0;
   std::uint64_t reconnects = 0;
   std::optional<Clock::time_point> last_frame_at;

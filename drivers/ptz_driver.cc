@@ -6,21 +6,30 @@ namespace icewatch::drivers {
 
 const char* ToString(MoveStatus status) {
   switch (status) {
-    case MoveStatus::kIdle: return "idle";
-    case MoveStatus::kMoving: return "moving";
-    case MoveStatus::kUnknown: return "unknown";
+    case MoveStatus::kIdle:
+      return "idle";
+    case MoveStatus::kMoving:
+      return "moving";
+    case MoveStatus::kUnknown:
+      return "unknown";
   }
   return "unknown";
 }
 
 const char* ToString(ErrorKind kind) {
   switch (kind) {
-    case ErrorKind::kUnreachable: return "unreachable";
-    case ErrorKind::kTimeout: return "timeout";
-    case ErrorKind::kAuth: return "auth";
-    case ErrorKind::kFault: return "fault";
-    case ErrorKind::kUnsupported: return "unsupported";
-    case ErrorKind::kMalformedReply: return "malformed_reply";
+    case ErrorKind::kUnreachable:
+      return "unreachable";
+    case ErrorKind::kTimeout:
+      return "timeout";
+    case ErrorKind::kAuth:
+      return "auth";
+    case ErrorKind::kFault:
+      return "fault";
+    case ErrorKind::kUnsupported:
+      return "unsupported";
+    case ErrorKind::kMalformedReply:
+      return "malformed_reply";
   }
   return "unknown";
 }

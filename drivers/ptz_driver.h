@@ -42,9 +42,9 @@ struct Capabilities {
   bool relative_move = false;
   bool continuous_move = false;
   bool presets = false;
-  bool move_status = false;         // the camera reports MOVING/IDLE
-  bool position_readback = false;   // the camera reports its position
-  bool device_time = false;         // status carries the device clock
+  bool move_status = false;        // the camera reports MOVING/IDLE
+  bool position_readback = false;  // the camera reports its position
+  bool device_time = false;        // status carries the device clock
   bool snapshot = false;
   bool stream = false;
 };

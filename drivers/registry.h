@@ -12,7 +12,7 @@
 namespace icewatch::drivers {
 
 struct DriverInfo {
-  std::string name;         // the CameraConnection::driver value
+  std::string name;  // the CameraConnection::driver value
   std::string description;
   Capabilities capabilities;
 };

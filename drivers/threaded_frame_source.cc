@@ -46,8 +46,7 @@ std::string RedactUrl(const std::string& url) {
 
 ThreadedFrameSource::ThreadedFrameSource(std::string camera_id, std::string description,
                                          FrameWatchOptions options)
-    : camera_id_(std::move(camera_id)), description_(std::move(description)),
-      options_(options) {
+    : camera_id_(std::move(camera_id)), description_(std::move(description)), options_(options) {
   options_.Check();
 }
 
@@ -90,9 +89,8 @@ std::optional<Frame> ThreadedFrameSource::Latest() const {
 std::optional<Frame> ThreadedFrameSource::FrameAfter(Clock::time_point t,
                                                      std::chrono::milliseconds timeout) {
   std::unique_lock<std::mutex> lock(mutex_);
-  const bool ok = frame_cv_.wait_for(lock, timeout, [&] {
-    return stop_.load() || (latest_ && latest_->captured_at > t);
-  });
+  const bool ok = frame_cv_.wait_for(
+      lock, timeout, [&] { return stop_.load() || (latest_ && latest_->captured_at > t); });
   if (!ok || !latest_ || latest_->captured_at <= t) return std::nullopt;
   return latest_;
 }
@@ -110,8 +108,10 @@ FrameSourceHealth ThreadedFrameSource::Health() const {
 void ThreadedFrameSource::Publish(cv::Mat image) {
   const auto now_steady = std::chrono::steady_clock::now();
   cv::Mat grey, thumb;
-  if (image.channels() == 3) cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
-  else grey = image;
+  if (image.channels() == 3)
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  else
+    grey = image;
   cv::resize(grey, thumb, cv::Size(64, 36), 0, 0, cv::INTER_AREA);
   thumb.convertTo(thumb, CV_32F);
   {
@@ -121,7 +121,8 @@ void ThreadedFrameSource::Publish(cv::Mat image) {
     if (!same || thumbnail_.empty()) last_change_ = now_steady;
     thumbnail_ = thumb;
     const bool was_frozen = frozen_;
-    frozen_ = options_.frozen_after.count() > 0 && now_steady - last_change_ > options_.frozen_after;
+    frozen_ =
+        options_.frozen_after.count() > 0 && now_steady - last_change_ > options_.frozen_after;
     if (frozen_ && !was_frozen) {
       spdlog::warn("[{}] stream {} frozen: identical frames for {} ms", camera_id_, description_,
                    options_.frozen_after.count());

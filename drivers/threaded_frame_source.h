@@ -30,7 +30,7 @@ std::chrono::milliseconds BackoffDelay(int attempt, const ReconnectOptions& opti
                                        std::mt19937& rng);
 
 struct FrameWatchOptions {
-  std::chrono::milliseconds stall_after{5000};   // no new frame this long -> stalled, reconnect
+  std::chrono::milliseconds stall_after{5000};    // no new frame this long -> stalled, reconnect
   std::chrono::milliseconds frozen_after{10000};  // identical frames this long -> frozen; 0 = off
   bool reconnect_on_frozen = true;
   double frozen_threshold = 0.5;  // mean abs difference (grey levels, 64x36 thumbnail) = "same"

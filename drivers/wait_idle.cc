@@ -26,10 +26,13 @@ WaitIdleResult WaitUntilIdle(PtzDriver& driver, const WaitIdleOptions& options,
   using Steady = std::chrono::steady_clock;
   const auto start = Steady::now();
   auto do_sleep = [&](std::chrono::milliseconds d) {
-    if (sleep) sleep(d); else std::this_thread::sleep_for(d);
+    if (sleep)
+      sleep(d);
+    else
+      std::this_thread::sleep_for(d);
   };
   WaitIdleResult result;
-  std::optional<PtzPosition> anchor;       // position the stability window started at
+  std::optional<PtzPosition> anchor;  // position the stability window started at
   Steady::time_point anchor_at{};
   bool seen_moving = false;
   int idle_streak = 0;

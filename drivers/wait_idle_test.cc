@@ -48,8 +48,8 @@ WaitIdleOptions Fast() {
 }
 
 TEST(WaitIdle, IdleAfterMovingEndsAtOnce) {
-  ScriptedDriver d({At(0, MoveStatus::kMoving), At(5, MoveStatus::kMoving),
-                    At(10, MoveStatus::kIdle)});
+  ScriptedDriver d(
+      {At(0, MoveStatus::kMoving), At(5, MoveStatus::kMoving), At(10, MoveStatus::kIdle)});
   const auto r = WaitUntilIdle(d, Fast());
   EXPECT_EQ(r.outcome, WaitIdleOutcome::kIdle);
   EXPECT_EQ(r.polls, 3);

@@ -1,7 +1,6 @@
 // The production drivers against icewatch-camsim over loopback: normal operation, and for every
 // fault camsim injects a typed error within the timeout and recovery when the fault ends.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <chrono>
@@ -9,9 +8,8 @@
 #include <fstream>
 #include <functional>
 #include <memory>
-#include <thread>
-
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "drivers/registry.h"
 #include "drivers/rtsp/rtsp_frame_source.h"
@@ -56,8 +54,8 @@ class DriversCamsim : public ::testing::Test {
     c.url = driver == "onvif" ? cam().onvif : cam().http_base;
     c.user = kCamsimUser;
     c.password = password;
-    c.options = {{"timeout_ms", kTimeout.count()}, {"connect_timeout_ms", 1000},
-                 {"stream_uri", cam().rtsp}};
+    c.options = {
+        {"timeout_ms", kTimeout.count()}, {"connect_timeout_ms", 1000}, {"stream_uri", cam().rtsp}};
     return drivers::MakePtzDriver(c);
   }
   // Runs op, expects a DriverError of `kind`, and that it came within the timeout (+ slack).
@@ -129,8 +127,10 @@ TEST_F(DriversCamsim, EachHttpFaultIsTypedBoundedAndRecovers) {
   for (const Case& c : cases) {
     SCOPED_TRACE(c.fault);
     Faults(c.fault);
-    ExpectError(c.onvif, [&] { onvif->GetStatus(); }, "onvif GetStatus");
-    ExpectError(c.isapi, [&] { isapi->GetStatus(); }, "isapi GetStatus");
+    ExpectError(
+        c.onvif, [&] { onvif->GetStatus(); }, "onvif GetStatus");
+    ExpectError(
+        c.isapi, [&] { isapi->GetStatus(); }, "isapi GetStatus");
     TearDown();  // fault off: both recover on the next call
     EXPECT_NO_THROW(onvif->GetStatus());
     EXPECT_NO_THROW(isapi->GetStatus());
@@ -154,8 +154,10 @@ TEST_F(DriversCamsim, UnusualPrefixesAndClockSkewAreTolerated) {
 }
 
 TEST_F(DriversCamsim, WrongPasswordIsAnAuthError) {
-  ExpectError(ErrorKind::kAuth, [&] { Make("onvif", "wrong")->Connect(); }, "onvif");
-  ExpectError(ErrorKind::kAuth, [&] { Make("hikvision", "wrong")->Connect(); }, "isapi");
+  ExpectError(
+      ErrorKind::kAuth, [&] { Make("onvif", "wrong")->Connect(); }, "onvif");
+  ExpectError(
+      ErrorKind::kAuth, [&] { Make("hikvision", "wrong")->Connect(); }, "isapi");
 }
 
 TEST_F(DriversCamsim, NeverReachingHeadTimesOutWaitIdle) {

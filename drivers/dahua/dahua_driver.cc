@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <set>
 
 #include "drivers/vendor_http.h"
@@ -103,13 +103,15 @@ PtzStatus DahuaDriver::GetStatus() {
   status.position.pan_deg = pan;
   status.position.tilt_deg = options_.mapping.tilt_direction * s.tilt_deg;
   const double ratio = s.zoom.value_or(1.0);
-  status.position.zoom =
-      options_.max_zoom_ratio > 1.0
-          ? std::clamp((ratio - 1.0) / (options_.max_zoom_ratio - 1.0), 0.0, 1.0)
-          : 0.0;
-  if (s.move_status == "Idle") status.move_status = MoveStatus::kIdle;
-  else if (s.move_status == "Moving") status.move_status = MoveStatus::kMoving;
-  else status.move_status = MoveStatus::kUnknown;
+  status.position.zoom = options_.max_zoom_ratio > 1.0
+                             ? std::clamp((ratio - 1.0) / (options_.max_zoom_ratio - 1.0), 0.0, 1.0)
+                             : 0.0;
+  if (s.move_status == "Idle")
+    status.move_status = MoveStatus::kIdle;
+  else if (s.move_status == "Moving")
+    status.move_status = MoveStatus::kMoving;
+  else
+    status.move_status = MoveStatus::kUnknown;
   return status;
 }
 
@@ -118,17 +120,18 @@ void DahuaDriver::AbsoluteMove(const PtzPosition& target, double speed) {
   if (pan < 0) pan += 360.0;
   const double zoom = 1.0 + std::clamp(target.zoom, 0.0, 1.0) * (options_.max_zoom_ratio - 1.0);
   const int arg4 = static_cast<int>(std::lround(std::clamp(speed, 0.0, 1.0) * 7.0)) + 1;  // 1..8
-  Control("action=start&code=PositionABS&arg1=" + Num(pan) + "&arg2=" +
-              Num(options_.mapping.tilt_direction * target.tilt_deg) + "&arg3=" + Num(zoom) +
-              "&arg4=" + std::to_string(arg4),
+  Control("action=start&code=PositionABS&arg1=" + Num(pan) +
+              "&arg2=" + Num(options_.mapping.tilt_direction * target.tilt_deg) +
+              "&arg3=" + Num(zoom) + "&arg4=" + std::to_string(arg4),
           "AbsoluteMove");
 }
 
 void DahuaDriver::Stop() { Control("action=stop&code=Up&arg1=0&arg2=0&arg3=0", "Stop"); }
 
 std::vector<Preset> DahuaDriver::GetPresets() {
-  const std::string reply = Get(
-      "/cgi-bin/ptz.cgi?action=getPresets&channel=" + std::to_string(options_.channel), "GetPresets");
+  const std::string reply =
+      Get("/cgi-bin/ptz.cgi?action=getPresets&channel=" + std::to_string(options_.channel),
+          "GetPresets");
   const auto presets = Parsed(camera_id_, "GetPresets", [&] { return ParseDahuaPresets(reply); });
   std::vector<Preset> out;
   for (const auto& p : presets) out.push_back({p.index, p.name, std::nullopt});
@@ -136,8 +139,7 @@ std::vector<Preset> DahuaDriver::GetPresets() {
 }
 
 void DahuaDriver::GotoPreset(const std::string& token, double /*speed*/) {
-  Control("action=start&code=GotoPreset&arg1=0&arg2=" + UrlEncode(token) + "&arg3=0",
-          "GotoPreset");
+  Control("action=start&code=GotoPreset&arg1=0&arg2=" + UrlEncode(token) + "&arg3=0", "GotoPreset");
 }
 
 std::string DahuaDriver::SetPreset(const std::string& name) {
@@ -159,8 +161,8 @@ std::string DahuaDriver::SetPreset(const std::string& name) {
 
 std::string DahuaDriver::StreamUri() {
   if (!options_.stream_uri.empty()) return options_.stream_uri;
-  return "rtsp://" + base_.host + ":554/cam/realmonitor?channel=" +
-         std::to_string(options_.channel) + "&subtype=0";
+  return "rtsp://" + base_.host +
+         ":554/cam/realmonitor?channel=" + std::to_string(options_.channel) + "&subtype=0";
 }
 
 std::string DahuaDriver::SnapshotUri() {

@@ -77,8 +77,10 @@ std::vector<DahuaPreset> ParseDahuaPresets(std::string_view body) {
     }
     const std::string field = key.substr(close + 1);
     DahuaPreset& p = by_slot[static_cast<int>(*slot)];
-    if (field == ".Index") p.index = value;
-    else if (field == ".Name") p.name = value;
+    if (field == ".Index")
+      p.index = value;
+    else if (field == ".Name")
+      p.name = value;
   }
   std::vector<DahuaPreset> out;
   for (const auto& [slot, p] : by_slot) {

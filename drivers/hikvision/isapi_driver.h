@@ -7,8 +7,8 @@
 
 #include "drivers/camera_connection.h"
 #include "drivers/describable.h"
-#include "drivers/http/url.h"
 #include "drivers/hikvision/isapi_parse.h"
+#include "drivers/http/url.h"
 #include "drivers/ptz_driver.h"
 
 namespace icewatch::drivers::hikvision {

@@ -23,10 +23,14 @@ pugi::xml_node Root(std::string_view body, pugi::xml_document* doc, std::string_
 std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else
+      out += c;
   }
   return out;
 }
@@ -38,8 +42,10 @@ IsapiPosition ParseIsapiStatus(std::string_view body) {
   pugi::xml_node abs = Child(root, "AbsoluteHigh");
   if (!abs) throw ParseError("PTZStatus: no AbsoluteHigh element");
   IsapiPosition p;
-  p.elevation_deg = xml::RequireNumber(Child(abs, "elevation"), "PTZStatus/AbsoluteHigh/elevation") / 10.0;
-  p.azimuth_deg = xml::RequireNumber(Child(abs, "azimuth"), "PTZStatus/AbsoluteHigh/azimuth") / 10.0;
+  p.elevation_deg =
+      xml::RequireNumber(Child(abs, "elevation"), "PTZStatus/AbsoluteHigh/elevation") / 10.0;
+  p.azimuth_deg =
+      xml::RequireNumber(Child(abs, "azimuth"), "PTZStatus/AbsoluteHigh/azimuth") / 10.0;
   if (pugi::xml_node z = Child(abs, "absoluteZoom")) {
     p.zoom_ratio = xml::RequireNumber(z, "PTZStatus/AbsoluteHigh/absoluteZoom") / 10.0;
   }
@@ -76,7 +82,8 @@ std::string BuildIsapiAbsolute(const IsapiPosition& position) {
   std::snprintf(buf, sizeof(buf),
                 "<PTZData><AbsoluteHigh><elevation>%ld</elevation><azimuth>%ld</azimuth>"
                 "<absoluteZoom>%ld</absoluteZoom></AbsoluteHigh></PTZData>",
-                std::lround(position.elevation_deg * 10.0), std::lround(position.azimuth_deg * 10.0),
+                std::lround(position.elevation_deg * 10.0),
+                std::lround(position.azimuth_deg * 10.0),
                 std::lround(position.zoom_ratio.value_or(1.0) * 10.0));
   return buf;
 }

@@ -51,10 +51,14 @@ std::size_t WriteHeader(char* data, std::size_t size, std::size_t count, void* u
 
 long CurlAuth(AuthMethod method) {
   switch (method) {
-    case AuthMethod::kNone: return CURLAUTH_NONE;
-    case AuthMethod::kDigest: return CURLAUTH_DIGEST;
-    case AuthMethod::kBasic: return CURLAUTH_BASIC;
-    case AuthMethod::kAny: return CURLAUTH_ANY;
+    case AuthMethod::kNone:
+      return CURLAUTH_NONE;
+    case AuthMethod::kDigest:
+      return CURLAUTH_DIGEST;
+    case AuthMethod::kBasic:
+      return CURLAUTH_BASIC;
+    case AuthMethod::kAny:
+      return CURLAUTH_ANY;
   }
   return CURLAUTH_DIGEST;
 }
@@ -171,9 +175,9 @@ HttpResponse HttpClient::PerformOnce(const HttpRequest& request, const std::stri
                         detail + " (after " + std::to_string(response.elapsed.count()) + " ms)");
     }
     if (code == CURLE_WRITE_ERROR && sink.overflow) {
-      throw DriverError(ErrorKind::kMalformedReply, camera_id_, operation,
-                        detail + ": reply larger than " + std::to_string(options_.max_body_bytes) +
-                            " bytes");
+      throw DriverError(
+          ErrorKind::kMalformedReply, camera_id_, operation,
+          detail + ": reply larger than " + std::to_string(options_.max_body_bytes) + " bytes");
     }
     if (code == CURLE_URL_MALFORMAT || code == CURLE_UNSUPPORTED_PROTOCOL) {
       throw DriverError(ErrorKind::kUnsupported, camera_id_, operation, detail);

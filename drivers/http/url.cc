@@ -122,8 +122,8 @@ bool IsPrivateOrLoopbackHost(std::string_view host) {
     rest = rest.substr(dot + 1);
   }
   if (octets.size() != 4) return false;
-  return octets[0] == 10 || octets[0] == 127 || (octets[0] == 172 && octets[1] >= 16 &&
-                                                  octets[1] <= 31) ||
+  return octets[0] == 10 || octets[0] == 127 ||
+         (octets[0] == 172 && octets[1] >= 16 && octets[1] <= 31) ||
          (octets[0] == 192 && octets[1] == 168) || (octets[0] == 169 && octets[1] == 254);
 }
 

@@ -9,8 +9,8 @@ namespace icewatch::drivers::http {
 struct Url {
   std::string scheme;  // "http", "https", "rtsp"
   std::string host;
-  int port = 0;        // 0 = scheme default
-  std::string path;    // with query, starting at '/'; "/" if absent
+  int port = 0;      // 0 = scheme default
+  std::string path;  // with query, starting at '/'; "/" if absent
   std::string userinfo;
 
   int EffectivePort() const;

@@ -19,11 +19,16 @@ std::string Num(double v) {
 std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '&') out += "&amp;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
+    if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '&')
+      out += "&amp;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
   }
   return out;
 }
@@ -64,11 +69,12 @@ OnvifDriver::OnvifDriver(const CameraConnection& connection)
     : camera_id_(connection.camera_id),
       options_(ParseDriverOptions(connection)),
       device_url_(DeviceUrl(connection.url)),
-      http_(connection.camera_id, [&] {
-        http::HttpOptions o = options_.http;
-        o.auth_after_challenge = true;  // WS-Security first; HTTP digest when challenged
-        return o;
-      }()),
+      http_(connection.camera_id,
+            [&] {
+              http::HttpOptions o = options_.http;
+              o.auth_after_challenge = true;  // WS-Security first; HTTP digest when challenged
+              return o;
+            }()),
       soap_(&http_, SoapOptions{connection.user, connection.password, options_.password_text,
                                 options_.soap11_fallback}) {}
 
@@ -107,8 +113,8 @@ void OnvifDriver::Connect() {
     const std::string reply =
         soap_.Call(device_xaddr, kNsDevice, "GetSystemDateAndTime", "", /*authenticate=*/false);
     const auto received = Clock::now();
-    const auto device = Parsed(camera_id_, "GetSystemDateAndTime",
-                               [&] { return ParseSystemDateAndTime(reply); });
+    const auto device =
+        Parsed(camera_id_, "GetSystemDateAndTime", [&] { return ParseSystemDateAndTime(reply); });
     const auto local = sent + (received - sent) / 2;
     soap_.SetClockOffset(std::chrono::duration_cast<std::chrono::milliseconds>(device - local));
     if (std::chrono::abs(soap_.clock_offset()) > std::chrono::seconds(5)) {
@@ -124,9 +130,8 @@ void OnvifDriver::Connect() {
   // 2. Services (GetCapabilities for older firmware), addresses made usable.
   std::map<std::string, std::string> advertised;
   try {
-    const std::string reply =
-        soap_.Call(device_xaddr, kNsDevice, "GetServices",
-                   "<IncludeCapability>false</IncludeCapability>");
+    const std::string reply = soap_.Call(device_xaddr, kNsDevice, "GetServices",
+                                         "<IncludeCapability>false</IncludeCapability>");
     advertised = Parsed(camera_id_, "GetServices", [&] { return ParseServices(reply); });
   } catch (const DriverError& e) {
     if (e.kind() != ErrorKind::kFault && e.kind() != ErrorKind::kMalformedReply &&
@@ -163,8 +168,8 @@ void OnvifDriver::Connect() {
   // 3. Device information (for the record; not essential).
   try {
     const std::string reply = Call(kNsDevice, "GetDeviceInformation", "");
-    device_info_ = Parsed(camera_id_, "GetDeviceInformation",
-                          [&] { return ParseDeviceInformation(reply); });
+    device_info_ =
+        Parsed(camera_id_, "GetDeviceInformation", [&] { return ParseDeviceInformation(reply); });
   } catch (const DriverError& e) {
     if (e.kind() == ErrorKind::kAuth) throw;
     spdlog::warn("[{}] GetDeviceInformation failed: {}", camera_id_, e.what());
@@ -206,8 +211,7 @@ void OnvifDriver::Connect() {
     spaces = node->spaces;
   } catch (const DriverError& e) {
     if (e.kind() == ErrorKind::kAuth || profile_.ptz_configuration_token.empty()) throw;
-    spdlog::info("[{}] GetNodes failed ({}); trying GetConfigurationOptions", camera_id_,
-                 e.what());
+    spdlog::info("[{}] GetNodes failed ({}); trying GetConfigurationOptions", camera_id_, e.what());
   }
   if (spaces.absolute_pan_tilt.empty() && !profile_.ptz_configuration_token.empty()) {
     try {
@@ -235,8 +239,8 @@ void OnvifDriver::Connect() {
     }
   }
   connected_ = true;
-  spdlog::info("[{}] ONVIF connected: profile {}, pan/tilt space {}{}", camera_id_,
-               profile_.token, plan_.pan_tilt.uri, soap_.using_soap11() ? " (SOAP 1.1)" : "");
+  spdlog::info("[{}] ONVIF connected: profile {}, pan/tilt space {}{}", camera_id_, profile_.token,
+               plan_.pan_tilt.uri, soap_.using_soap11() ? " (SOAP 1.1)" : "");
 }
 
 PtzPosition OnvifDriver::ToDegreesChecked(const OnvifPtzStatus& s,
@@ -327,12 +331,13 @@ std::string OnvifDriver::StreamUri() {
   if (!options_.stream_uri.empty()) return options_.stream_uri;
   RequireConnected("GetStreamUri");
   if (stream_uri_.empty()) {
-    const std::string reply = Call(
-        kNsMedia, "GetStreamUri",
-        "<StreamSetup><tt:Stream>RTP-Unicast</tt:Stream><tt:Transport><tt:Protocol>RTSP"
-        "</tt:Protocol></tt:Transport></StreamSetup><ProfileToken>" +
-            Escape(profile_.token) + "</ProfileToken>");
-    const std::string uri = Parsed(camera_id_, "GetStreamUri", [&] { return ParseMediaUri(reply); });
+    const std::string reply =
+        Call(kNsMedia, "GetStreamUri",
+             "<StreamSetup><tt:Stream>RTP-Unicast</tt:Stream><tt:Transport><tt:Protocol>RTSP"
+             "</tt:Protocol></tt:Transport></StreamSetup><ProfileToken>" +
+                 Escape(profile_.token) + "</ProfileToken>");
+    const std::string uri =
+        Parsed(camera_id_, "GetStreamUri", [&] { return ParseMediaUri(reply); });
     stream_uri_ = http::RewriteDeviceUrl(uri, device_url_);
   }
   return stream_uri_;

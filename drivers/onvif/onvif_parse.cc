@@ -121,8 +121,8 @@ std::optional<Clock::time_point> ParseIsoUtc(std::string_view text) {
   int y = 0, mo = 0, d = 0, h = 0, mi = 0;
   double sec = 0.0;
   char tail[16] = {0};
-  const int n = std::sscanf(s.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%15s", &y, &mo, &d, &h, &mi, &sec,
-                            tail);
+  const int n =
+      std::sscanf(s.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%15s", &y, &mo, &d, &h, &mi, &sec, tail);
   if (n < 6) return std::nullopt;
   const std::string zone(tail);
   if (!(zone.empty() || zone == "Z" || zone == "+00:00" || zone == "+0000")) return std::nullopt;
@@ -137,8 +137,8 @@ std::optional<Clock::time_point> ParseIsoUtc(std::string_view text) {
   tm.tm_min = mi;
   tm.tm_sec = 0;
   const std::time_t t = timegm(&tm);
-  return Clock::from_time_t(t) + std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(sec));
+  return Clock::from_time_t(t) +
+         std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(sec));
 }
 
 Clock::time_point ParseSystemDateAndTime(std::string_view body) {
@@ -149,14 +149,16 @@ Clock::time_point ParseSystemDateAndTime(std::string_view body) {
   pugi::xml_node date = Child(utc, "Date");
   pugi::xml_node time = Child(utc, "Time");
   std::tm tm{};
-  tm.tm_year = static_cast<int>(xml::RequireNumber(Child(date, "Year"), "UTCDateTime/Date/Year")) -
-               1900;
-  tm.tm_mon = static_cast<int>(xml::RequireNumber(Child(date, "Month"), "UTCDateTime/Date/Month")) -
-              1;
+  tm.tm_year =
+      static_cast<int>(xml::RequireNumber(Child(date, "Year"), "UTCDateTime/Date/Year")) - 1900;
+  tm.tm_mon =
+      static_cast<int>(xml::RequireNumber(Child(date, "Month"), "UTCDateTime/Date/Month")) - 1;
   tm.tm_mday = static_cast<int>(xml::RequireNumber(Child(date, "Day"), "UTCDateTime/Date/Day"));
   tm.tm_hour = static_cast<int>(xml::RequireNumber(Child(time, "Hour"), "UTCDateTime/Time/Hour"));
-  tm.tm_min = static_cast<int>(xml::RequireNumber(Child(time, "Minute"), "UTCDateTime/Time/Minute"));
-  tm.tm_sec = static_cast<int>(xml::RequireNumber(Child(time, "Second"), "UTCDateTime/Time/Second"));
+  tm.tm_min =
+      static_cast<int>(xml::RequireNumber(Child(time, "Minute"), "UTCDateTime/Time/Minute"));
+  tm.tm_sec =
+      static_cast<int>(xml::RequireNumber(Child(time, "Second"), "UTCDateTime/Time/Second"));
   if (tm.tm_year < 70 || tm.tm_year > 300 || tm.tm_mon < 0 || tm.tm_mon > 11 || tm.tm_mday < 1 ||
       tm.tm_mday > 31 || tm.tm_hour < 0 || tm.tm_hour > 23 || tm.tm_min < 0 || tm.tm_min > 59 ||
       tm.tm_sec < 0 || tm.tm_sec > 60) {
@@ -249,8 +251,8 @@ std::vector<PtzNode> ParseNodes(std::string_view body) {
     node.token = Attr(n, "token");
     node.name = ChildText(n, "Name");
     node.spaces = ParseSpaces(Child(n, "SupportedPTZSpaces"));
-    node.max_presets = static_cast<int>(xml::ToNumber(ChildText(n, "MaximumNumberOfPresets"))
-                                            .value_or(0));
+    node.max_presets =
+        static_cast<int>(xml::ToNumber(ChildText(n, "MaximumNumberOfPresets")).value_or(0));
     out.push_back(node);
   }
   if (out.empty()) throw ParseError("GetNodesResponse: no PTZNode");
@@ -261,7 +263,8 @@ PtzSpaces ParseConfigurationOptions(std::string_view body) {
   pugi::xml_document doc;
   pugi::xml_node r = Expect(body, &doc, "GetConfigurationOptionsResponse");
   pugi::xml_node spaces = Child(Child(r, "PTZConfigurationOptions"), "Spaces");
-  if (!spaces) throw ParseError("GetConfigurationOptionsResponse: no PTZConfigurationOptions/Spaces");
+  if (!spaces)
+    throw ParseError("GetConfigurationOptionsResponse: no PTZConfigurationOptions/Spaces");
   return ParseSpaces(spaces);
 }
 
@@ -271,7 +274,8 @@ OnvifPtzStatus ParsePtzStatus(std::string_view body) {
   pugi::xml_node status = Child(r, "PTZStatus");
   if (!status) throw ParseError("GetStatusResponse: no PTZStatus");
   OnvifPtzStatus out;
-  if (pugi::xml_node pos = Child(status, "Position")) ParsePosition(pos, &out, "PTZStatus/Position");
+  if (pugi::xml_node pos = Child(status, "Position"))
+    ParsePosition(pos, &out, "PTZStatus/Position");
   if (pugi::xml_node move = Child(status, "MoveStatus")) {
     out.move_pan_tilt = ChildText(move, "PanTilt");
     out.move_zoom = ChildText(move, "Zoom");

@@ -72,7 +72,7 @@ struct MediaProfile {
 };
 
 struct OnvifPtzStatus {
-  std::optional<double> pan, tilt, zoom;  // in the reported spaces
+  std::optional<double> pan, tilt, zoom;   // in the reported spaces
   std::string pan_tilt_space, zoom_space;  // attribute values, may be empty
   std::string move_pan_tilt, move_zoom;    // "IDLE", "MOVING", "UNKNOWN" or empty
   std::optional<Clock::time_point> utc_time;

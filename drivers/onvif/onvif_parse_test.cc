@@ -6,9 +6,12 @@ namespace icewatch::drivers::onvif {
 namespace {
 
 std::string Envelope(const std::string& body) {
-  return "<?xml version=\"1.0\"?><env:Envelope xmlns:env=\"http://www.w3.org/2003/05/soap-envelope\""
-         " xmlns:tptz=\"http://www.onvif.org/ver20/ptz/wsdl\" xmlns:tt=\"http://www.onvif.org/ver10/schema\">"
-         "<env:Body>" + body + "</env:Body></env:Envelope>";
+  return "<?xml version=\"1.0\"?><env:Envelope "
+         "xmlns:env=\"http://www.w3.org/2003/05/soap-envelope\""
+         " xmlns:tptz=\"http://www.onvif.org/ver20/ptz/wsdl\" "
+         "xmlns:tt=\"http://www.onvif.org/ver10/schema\">"
+         "<env:Body>" +
+         body + "</env:Body></env:Envelope>";
 }
 
 TEST(OnvifParse, StatusWithUndeclaredPrefixAndNoZoomOrMoveStatus) {
@@ -28,10 +31,11 @@ TEST(OnvifParse, StatusWithUndeclaredPrefixAndNoZoomOrMoveStatus) {
 }
 
 TEST(OnvifParse, StatusRejectsNonNumericPosition) {
-  EXPECT_THROW(ParsePtzStatus(Envelope("<tptz:GetStatusResponse><tt:PTZStatus><tt:Position>"
-                                       "<tt:PanTilt x=\"abc\" y=\"0\"/></tt:Position></tt:PTZStatus>"
-                                       "</tptz:GetStatusResponse>")),
-               xml::ParseError);
+  EXPECT_THROW(
+      ParsePtzStatus(Envelope("<tptz:GetStatusResponse><tt:PTZStatus><tt:Position>"
+                              "<tt:PanTilt x=\"abc\" y=\"0\"/></tt:Position></tt:PTZStatus>"
+                              "</tptz:GetStatusResponse>")),
+      xml::ParseError);
 }
 
 TEST(OnvifParse, Soap12FaultWithNestedSubcode) {

@@ -23,7 +23,8 @@ void PositionMapping::Check() const {
     throw std::invalid_argument("position mapping pan_range_deg must be [min, max] with max > min");
   }
   if (!ValidRange(tilt_deg)) {
-    throw std::invalid_argument("position mapping tilt_range_deg must be [min, max] with max > min");
+    throw std::invalid_argument(
+        "position mapping tilt_range_deg must be [min, max] with max > min");
   }
   if (std::abs(pan_direction) != 1 || std::abs(tilt_direction) != 1) {
     throw std::invalid_argument("position mapping pan_direction/tilt_direction must be 1 or -1");
@@ -66,7 +67,8 @@ SpacePlan PlanSpaces(const PtzSpaces& spaces) {
 PtzPosition ToDegrees(double x, double y, double zoom, const std::string& pan_tilt_space,
                       const SpacePlan& plan, const PositionMapping& mapping) {
   PtzPosition p;
-  const bool degrees = pan_tilt_space.empty() ? plan.pan_tilt_degrees : IsDegreeSpace(pan_tilt_space);
+  const bool degrees =
+      pan_tilt_space.empty() ? plan.pan_tilt_degrees : IsDegreeSpace(pan_tilt_space);
   if (degrees) {
     p.pan_deg = mapping.pan_direction * x;
     p.tilt_deg = mapping.tilt_direction * y;
@@ -86,12 +88,13 @@ SpacePosition FromDegrees(const PtzPosition& position, const SpacePlan& plan,
     s.y = mapping.tilt_direction * position.tilt_deg;
   } else {
     s.x = Lerp(position.pan_deg, mapping.pan_deg, plan.generic_pan_tilt.x, mapping.pan_direction);
-    s.y = Lerp(position.tilt_deg, mapping.tilt_deg, plan.generic_pan_tilt.y,
-               mapping.tilt_direction);
+    s.y =
+        Lerp(position.tilt_deg, mapping.tilt_deg, plan.generic_pan_tilt.y, mapping.tilt_direction);
   }
   s.x = std::clamp(s.x, plan.pan_tilt.x.min, plan.pan_tilt.x.max);
   s.y = std::clamp(s.y, plan.pan_tilt.y.min, plan.pan_tilt.y.max);
-  s.zoom = plan.zoom.x.min + std::clamp(position.zoom, 0.0, 1.0) * (plan.zoom.x.max - plan.zoom.x.min);
+  s.zoom =
+      plan.zoom.x.min + std::clamp(position.zoom, 0.0, 1.0) * (plan.zoom.x.max - plan.zoom.x.min);
   return s;
 }
 

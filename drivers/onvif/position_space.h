@@ -20,7 +20,7 @@ struct PositionMapping {
 
 // The absolute spaces a driver moves and reads in.
 struct SpacePlan {
-  Space pan_tilt;          // chosen absolute pan/tilt space
+  Space pan_tilt;  // chosen absolute pan/tilt space
   bool pan_tilt_degrees = false;
   Space generic_pan_tilt;  // the generic space and its range, for status in that space
   Space zoom;

@@ -11,7 +11,8 @@ PtzSpaces Spaces(bool with_degrees) {
   if (with_degrees) {
     s.absolute_pan_tilt.push_back(
         {"http://www.onvif.org/ver10/tptz/PanTiltSpaces/SphericalPositionSpaceDegrees",
-         {-180, 180}, {-10, 90}});
+         {-180, 180},
+         {-10, 90}});
   }
   s.absolute_zoom.push_back({kGenericZoomSpace, {0, 1}, {}});
   return s;

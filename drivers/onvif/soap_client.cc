@@ -22,8 +22,7 @@ bool LooksLikeHtml(const http::HttpResponse& r) {
 }  // namespace
 
 std::string BuildEnvelope(const std::string& security_header, const std::string& service_ns,
-                          const std::string& operation, const std::string& inner_xml,
-                          bool soap11) {
+                          const std::string& operation, const std::string& inner_xml, bool soap11) {
   std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?><s:Envelope xmlns:s=\"";
   out += soap11 ? kSoap11 : kSoap12;
   out += "\" xmlns:tt=\"";
@@ -44,12 +43,11 @@ std::string SoapClient::Call(const std::string& xaddr, const std::string& servic
     return CallOnce(xaddr, service_ns, operation, inner_xml, authenticate, false);
   } catch (const DriverError& e) {
     // Only a reply that suggests the camera did not understand SOAP 1.2 is worth a retry.
-    const bool version_problem =
-        e.kind() == ErrorKind::kMalformedReply ||
-        (e.kind() == ErrorKind::kFault && (e.fault_code().find("VersionMismatch") !=
-                                               std::string::npos ||
-                                           e.detail().find("HTTP 415") != std::string::npos ||
-                                           e.detail().find("HTTP 400") != std::string::npos));
+    const bool version_problem = e.kind() == ErrorKind::kMalformedReply ||
+                                 (e.kind() == ErrorKind::kFault &&
+                                  (e.fault_code().find("VersionMismatch") != std::string::npos ||
+                                   e.detail().find("HTTP 415") != std::string::npos ||
+                                   e.detail().find("HTTP 400") != std::string::npos));
     if (!options_.soap11_fallback || !version_problem) throw;
     std::string reply = CallOnce(xaddr, service_ns, operation, inner_xml, authenticate, true);
     soap11_ = true;

@@ -49,7 +49,6 @@ class SoapClient {
 
 // The request envelope (exposed for tests).
 std::string BuildEnvelope(const std::string& security_header, const std::string& service_ns,
-                          const std::string& operation, const std::string& inner_xml,
-                          bool soap11);
+                          const std::string& operation, const std::string& inner_xml, bool soap11);
 
 }  // namespace icewatch::drivers::onvif

@@ -54,12 +54,23 @@ std::string Escape(std::string_view s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&apos;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -86,13 +97,15 @@ std::string BuildSecurityHeader(const UsernameTokenInput& input) {
          "oasis-200401-wss-wssecurity-secext-1.0.xsd\" "
          "xmlns:wsu=\"http://docs.oasis-open.org/wss/2004/01/"
          "oasis-200401-wss-wssecurity-utility-1.0.xsd\">"
-         "<wsu:Timestamp><wsu:Created>" + created + "</wsu:Created><wsu:Expires>" + expires +
+         "<wsu:Timestamp><wsu:Created>" +
+         created + "</wsu:Created><wsu:Expires>" + expires +
          "</wsu:Expires></wsu:Timestamp>"
-         "<wsse:UsernameToken><wsse:Username>" + Escape(input.user) + "</wsse:Username>" +
-         password_element +
+         "<wsse:UsernameToken><wsse:Username>" +
+         Escape(input.user) + "</wsse:Username>" + password_element +
          "<wsse:Nonce EncodingType=\"http://docs.oasis-open.org/wss/2004/01/"
-         "oasis-200401-wss-soap-message-security-1.0#Base64Binary\">" + Base64Encode(input.nonce) +
-         "</wsse:Nonce><wsu:Created>" + created + "</wsu:Created></wsse:UsernameToken>"
+         "oasis-200401-wss-soap-message-security-1.0#Base64Binary\">" +
+         Base64Encode(input.nonce) + "</wsse:Nonce><wsu:Created>" + created +
+         "</wsu:Created></wsse:UsernameToken>"
          "</wsse:Security>";
 }
 

@@ -3,11 +3,10 @@
 #pragma once
 
 #include <optional>
+#include <pugixml.hpp>
 #include <stdexcept>
 #include <string>
 #include <string_view>
-
-#include <pugixml.hpp>
 
 namespace icewatch::drivers::xml {
 

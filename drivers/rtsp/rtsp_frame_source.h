@@ -5,9 +5,8 @@
 
 #include <chrono>
 #include <memory>
-#include <string>
-
 #include <opencv2/videoio.hpp>
+#include <string>
 
 #include "drivers/threaded_frame_source.h"
 

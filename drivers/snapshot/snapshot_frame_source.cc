@@ -42,7 +42,8 @@ SnapshotFrameSource::~SnapshotFrameSource() { Stop(); }
 
 bool SnapshotFrameSource::Read(cv::Mat* bgr) {
   const auto now = std::chrono::steady_clock::now();
-  if (next_ > now) InterruptibleSleep(std::chrono::duration_cast<std::chrono::milliseconds>(next_ - now));
+  if (next_ > now)
+    InterruptibleSleep(std::chrono::duration_cast<std::chrono::milliseconds>(next_ - now));
   if (stopping()) return false;
   next_ = std::chrono::steady_clock::now() + options_.interval;
   *bgr = FetchSnapshot(http_, options_.url);  // throws on failure -> backoff and retry

@@ -55,7 +55,7 @@ ReplayLog LoadReplayLog(const std::string& path) {
       current->line = n;
       std::string rest = line.substr(4);
       std::vector<std::string> parts;
-      for (auto pos = rest.find(" && "); ; pos = rest.find(" && ")) {
+      for (auto pos = rest.find(" && ");; pos = rest.find(" && ")) {
         parts.push_back(Trim(rest.substr(0, pos)));
         if (pos == std::string::npos) break;
         rest = rest.substr(pos + 4);
@@ -90,7 +90,8 @@ ReplayLog LoadReplayLog(const std::string& path) {
       if (line.rfind("+ ", 0) == 0) {
         const auto colon = line.find(':');
         if (colon == std::string::npos) bad("header line must be '+ Name: value'");
-        current->headers.emplace_back(Trim(line.substr(2, colon - 2)), Trim(line.substr(colon + 1)));
+        current->headers.emplace_back(Trim(line.substr(2, colon - 2)),
+                                      Trim(line.substr(colon + 1)));
         continue;
       }
       if (current->status == 0) bad("expected '<<< STATUS [content-type]' after '>>>'");
@@ -152,7 +153,8 @@ struct ReplayServer::Impl {
     if (chosen < 0) chosen = last_match;
     if (chosen < 0) {
       unmatched.push_back(req.method + " " + req.path);
-      if (std::getenv("ICEWATCH_REPLAY_DEBUG") != nullptr) std::fprintf(stderr, "UNMATCHED:\n%s\n", text.c_str());
+      if (std::getenv("ICEWATCH_REPLAY_DEBUG") != nullptr)
+        std::fprintf(stderr, "UNMATCHED:\n%s\n", text.c_str());
       res.status = 599;
       res.set_content("no recorded exchange matches this request", "text/plain");
       return;

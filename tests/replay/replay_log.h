@@ -11,7 +11,7 @@
 namespace icewatch::replay {
 
 struct Exchange {
-  int line = 0;                      // where it starts in the log
+  int line = 0;  // where it starts in the log
   std::string method;
   std::string path;
   std::vector<std::string> must_contain;  // substrings of "METHOD PATH?query\nheaders\nbody"
@@ -30,7 +30,8 @@ struct ReplayLog {
 ReplayLog LoadReplayLog(const std::string& path);
 
 // Serves the exchanges on 127.0.0.1:<free port>: each request gets the first unused exchange
-// that matches it (once all are used, the last matching one, preferring exact paths over wildcards); no match -> HTTP 599, recorded.
+// that matches it (once all are used, the last matching one, preferring exact paths over
+// wildcards); no match -> HTTP 599, recorded.
 class ReplayServer {
  public:
   explicit ReplayServer(ReplayLog log);

@@ -2,14 +2,13 @@
 // names against the real driver, and compares the transcript with <name>.expected.
 // ICEWATCH_REPLAY_UPDATE=1 rewrites the expected files (review the diff before committing).
 #include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <spdlog/spdlog.h>
 
 #include "drivers/describable.h"
 #include "drivers/onvif/wsse.h"
@@ -171,8 +170,9 @@ TEST_P(Replay, MatchesExpectedTranscript) {
 
 INSTANTIATE_TEST_SUITE_P(Logs, Replay, ::testing::ValuesIn(Logs()),
                          [](const ::testing::TestParamInfo<std::string>& info) {
-                           std::string name = fs::path(info.param).parent_path().filename().string() +
-                                              "_" + fs::path(info.param).stem().string();
+                           std::string name =
+                               fs::path(info.param).parent_path().filename().string() + "_" +
+                               fs::path(info.param).stem().string();
                            for (char& ch : name) {
                              if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
                            }

@@ -1,16 +1,16 @@
 // icewatch probe: the first thing an installer runs against a new camera. Connects through the
 // driver registry and reports device info, profiles, stream/snapshot URIs, position spaces, the
 // current PTZ status and a test frame; a failure names the step and the likely cause.
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
-#include <sstream>
-#include <string>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
-#include <spdlog/sinks/stdout_color_sinks.h>
-#include <spdlog/spdlog.h>
+#include <sstream>
+#include <string>
 
 #include "drivers/describable.h"
 #include "drivers/http/http_client.h"
@@ -27,7 +27,8 @@ namespace {
 
 using tools::UsageError;
 
-constexpr const char* kHelp = R"(usage: icewatch probe --driver onvif|hikvision|dahua --url URL --user U --password-file F
+constexpr const char* kHelp =
+    R"(usage: icewatch probe --driver onvif|hikvision|dahua --url URL --user U --password-file F
                      [--options JSON] [--timeout-ms N] [--frame auto|snapshot|rtsp|none] [--json]
        icewatch probe --list-drivers [--json]
 
@@ -51,16 +52,22 @@ std::string ReadPasswordFile(const std::string& path) {
 }
 
 nlohmann::json CapabilitiesJson(const drivers::Capabilities& c) {
-  return {{"absolute_move", c.absolute_move}, {"relative_move", c.relative_move},
-          {"continuous_move", c.continuous_move}, {"presets", c.presets},
-          {"move_status", c.move_status}, {"position_readback", c.position_readback},
-          {"device_time", c.device_time}, {"snapshot", c.snapshot}, {"stream", c.stream}};
+  return {{"absolute_move", c.absolute_move},
+          {"relative_move", c.relative_move},
+          {"continuous_move", c.continuous_move},
+          {"presets", c.presets},
+          {"move_status", c.move_status},
+          {"position_readback", c.position_readback},
+          {"device_time", c.device_time},
+          {"snapshot", c.snapshot},
+          {"stream", c.stream}};
 }
 
 int ListDriversCommand(bool json) {
   nlohmann::json out = nlohmann::json::array();
   for (const auto& d : drivers::ListDrivers()) {
-    out.push_back({{"name", d.name}, {"description", d.description},
+    out.push_back({{"name", d.name},
+                   {"description", d.description},
                    {"capabilities", CapabilitiesJson(d.capabilities)}});
   }
   if (json) {
@@ -97,9 +104,12 @@ std::string Diagnose(const drivers::DriverError& e, const drivers::PtzDriver& dr
       }
       return why;
     }
-    case ErrorKind::kFault: return "the camera answered with an error";
-    case ErrorKind::kUnsupported: return "unsupported by this camera or driver";
-    case ErrorKind::kMalformedReply: return "the camera's reply could not be understood";
+    case ErrorKind::kFault:
+      return "the camera answered with an error";
+    case ErrorKind::kUnsupported:
+      return "unsupported by this camera or driver";
+    case ErrorKind::kMalformedReply:
+      return "the camera's reply could not be understood";
   }
   return "failed";
 }
@@ -142,8 +152,8 @@ int RunProbe(const Argv& argv) {
       frame_mode != "none") {
     throw UsageError("--frame: expected auto|snapshot|rtsp|none, got '" + frame_mode + "'");
   }
-  args.RejectUnknown({"json", "list-drivers", "camera-id", "driver", "url", "user",
-                      "password-file", "options", "timeout-ms", "frame"});
+  args.RejectUnknown({"json", "list-drivers", "camera-id", "driver", "url", "user", "password-file",
+                      "options", "timeout-ms", "frame"});
   // Logs go to stderr: stdout carries the report.
   spdlog::set_default_logger(spdlog::stderr_color_mt("probe"));
   spdlog::set_level(json ? spdlog::level::err : spdlog::level::warn);
@@ -165,8 +175,10 @@ int RunProbe(const Argv& argv) {
       s["ok"] = true;
     } catch (const drivers::DriverError& e) {
       s["ok"] = false;
-      s["error"] = {{"kind", drivers::ToString(e.kind())}, {"operation", e.operation()},
-                    {"detail", e.detail()}, {"fault_code", e.fault_code()},
+      s["error"] = {{"kind", drivers::ToString(e.kind())},
+                    {"operation", e.operation()},
+                    {"detail", e.detail()},
+                    {"fault_code", e.fault_code()},
                     {"diagnosis", Diagnose(e, *driver)}};
     } catch (const std::exception& e) {
       s["ok"] = false;
@@ -198,7 +210,8 @@ int RunProbe(const Argv& argv) {
     });
     step("status", [&] {
       const auto s = driver->GetStatus();
-      nlohmann::json j = {{"pan_deg", s.position.pan_deg}, {"tilt_deg", s.position.tilt_deg},
+      nlohmann::json j = {{"pan_deg", s.position.pan_deg},
+                          {"tilt_deg", s.position.tilt_deg},
                           {"zoom", s.position.zoom},
                           {"move_status", drivers::ToString(s.move_status)}};
       if (s.device_time) j["device_time"] = drivers::onvif::FormatIsoUtc(*s.device_time);
@@ -232,10 +245,12 @@ int RunProbe(const Argv& argv) {
         setenv("OPENCV_FFMPEG_CAPTURE_OPTIONS",
                "rtsp_transport;tcp|analyzeduration;1000000|probesize;500000", 0);
         cv::VideoCapture cap;
-        const std::vector<int> params = {cv::CAP_PROP_OPEN_TIMEOUT_MSEC, static_cast<int>(timeout_ms),
-                                         cv::CAP_PROP_READ_TIMEOUT_MSEC, static_cast<int>(timeout_ms)};
+        const std::vector<int> params = {
+            cv::CAP_PROP_OPEN_TIMEOUT_MSEC, static_cast<int>(timeout_ms),
+            cv::CAP_PROP_READ_TIMEOUT_MSEC, static_cast<int>(timeout_ms)};
         cv::Mat frame;
-        if (!cap.open(drivers::WithCredentials(stream, c.user, c.password), cv::CAP_FFMPEG, params) ||
+        if (!cap.open(drivers::WithCredentials(stream, c.user, c.password), cv::CAP_FFMPEG,
+                      params) ||
             !cap.read(frame) || frame.empty()) {
           throw drivers::DriverError(drivers::ErrorKind::kUnreachable, c.camera_id, "frame",
                                      error + "no frame from " + drivers::RedactUrl(stream));
