@@ -136,7 +136,7 @@ TEST(Registration, RejectsImplausibleCorrection) {
   EXPECT_FALSE(c.accepted);
   EXPECT_NE(c.reason.find("implausible"), std::string::npos);
   m.ok = false;
-  m.failure = "x";
+  m.failure = std::string(3, 'x');  // not a literal: GCC 12 -Wrestrict false positive
   EXPECT_FALSE(MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0}).accepted);
 }
 
