@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
   DaemonProcess d(dir);
   const std::string url = "fake://?width=1920&height=1080&move_ms=" + std::to_string(move_ms);
   Json cfg = icewatch::e2e::FakeSiteConfig(dir, url, url, 86400);
-  cfg["logging"]["level"] = "warn";
+  cfg["logging"]["level"] = "info";  // the ready line is an info line
   const double steady_s = cfg["cameras"][0]["timeouts"]["steady_s"].get<double>();
   const int stations = static_cast<int>(cfg["patrols"][0]["stations"].size());
   if (!d.Start(d.WriteConfig(cfg))) {
