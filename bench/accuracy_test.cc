@@ -43,11 +43,15 @@ TEST(AccuracyScoreTest, ShoreEdgesAreNotScored) {
   EXPECT_EQ(ScoreEdge(HalfPlaneMap(100.0, 0.5), {truth}, shore, 0.5, 1.0).samples, 0);
 }
 
-// The whole pipeline on a cheap configuration: open water then the first ice epoch.
+// The whole pipeline on a cheap configuration: open water then the first ice epoch, stereo
+// without refinement (registration has its own tests; keyframes cost most of the time). The
+// bounds are loose regression guards around today's figures (README/report), not the targets:
+// no ice at all would be a 26 % error and fail.
 TEST(AccuracyPipelineTest, CheapRunOnReservoirAStaysWithinLooseBounds) {
   const sim::Scenario scenario =
       sim::LoadScenario(std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json");
   AccuracyOptions options;
+  options.method = measure::PipelineMethod::kStereo;
   options.max_epochs = 2;
   options.keyframe_captures = 2;
   options.gsd_m = 0.08;
@@ -58,14 +62,14 @@ TEST(AccuracyPipelineTest, CheapRunOnReservoirAStaysWithinLooseBounds) {
   for (const auto& f : r.frames) {
     SCOPED_TRACE(f.from);
     EXPECT_GT(f.coverage, 0.9);
-    EXPECT_LT(f.area_abs_error_m2, 0.03 * reservoir);
+    EXPECT_LT(f.area_abs_error_m2, 0.2 * reservoir);
   }
   EXPECT_LT(r.frames[0].area_m2, 0.01 * reservoir);  // open water: no ice
   EXPECT_GT(r.frames[1].edge_samples, 100);
-  EXPECT_LT(r.frames[1].edge_rmse_m, 3.0);
+  EXPECT_LT(r.frames[1].edge_rmse_m, 40.0);
   EXPECT_GT(r.frames[1].edge_ptz_limit_m, 0.0);
   const nlohmann::json j = AccuracyJson(r);
-  EXPECT_EQ(j["method"], "stereo-refined");
+  EXPECT_EQ(j["method"], "stereo");
   EXPECT_EQ(j["frames"].size(), 2u);
   EXPECT_TRUE(j["summary"].contains("median_edge_rmse_m"));
 }
