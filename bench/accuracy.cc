@@ -330,7 +330,9 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
         measure::MergePatrol(results, pipe_cams, site.shoreline, site.surface_up_m, map_opts);
     fs.seconds += WallSince(t0);
     fs.stations = static_cast<int>(results.size());
-    fs.area_m2 = map.ice_area_m2;
+    // The unobserved share of the reservoir (coverage < 1) is assumed to hold ice at the
+    // observed ice fraction: observed ice / coverage.
+    fs.area_m2 = map.coverage > 0.0 ? map.ice_area_m2 / map.coverage : 0.0;
     fs.area_abs_error_m2 = std::abs(fs.area_m2 - fs.truth_area_m2);
     fs.coverage = map.coverage;
 
