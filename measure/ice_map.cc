@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "measure/scratch.h"
 #include "measure/stereo.h"
 
 namespace icewatch::measure {
@@ -67,36 +68,65 @@ struct SoftMask {
 };
 
 SoftMask MakeSoftMask(const cv::Mat1b& mask, double sigma) {
-  cv::Mat1f ice(mask.size()), valid(mask.size());
+  SoftMask s;
+  s.ice = internal::ScratchMat(internal::kScratchFrameA, mask.rows, mask.cols, CV_32F);
+  s.valid = internal::ScratchMat(internal::kScratchFrameB, mask.rows, mask.cols, CV_32F);
   for (int r = 0; r < mask.rows; ++r) {
     const unsigned char* m = mask.ptr(r);
-    float* pi = ice.ptr<float>(r);
-    float* pv = valid.ptr<float>(r);
+    float* pi = s.ice.ptr<float>(r);
+    float* pv = s.valid.ptr<float>(r);
     for (int c = 0; c < mask.cols; ++c) {
       pi[c] = m[c] == 2 ? 1.0f : 0.0f;
       pv[c] = (m[c] == 1 || m[c] == 2) ? 1.0f : 0.0f;
     }
   }
-  SoftMask s;
-  cv::GaussianBlur(ice, ice, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-  cv::GaussianBlur(valid, s.valid, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
-  s.ice = cv::Mat1f(mask.size());
+  // In place: two full-frame buffers instead of four (large allocations cost page faults).
+  cv::GaussianBlur(s.ice, s.ice, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(s.valid, s.valid, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
   for (int r = 0; r < mask.rows; ++r) {
-    const float* pi = ice.ptr<float>(r);
+    float* pi = s.ice.ptr<float>(r);
     const float* pv = s.valid.ptr<float>(r);
-    float* out = s.ice.ptr<float>(r);
-    for (int c = 0; c < mask.cols; ++c) out[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+    for (int c = 0; c < mask.cols; ++c) pi[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
   }
   return s;
 }
 
-float Bilinear(const cv::Mat1f& m, double x, double y) {
+// Bilinear taps at (x, y), shared by the same-sized soft ice and validity rasters.
+struct BilinearTap {
+  int o00, o01, o10, o11;  // element offsets of the four neighbours
+  double fx, fy;
+  float At(const cv::Mat1f& m) const {
+    const float* p = m.ptr<float>();
+    return static_cast<float>((1 - fy) * ((1 - fx) * p[o00] + fx * p[o01]) +
+                              fy * ((1 - fx) * p[o10] + fx * p[o11]));
+  }
+};
+
+BilinearTap TapAt(const cv::Mat1f& m, double x, double y) {
   const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, m.cols - 1);
   const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, m.rows - 1);
   const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
-  const double fx = std::clamp(x - x0, 0.0, 1.0), fy = std::clamp(y - y0, 0.0, 1.0);
-  return static_cast<float>((1 - fy) * ((1 - fx) * m(y0, x0) + fx * m(y0, x1)) +
-                            fy * ((1 - fx) * m(y1, x0) + fx * m(y1, x1)));
+  const int step = static_cast<int>(m.step1());
+  return {y0 * step + x0,
+          y0 * step + x1,
+          y1 * step + x0,
+          y1 * step + x1,
+          std::clamp(x - x0, 0.0, 1.0),
+          std::clamp(y - y0, 0.0, 1.0)};
+}
+
+// Narrows [lo, hi] to the cols where a + b col >= 0 (empty: lo > hi).
+void ClipLinear(double a, double b, double* lo, double* hi) {
+  if (b == 0.0) {
+    if (a < 0.0) *lo = *hi + 1.0;
+    return;
+  }
+  const double x = -a / b;
+  if (b > 0.0) {
+    *lo = std::max(*lo, x);
+  } else {
+    *hi = std::min(*hi, x);
+  }
 }
 
 void CheckRing(const Ring2& reservoir) {
@@ -168,9 +198,12 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
 
   // Share of each cell inside the shoreline: a fill at cell resolution, then supersampled
   // point-in-polygon tests only in the band of cells along the shoreline.
-  cv::Mat1f inside(rows, cols, 0.0f);
+  using internal::ScratchMat;
+  cv::Mat1f inside = ScratchMat(internal::kScratchRaster0, rows, cols, CV_32F);
+  inside.setTo(0.0f);
   {
-    cv::Mat1b coarse(rows, cols, static_cast<unsigned char>(0));
+    cv::Mat1b coarse = ScratchMat(internal::kScratchRaster1, rows, cols, CV_8U);
+    coarse.setTo(0);
     constexpr int kShift = 8;
     std::vector<cv::Point> pts;
     for (const auto& v : reservoir) {
@@ -181,7 +214,8 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     }
     cv::fillPoly(coarse, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1), cv::LINE_8,
                  kShift);
-    cv::Mat1b grown, shrunk;
+    cv::Mat1b grown = ScratchMat(internal::kScratchRaster2, rows, cols, CV_8U);
+    cv::Mat1b shrunk = ScratchMat(internal::kScratchRaster3, rows, cols, CV_8U);
     const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(5, 5));
     cv::dilate(coarse, grown, kernel);
     cv::erode(coarse, shrunk, kernel);
@@ -205,7 +239,10 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     }
   }
 
-  cv::Mat1f sum_w(rows, cols, 0.0f), sum_ice(rows, cols, 0.0f);
+  cv::Mat1f sum_w = ScratchMat(internal::kScratchRaster4, rows, cols, CV_32F);
+  cv::Mat1f sum_ice = ScratchMat(internal::kScratchRaster5, rows, cols, CV_32F);
+  sum_w.setTo(0.0f);
+  sum_ice.setTo(0.0f);
   for (size_t k = 0; k < observations.size(); ++k) {
     const IceObservation& obs = observations[k];
     const Intrinsics& in = obs.view.intrinsics;
@@ -270,11 +307,32 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
       r_hi = std::min(r_hi + 2, rows - 1);
       c_hi = std::min(c_hi + 2, cols - 1);
     }
+    // Per row, the camera-frame point of a cell centre is linear in col: the field-of-view
+    // bound and the reach bound cut the row to a column interval (widened by 2 cells against
+    // rounding); the exact per-cell tests below still decide, so the result is unchanged.
+    const Eigen::Vector3d step_cam = cam_from_enu.col(0) * cell;
+    const double ex = map.raster_origin_en.x() + 0.5 * cell - c.x();
     for (int r = r_lo; r <= r_hi; ++r) {
+      const double ey = map.raster_origin_en.y() - (r + 0.5) * cell - c.y();
+      if (ey * ey > reach * reach) continue;
+      const Eigen::Vector3d base_cam = cam_from_enu * Eigen::Vector3d(ex, ey, surface_up_m - c.z());
+      double lo = c_lo, hi = c_hi;
+      const double half = std::sqrt(reach * reach - ey * ey);
+      lo = std::max(lo, (-half - ex) / cell - 0.5);
+      hi = std::min(hi, (half - ex) / cell + 0.5);
+      ClipLinear(base_cam.z(), step_cam.z(), &lo, &hi);
+      ClipLinear(xmax * base_cam.z() - base_cam.x(), xmax * step_cam.z() - step_cam.x(), &lo, &hi);
+      ClipLinear(xmax * base_cam.z() + base_cam.x(), xmax * step_cam.z() + step_cam.x(), &lo, &hi);
+      ClipLinear(ymax * base_cam.z() - base_cam.y(), ymax * step_cam.z() - step_cam.y(), &lo, &hi);
+      ClipLinear(ymax * base_cam.z() + base_cam.y(), ymax * step_cam.z() + step_cam.y(), &lo, &hi);
+      if (!(lo <= hi)) continue;
+      const int col_lo =
+          static_cast<int>(std::max(std::floor(lo) - 2.0, static_cast<double>(c_lo)));
+      const int col_hi = static_cast<int>(std::min(std::ceil(hi) + 2.0, static_cast<double>(c_hi)));
       const float* pin = inside.ptr<float>(r);
       float* pw = sum_w.ptr<float>(r);
       float* pi = sum_ice.ptr<float>(r);
-      for (int col = c_lo; col <= c_hi; ++col) {
+      for (int col = col_lo; col <= col_hi; ++col) {
         if (pin[col] <= 0.0f) continue;
         const Eigen::Vector2d g = map.CellCentre(r, col);
         const Eigen::Vector3d d(g.x() - c.x(), g.y() - c.y(), surface_up_m - c.z());
@@ -287,12 +345,13 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
         const Eigen::Vector2d dist = Distort(in, {x, y});
         const double u = in.fx * dist.x() + in.cx, v = in.fy * dist.y() + in.cy;
         if (u < 0.0 || v < 0.0 || u > in.width - 1.0 || v > in.height - 1.0) continue;
-        if (Bilinear(soft.valid, u, v) < options.min_valid) continue;
+        const BilinearTap tap = TapAt(soft.valid, u, v);
+        if (tap.At(soft.valid) < options.min_valid) continue;
         const double s_rad =
             RadialPrecision(range, height, sd, in.fy, obs.error.row_px, obs.error.height_m);
         const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
         pw[col] += static_cast<float>(w);
-        pi[col] += static_cast<float>(w * Bilinear(soft.ice, u, v));
+        pi[col] += static_cast<float>(w * tap.At(soft.ice));
       }
     }
   }
@@ -300,22 +359,36 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   // Shoreline cells whose centre lies on land get no vote (the masks exclude land): they take
   // the fused value of their observed neighbours, so full cover reaches the shoreline.
   {
-    const cv::Mat1f src_w = sum_w.clone(), src_ice = sum_ice.clone();
+    // Updates are applied after the scan so that every cell reads unfilled neighbours.
+    struct Fill {
+      int r, col;
+      float w, wi;
+    };
+    std::vector<Fill> fills;
     for (int r = 1; r + 1 < rows; ++r) {
+      const float* pin = inside.ptr<float>(r);
+      const float* pw = sum_w.ptr<float>(r);
       for (int col = 1; col + 1 < cols; ++col) {
-        if (!(inside(r, col) > 0.0f) || src_w(r, col) > 0.0f) continue;
-        float w = 0.0f, wi = 0.0f, min_inside = 1.0f;
+        if (!(pin[col] > 0.0f) || pw[col] > 0.0f) continue;
+        float min_inside = 1.0f;
         for (int dr = -1; dr <= 1; ++dr) {
-          for (int dc = -1; dc <= 1; ++dc) {
-            w += src_w(r + dr, col + dc);
-            wi += src_ice(r + dr, col + dc);
-            min_inside = std::min(min_inside, inside(r + dr, col + dc));
-          }
+          const float* q = inside.ptr<float>(r + dr);
+          min_inside = std::min({min_inside, q[col - 1], q[col], q[col + 1]});
         }
         if (min_inside > 0.0f) continue;  // not on the shoreline
-        sum_w(r, col) = w;
-        sum_ice(r, col) = wi;
+        float w = 0.0f, wi = 0.0f;
+        for (int dr = -1; dr <= 1; ++dr) {
+          for (int dc = -1; dc <= 1; ++dc) {
+            w += sum_w(r + dr, col + dc);
+            wi += sum_ice(r + dr, col + dc);
+          }
+        }
+        fills.push_back({r, col, w, wi});
       }
+    }
+    for (const Fill& f : fills) {
+      sum_w(f.r, f.col) = f.w;
+      sum_ice(f.r, f.col) = f.wi;
     }
   }
 
