@@ -9,6 +9,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "measure/scratch.h"
 #include "measure/stereo.h"
 
 namespace icewatch::measure {
@@ -118,25 +119,26 @@ struct Indicator {
 };
 
 Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
-  cv::Mat1f ice(mask.size()), valid(mask.size());
+  // Per-thread reused buffers, blurred in place: fresh full-frame buffers cost a page fault
+  // per 4 KiB on every call.
+  Indicator ind;
+  ind.ice = internal::ScratchMat(internal::kScratchFrameA, mask.rows, mask.cols, CV_32F);
+  ind.valid = internal::ScratchMat(internal::kScratchFrameB, mask.rows, mask.cols, CV_32F);
   for (int r = 0; r < mask.rows; ++r) {
     const unsigned char* m = mask.ptr(r);
-    float* pi = ice.ptr<float>(r);
-    float* pv = valid.ptr<float>(r);
+    float* pi = ind.ice.ptr<float>(r);
+    float* pv = ind.valid.ptr<float>(r);
     for (int c = 0; c < mask.cols; ++c) {
       pi[c] = m[c] == 2 ? 1.0f : 0.0f;
       pv[c] = (m[c] == 1 || m[c] == 2) ? 1.0f : 0.0f;
     }
   }
-  Indicator ind;
-  cv::GaussianBlur(ice, ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
-  cv::GaussianBlur(valid, ind.valid, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
-  ind.ice = cv::Mat1f(mask.size());
+  cv::GaussianBlur(ind.ice, ind.ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
+  cv::GaussianBlur(ind.valid, ind.valid, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
   for (int r = 0; r < mask.rows; ++r) {
-    const float* pi = ice.ptr<float>(r);
+    float* pi = ind.ice.ptr<float>(r);
     const float* pv = ind.valid.ptr<float>(r);
-    float* out = ind.ice.ptr<float>(r);
-    for (int c = 0; c < mask.cols; ++c) out[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+    for (int c = 0; c < mask.cols; ++c) pi[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
   }
   return ind;
 }
