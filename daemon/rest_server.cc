@@ -59,6 +59,9 @@ RestServer::~RestServer() { Stop(); }
 
 void RestServer::Routes() {
   httplib::Server& s = *server_;
+  // Headers and body go out in separate writes: without TCP_NODELAY, Nagle + the client's
+  // delayed ACK add ~40 ms to every keep-alive response (measured: p50 42 ms on loopback).
+  s.set_tcp_nodelay(true);
   s.Get("/api/v1/ice/latest", [this](const httplib::Request&, httplib::Response& res) {
     Handle(res, [&] { SendJson(res, service_->Latest()); });
   });
