@@ -1,12 +1,13 @@
 #include "measure/registration.h"
 
+#include "measure/direct_alignment.h"
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/video/tracking.hpp>
 #include <stdexcept>
 #include <vector>
 
@@ -27,54 +28,6 @@ double Wrap180(double deg) {
   deg = std::fmod(deg + 180.0, 360.0);
   if (deg < 0) deg += 360.0;
   return deg - 180.0;
-}
-
-// ECC on a pyramid. Template = frame, input = keyframe, so the mask (keyframe coordinates) is
-// the input mask as OpenCV expects; the result maps frame pixels to keyframe pixels.
-bool EccPyramid(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& mask,
-                const RegistrationOptions& o, cv::Matx23f& frame_to_key, double& rho,
-                std::string& failure) {
-  std::vector<cv::Mat> key_pyr{keyframe}, frame_pyr{frame}, mask_pyr{mask};
-  for (int l = 1; l <= o.pyramid_levels; ++l) {
-    cv::Mat k, f, m;
-    cv::pyrDown(key_pyr.back(), k);
-    cv::pyrDown(frame_pyr.back(), f);
-    cv::resize(mask_pyr.back(), m, k.size(), 0, 0, cv::INTER_NEAREST);
-    if (k.cols < 32 || k.rows < 32) break;
-    key_pyr.push_back(k);
-    frame_pyr.push_back(f);
-    mask_pyr.push_back(m);
-  }
-  cv::Mat warp = cv::Mat::eye(2, 3, CV_32F);
-  const int top = static_cast<int>(key_pyr.size()) - 1;
-  for (int l = top; l >= o.finest_level && l >= 0; --l) {
-    if (l != top) {
-      warp.at<float>(0, 2) *= 2.f;
-      warp.at<float>(1, 2) *= 2.f;
-    }
-    try {
-      rho = cv::findTransformECC(
-          frame_pyr[static_cast<size_t>(l)], key_pyr[static_cast<size_t>(l)], warp,
-          cv::MOTION_EUCLIDEAN,
-          // The coarse levels do the travelling; the finest only polishes (iterations there
-          // cost the most).
-          cv::TermCriteria(
-              cv::TermCriteria::COUNT + cv::TermCriteria::EPS,
-              l == o.finest_level ? std::max(5, o.max_iterations / 6) : o.max_iterations,
-              l == o.finest_level ? std::max(o.eps, 1e-4) : o.eps),
-          mask_pyr[static_cast<size_t>(l)], 5);
-    } catch (const cv::Exception& e) {
-      failure = std::string("ECC did not converge at pyramid level ") + std::to_string(l);
-      return false;
-    }
-  }
-  // Finished above full resolution: scale the translation back up.
-  for (int l = o.finest_level; l > 0; --l) {
-    warp.at<float>(0, 2) *= 2.f;
-    warp.at<float>(1, 2) *= 2.f;
-  }
-  frame_to_key = cv::Matx23f(warp);
-  return true;
 }
 
 bool OrbFallback(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& mask,
@@ -129,6 +82,8 @@ void RegistrationOptions::Check() const {
           "must be in [0, pyramid_levels]");
   Require(max_iterations >= 1, "max_iterations", max_iterations, "must be >= 1");
   Require(eps > 0, "eps", eps, "must be > 0");
+  Require(eps_px > 0, "eps_px", eps_px, "must be > 0");
+  Require(max_points >= 100, "max_points", max_points, "must be >= 100");
   Require(min_correlation > 0 && min_correlation < 1, "min_correlation", min_correlation,
           "must be in (0, 1)");
   Require(max_correction_deg > 0, "max_correction_deg", max_correction_deg, "must be > 0");
@@ -190,20 +145,23 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
   const int margin = 48;
   box = cv::Rect(box.x - margin, box.y - margin, box.width + 2 * margin, box.height + 2 * margin) &
         cv::Rect(0, 0, mask.cols, mask.rows);
-  cv::Matx23f f2k;
-  double rho = 0;
-  std::string failure;
-  const bool ecc_ok = EccPyramid(keyframe(box), frame(box), mask(box), options, f2k, rho, failure);
-  if (ecc_ok) {
-    // Back to full-frame coordinates: key = R (x - o) + t + o, with o the crop origin.
+  internal::DirectAlignOptions dao;
+  dao.pyramid_levels = options.pyramid_levels;
+  dao.finest_level = options.finest_level;
+  dao.max_iterations = options.max_iterations;
+  dao.max_points = options.max_points;
+  dao.eps_px = options.eps_px;
+  const internal::DirectAlignResult da =
+      internal::AlignEuclidean(keyframe(box), frame(box), mask(box), dao);
+  const double rho = da.correlation;
+  std::string failure = da.failure;
+  if (da.ok && rho >= options.min_correlation) {
+    // Back to full-frame coordinates: frame = A (key - o) + b + o, with o the crop origin.
+    cv::Matx23d k2f = da.key_to_frame;
     const double ox = box.x, oy = box.y;
-    f2k(0, 2) += static_cast<float>(ox - (f2k(0, 0) * ox + f2k(0, 1) * oy));
-    f2k(1, 2) += static_cast<float>(oy - (f2k(1, 0) * ox + f2k(1, 1) * oy));
-  }
-  if (ecc_ok && rho >= options.min_correlation) {
-    cv::Mat inv;
-    cv::invertAffineTransform(cv::Mat(cv::Matx23d(f2k)), inv);
-    m.keyframe_to_frame = cv::Matx23d(inv);
+    k2f(0, 2) += ox - (k2f(0, 0) * ox + k2f(0, 1) * oy);
+    k2f(1, 2) += oy - (k2f(1, 0) * ox + k2f(1, 1) * oy);
+    m.keyframe_to_frame = k2f;
     m.correlation = rho;
     m.method = "ecc";
     m.ok = true;

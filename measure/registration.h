@@ -2,8 +2,10 @@
 // patrol station is registered to that station's reference keyframe on static land regions, and
 // the image motion becomes corrections of pan, tilt and roll.
 //
-// Image motion: ECC (cv::findTransformECC, MOTION_EUCLIDEAN) coarse to fine on an image pyramid,
-// ORB features + RANSAC as the fallback when ECC fails. Motion to pose: the warp is turned into
+// Image motion: direct (ECC-like: intensities, gain/bias-invariant correlation) Euclidean alignment
+// coarse to fine on an image pyramid, by inverse-compositional Gauss-Newton on the land pixels
+// with the strongest gradients (measure/direct_alignment.h), ORB features + RANSAC as the
+// fallback when it fails. Motion to pose: the warp is turned into
 // pairs of camera rays (keyframe pixel -> frame pixel), the relative rotation is solved exactly
 // (Kabsch), and the new camera rotation is decomposed into azimuth, depression and roll with the
 // DESIGN.md section 2 convention (azimuth about up, depression about the camera's right axis,
@@ -25,7 +27,9 @@ struct RegistrationOptions {
   // not).
   int finest_level = 0;
   int max_iterations = 60;          // ECC iterations per level
-  double eps = 1e-6;                // ECC convergence threshold (change of the warp per iteration)
+  double eps = 1e-6;                // unused since the direct aligner (kept for source compat.)
+  double eps_px = 1e-3;             // convergence: largest pixel motion of an update
+  int max_points = 60000;           // land pixels used per level (strongest gradients first)
   double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame

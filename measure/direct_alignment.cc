@@ -1,0 +1,214 @@
+#include "measure/direct_alignment.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+#include <vector>
+
+namespace icewatch::measure::internal {
+
+namespace {
+
+// One selected keyframe pixel: position (level pixels), smoothed value and the Jacobian of the
+// value w.r.t. (rotation about the level centre [rad], tx, ty).
+struct Sel {
+  float x, y, t, j0, j1, j2;
+};
+
+inline bool Bilinear(const cv::Mat1b& img, double x, double y, float& v) {
+  if (!(x >= 0.0 && y >= 0.0 && x < img.cols - 1 && y < img.rows - 1)) return false;
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+  const unsigned char* r0 = img[y0] + x0;
+  const unsigned char* r1 = img[y0 + 1] + x0;
+  const float top = r0[0] + fx * static_cast<float>(r0[1] - r0[0]);
+  const float bottom = r1[0] + fx * static_cast<float>(r1[1] - r1[0]);
+  v = top + fy * (bottom - top);
+  return true;
+}
+
+// The strongest-gradient masked pixels of the smoothed keyframe (about max_points of them; the
+// threshold comes from a subsample, a full sort of a megapixel costs more than the alignment).
+std::vector<Sel> SelectPixels(const cv::Mat1b& key, const cv::Mat1b& mask, double cx, double cy,
+                              int max_points) {
+  const auto grad2 = [&](int r, int c) {
+    const unsigned char* t = key[r];
+    const float gx = 0.5f * static_cast<float>(t[c + 1] - t[c - 1]);
+    const float gy = 0.5f * static_cast<float>(key(r + 1, c) - key(r - 1, c));
+    return gx * gx + gy * gy;
+  };
+  constexpr int kStride = 7;  // subsample of the candidates for the threshold
+  std::vector<float> sub;
+  long candidates = 0;
+  for (int r = 1; r + 1 < key.rows; ++r) {
+    const unsigned char* m = mask[r];
+    for (int c = 1; c + 1 < key.cols; ++c) {
+      if (!m[c]) continue;
+      if (candidates++ % kStride == 0) sub.push_back(grad2(r, c));
+    }
+  }
+  float thr = 1e-12f;
+  const size_t keep_sub = static_cast<size_t>(max_points / kStride);
+  if (sub.size() > keep_sub && keep_sub > 0) {
+    auto nth = sub.end() - static_cast<long>(keep_sub);
+    std::nth_element(sub.begin(), nth, sub.end());
+    thr = std::max(thr, *nth);
+  }
+  std::vector<Sel> out;
+  out.reserve(static_cast<size_t>(max_points) * 5 / 4 + 64);
+  for (int r = 1; r + 1 < key.rows; ++r) {
+    const unsigned char* m = mask[r];
+    const unsigned char* t = key[r];
+    const unsigned char* up = key[r - 1];
+    const unsigned char* dn = key[r + 1];
+    for (int c = 1; c + 1 < key.cols; ++c) {
+      if (!m[c]) continue;
+      const float gx = 0.5f * static_cast<float>(t[c + 1] - t[c - 1]);
+      const float gy = 0.5f * static_cast<float>(dn[c] - up[c]);
+      if (gx * gx + gy * gy < thr) continue;
+      const float dx = static_cast<float>(c - cx), dy = static_cast<float>(r - cy);
+      out.push_back({static_cast<float>(c), static_cast<float>(r), static_cast<float>(t[c]), gx * -dy + gy * dx, gx,
+                     gy});
+    }
+  }
+  return out;
+}
+
+// Euclidean motion about (cx, cy) as a 3x3 homogeneous matrix.
+Eigen::Matrix3d Euclid(double theta, double tx, double ty, double cx, double cy) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  Eigen::Matrix3d m;
+  m << c, -s, cx - c * cx + s * cy + tx, s, c, cy - s * cx - c * cy + ty, 0, 0, 1;
+  return m;
+}
+
+struct LevelOutcome {
+  bool ok = false;
+  double correlation = 0.0;
+};
+
+// Gauss-Newton on one level; w maps keyframe pixels to frame pixels (level coordinates).
+LevelOutcome AlignLevel(const std::vector<Sel>& sel, const cv::Mat1b& frame, double cx, double cy,
+                        int max_iterations, double eps_px, Eigen::Matrix3d& w) {
+  LevelOutcome out;
+  double radius = 1.0;
+  for (const Sel& p : sel) {
+    radius = std::max(radius, std::hypot(p.x - cx, p.y - cy));
+  }
+  std::vector<float> val(sel.size());
+  std::vector<unsigned char> valid(sel.size());
+  for (int it = 0; it < max_iterations; ++it) {
+    const double a00 = w(0, 0), a01 = w(0, 1), a02 = w(0, 2);
+    const double a10 = w(1, 0), a11 = w(1, 1), a12 = w(1, 2);
+    double si = 0, sii = 0, st = 0, sit = 0, stt = 0;
+    long n = 0;
+    for (size_t i = 0; i < sel.size(); ++i) {
+      const Sel& p = sel[i];
+      float v;
+      valid[i] = Bilinear(frame, a00 * p.x + a01 * p.y + a02, a10 * p.x + a11 * p.y + a12, v);
+      if (!valid[i]) continue;
+      val[i] = v;
+      si += v;
+      sii += static_cast<double>(v) * v;
+      st += p.t;
+      sit += static_cast<double>(v) * p.t;
+      stt += static_cast<double>(p.t) * p.t;
+      ++n;
+    }
+    if (n < 16 || static_cast<size_t>(n) < sel.size() / 4) return out;  // moved off the land
+    // Gain and bias that best map the frame's values onto the keyframe's (exposure changes).
+    const double mi = si / n, mt = st / n;
+    const double vi = sii / n - mi * mi, vt = stt / n - mt * mt, cit = sit / n - mi * mt;
+    if (vi <= 1e-9 || vt <= 1e-9) return out;
+    out.correlation = cit / std::sqrt(vi * vt);
+    const double gain = cit / vi, bias = mt - gain * mi;
+    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (size_t i = 0; i < sel.size(); ++i) {
+      if (!valid[i]) continue;
+      const Sel& p = sel[i];
+      const double e = gain * val[i] + bias - p.t;
+      const Eigen::Vector3d j(p.j0, p.j1, p.j2);
+      h.selfadjointView<Eigen::Upper>().rankUpdate(j);
+      g += e * j;
+    }
+    h.triangularView<Eigen::StrictlyLower>() = h.transpose();
+    const Eigen::LDLT<Eigen::Matrix3d> ldlt(h);
+    if (ldlt.info() != Eigen::Success || !(std::abs(ldlt.vectorD().minCoeff()) > 1e-9)) return out;
+    const Eigen::Vector3d dp = ldlt.solve(g);
+    if (!dp.allFinite()) return out;
+    // Inverse compositional update: W <- W o dW^-1.
+    w = w * Euclid(dp(0), dp(1), dp(2), cx, cy).inverse();
+    const double step = std::abs(dp(0)) * radius + std::max(std::abs(dp(1)), std::abs(dp(2)));
+    if (step < eps_px) break;
+  }
+  out.ok = true;
+  return out;
+}
+
+}  // namespace
+
+DirectAlignResult AlignEuclidean(const cv::Mat& keyframe, const cv::Mat& frame,
+                                 const cv::Mat& mask, const DirectAlignOptions& o) {
+  DirectAlignResult res;
+  // 8-bit pyramids (fast); each level is smoothed into float once, below.
+  std::vector<cv::Mat> key_pyr{keyframe}, frame_pyr{frame};
+  std::vector<cv::Mat1b> mask_pyr{mask};
+  for (int l = 1; l <= o.pyramid_levels; ++l) {
+    cv::Mat k, f;
+    cv::pyrDown(key_pyr.back(), k);
+    if (k.cols < 32 || k.rows < 32) break;
+    cv::pyrDown(frame_pyr.back(), f);
+    cv::Mat1b m;
+    cv::resize(mask_pyr.back(), m, k.size(), 0, 0, cv::INTER_NEAREST);
+    key_pyr.push_back(k);
+    frame_pyr.push_back(f);
+    mask_pyr.push_back(m);
+  }
+  const int top = static_cast<int>(key_pyr.size()) - 1;
+  const int finest = std::min(o.finest_level, top);
+  Eigen::Matrix3d w = Eigen::Matrix3d::Identity();
+  bool any = false;
+  for (int l = top; l >= finest; --l) {
+    if (l != top) {
+      w(0, 2) *= 2.0;
+      w(1, 2) *= 2.0;
+    }
+    const auto li = static_cast<size_t>(l);
+    // The same smoothing on both images (as ECC does): sub-pixel gradients need it on noise.
+    // (8-bit: the rounding adds 0.3 grey levels of noise, far below the sensor's).
+    cv::Mat1b ks, fs;
+    cv::GaussianBlur(key_pyr[li], ks, cv::Size(5, 5), 0.0);
+    cv::GaussianBlur(frame_pyr[li], fs, cv::Size(5, 5), 0.0);
+    const double cx = 0.5 * (ks.cols - 1), cy = 0.5 * (ks.rows - 1);
+    // Coarse levels only give the start of the next: fewer pixels.
+    const int pts = l == finest ? o.max_points : std::max(2000, o.max_points / 4);
+    const std::vector<Sel> sel = SelectPixels(ks, mask_pyr[li], cx, cy, pts);
+    if (sel.size() < 32) {
+      if (l > finest) continue;  // too coarse for this land: start finer
+      res.failure = "too few textured land pixels at pyramid level " + std::to_string(l);
+      return res;
+    }
+    const LevelOutcome lo = AlignLevel(sel, fs, cx, cy, o.max_iterations, o.eps_px, w);
+    if (!lo.ok) {
+      res.failure = "direct alignment diverged at pyramid level " + std::to_string(l);
+      return res;
+    }
+    res.correlation = lo.correlation;
+    any = true;
+  }
+  if (!any) {
+    res.failure = "no pyramid level to align";
+    return res;
+  }
+  for (int l = finest; l > 0; --l) {
+    w(0, 2) *= 2.0;
+    w(1, 2) *= 2.0;
+  }
+  res.key_to_frame = cv::Matx23d(w(0, 0), w(0, 1), w(0, 2), w(1, 0), w(1, 1), w(1, 2));
+  res.ok = true;
+  return res;
+}
+
+}  // namespace icewatch::measure::internal
