@@ -46,6 +46,7 @@ CameraIo MakeCameraIo(const CameraConfig& camera) {
       o.url = user.empty() ? uri : drivers::WithCredentials(uri, user, password);
       o.open_timeout = Ms(timeouts.connect_s);
       o.read_timeout = Ms(timeouts.frame_s);
+      o.watch.frozen_after = Ms(timeouts.frozen_s);
       o.Check();
       return std::make_unique<drivers::RtspFrameSource>(id, o);
     };

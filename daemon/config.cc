@@ -237,13 +237,15 @@ void ParseCamera(JsonChecker& c, const Json& j, const std::string& p, const std:
   }
   if (const Json* t = c.Object(j, p, "timeouts", false)) {
     const std::string tp = Join(p, "timeouts");
-    c.RejectUnknown(*t, tp, {"connect_s", "request_s", "move_s", "frame_s", "steady_s", "backoff_max_s"});
+    c.RejectUnknown(*t, tp, {"connect_s", "request_s", "move_s", "frame_s", "steady_s", "backoff_max_s",
+                                "frozen_s"});
     TimeoutsConfig& to = cam->timeouts;
     to.connect_s = c.Number(*t, tp, "connect_s", false, 0.1, 120).value_or(to.connect_s);
     to.request_s = c.Number(*t, tp, "request_s", false, 0.1, 120).value_or(to.request_s);
     to.move_s = c.Number(*t, tp, "move_s", false, 0.1, 600).value_or(to.move_s);
     to.frame_s = c.Number(*t, tp, "frame_s", false, 0.1, 120).value_or(to.frame_s);
     to.steady_s = c.Number(*t, tp, "steady_s", false, 0, 30).value_or(to.steady_s);
+    to.frozen_s = c.Number(*t, tp, "frozen_s", false, 0, 3600).value_or(to.frozen_s);
     to.backoff_max_s = c.Number(*t, tp, "backoff_max_s", false, 1, 3600).value_or(to.backoff_max_s);
   }
 }

@@ -57,6 +57,8 @@ struct TimeoutsConfig {
   double move_s = 30.0;
   double frame_s = 5.0;
   double steady_s = 0.5;  // position unchanged this long after idle = steady
+  // Identical frames this long = frozen stream (reconnect); 0 = off (a still scene may repeat).
+  double frozen_s = 10.0;
   double backoff_max_s = 60.0;
 };
 

@@ -5,6 +5,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "daemon/calibration_mounts.h"
 #include "daemon/camera_factory.h"
 #include "daemon/image_store.h"
 #include "daemon/reload.h"
@@ -29,11 +30,21 @@ std::string ReadToken(const std::string& path) {
   }
   return token;
 }
+
+// Aiming uses the calibrated mounts (the measurer reads the same file); logged once here.
+Config WithCalibrationMounts(Config config) {
+  for (const auto& p : ApplyCalibrationMounts(&config)) spdlog::warn("calibration: {}", p);
+  for (const auto& c : config.cameras) {
+    spdlog::info("[{}] aiming with pan-zero azimuth {:.3f} deg, tilt offset {:.3f} deg", c.id,
+                 c.mapping.pan_zero_azimuth_deg, c.mapping.tilt_offset_deg);
+  }
+  return config;
+}
 }  // namespace
 
 Runtime::Runtime(Config config, std::string config_path)
     : config_path_(std::move(config_path)),
-      config_(std::make_shared<const Config>(std::move(config))) {
+      config_(std::make_shared<const Config>(WithCalibrationMounts(std::move(config)))) {
   const Config& cfg = *config_;
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(cfg.storage.database).parent_path(), ec);
@@ -197,7 +208,7 @@ void Runtime::Reload() {
   LoadToken(*r.config);
   {
     std::lock_guard lock(mutex_);
-    config_ = std::make_shared<const Config>(std::move(*r.config));
+    config_ = std::make_shared<const Config>(WithCalibrationMounts(std::move(*r.config)));
   }
   RecomputeNextRuns();
   metrics_.Add("icewatch_config_reloads_total", {{"result", "applied"}});
