@@ -16,60 +16,67 @@ struct Sel {
   float x, y, t, j0, j1, j2;
 };
 
-inline bool Bilinear(const cv::Mat1b& img, double x, double y, float& v) {
+template <typename T>
+inline bool Bilinear(const cv::Mat_<T>& img, double x, double y, float& v) {
   if (!(x >= 0.0 && y >= 0.0 && x < img.cols - 1 && y < img.rows - 1)) return false;
   const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-  const unsigned char* r0 = img[y0] + x0;
-  const unsigned char* r1 = img[y0 + 1] + x0;
+  const T* r0 = img[y0] + x0;
+  const T* r1 = img[y0 + 1] + x0;
   const float top = r0[0] + fx * static_cast<float>(r0[1] - r0[0]);
   const float bottom = r1[0] + fx * static_cast<float>(r1[1] - r1[0]);
   v = top + fy * (bottom - top);
   return true;
 }
 
-// The strongest-gradient masked pixels of the smoothed keyframe (about max_points of them; the
-// threshold comes from a subsample, a full sort of a megapixel costs more than the alignment).
-std::vector<Sel> SelectPixels(const cv::Mat1b& key, const cv::Mat1b& mask, double cx, double cy,
+// The masked pixels of the smoothed keyframe with the strongest horizontal or vertical gradients
+// (about max_points / 2 of each): ranking by the gradient's magnitude alone picks mostly the
+// horizontal structure of a shore strip and starves the horizontal motion (pan) of information.
+// The thresholds come from a subsample: a full sort of a megapixel costs more than the alignment.
+template <typename T>
+std::vector<Sel> SelectPixels(const cv::Mat_<T>& key, const cv::Mat1b& mask, double cx, double cy,
                               int max_points) {
-  const auto grad2 = [&](int r, int c) {
-    const unsigned char* t = key[r];
-    const float gx = 0.5f * static_cast<float>(t[c + 1] - t[c - 1]);
-    const float gy = 0.5f * static_cast<float>(key(r + 1, c) - key(r - 1, c));
-    return gx * gx + gy * gy;
-  };
-  constexpr int kStride = 7;  // subsample of the candidates for the threshold
-  std::vector<float> sub;
+  constexpr int kStride = 7;
+  std::vector<float> sub_x, sub_y;
   long candidates = 0;
   for (int r = 1; r + 1 < key.rows; ++r) {
     const unsigned char* m = mask[r];
+    const T* t = key[r];
+    const T* up = key[r - 1];
+    const T* dn = key[r + 1];
     for (int c = 1; c + 1 < key.cols; ++c) {
-      if (!m[c]) continue;
-      if (candidates++ % kStride == 0) sub.push_back(grad2(r, c));
+      if (!m[c] || candidates++ % kStride != 0) continue;
+      sub_x.push_back(std::abs(static_cast<float>(t[c + 1]) - static_cast<float>(t[c - 1])));
+      sub_y.push_back(std::abs(static_cast<float>(dn[c]) - static_cast<float>(up[c])));
     }
   }
-  float thr = 1e-12f;
-  const size_t keep_sub = static_cast<size_t>(max_points / kStride);
-  if (sub.size() > keep_sub && keep_sub > 0) {
-    auto nth = sub.end() - static_cast<long>(keep_sub);
-    std::nth_element(sub.begin(), nth, sub.end());
-    thr = std::max(thr, *nth);
-  }
+  const size_t keep_sub = static_cast<size_t>(max_points / 2 / kStride);
+  const auto threshold = [&](std::vector<float>& v) {
+    float thr = 1e-6f;
+    if (keep_sub > 0 && v.size() > keep_sub) {
+      auto nth = v.end() - static_cast<long>(keep_sub);
+      std::nth_element(v.begin(), nth, v.end());
+      thr = std::max(thr, *nth);
+    }
+    return thr;
+  };
+  const float thr_x = threshold(sub_x), thr_y = threshold(sub_y);
   std::vector<Sel> out;
   out.reserve(static_cast<size_t>(max_points) * 5 / 4 + 64);
   for (int r = 1; r + 1 < key.rows; ++r) {
     const unsigned char* m = mask[r];
-    const unsigned char* t = key[r];
-    const unsigned char* up = key[r - 1];
-    const unsigned char* dn = key[r + 1];
+    const T* t = key[r];
+    const T* up = key[r - 1];
+    const T* dn = key[r + 1];
     for (int c = 1; c + 1 < key.cols; ++c) {
       if (!m[c]) continue;
-      const float gx = 0.5f * static_cast<float>(t[c + 1] - t[c - 1]);
-      const float gy = 0.5f * static_cast<float>(dn[c] - up[c]);
-      if (gx * gx + gy * gy < thr) continue;
+      const float dx2 = static_cast<float>(t[c + 1]) - static_cast<float>(t[c - 1]);
+      const float dy2 = static_cast<float>(dn[c]) - static_cast<float>(up[c]);
+      if (std::abs(dx2) <= thr_x && std::abs(dy2) <= thr_y) continue;
+      const float gx = 0.5f * dx2, gy = 0.5f * dy2;
       const float dx = static_cast<float>(c - cx), dy = static_cast<float>(r - cy);
-      out.push_back({static_cast<float>(c), static_cast<float>(r), static_cast<float>(t[c]), gx * -dy + gy * dx, gx,
-                     gy});
+      out.push_back({static_cast<float>(c), static_cast<float>(r), static_cast<float>(t[c]),
+                     gx * -dy + gy * dx, gx, gy});
     }
   }
   return out;
@@ -89,7 +96,8 @@ struct LevelOutcome {
 };
 
 // Gauss-Newton on one level; w maps keyframe pixels to frame pixels (level coordinates).
-LevelOutcome AlignLevel(const std::vector<Sel>& sel, const cv::Mat1b& frame, double cx, double cy,
+template <typename T>
+LevelOutcome AlignLevel(const std::vector<Sel>& sel, const cv::Mat_<T>& frame, double cx, double cy,
                         int max_iterations, double eps_px, Eigen::Matrix3d& w) {
   LevelOutcome out;
   double radius = 1.0;
@@ -147,12 +155,23 @@ LevelOutcome AlignLevel(const std::vector<Sel>& sel, const cv::Mat1b& frame, dou
   return out;
 }
 
+template <typename T>
+LevelOutcome SelectAndAlign(const cv::Mat_<T>& key, const cv::Mat_<T>& frame, const cv::Mat1b& mask,
+                            int points, const DirectAlignOptions& o, Eigen::Matrix3d& w,
+                            size_t& n_sel) {
+  const double cx = 0.5 * (key.cols - 1), cy = 0.5 * (key.rows - 1);
+  const std::vector<Sel> sel = SelectPixels(key, mask, cx, cy, points);
+  n_sel = sel.size();
+  if (n_sel < 32) return {};
+  return AlignLevel(sel, frame, cx, cy, o.max_iterations, o.eps_px, w);
+}
+
 }  // namespace
 
 DirectAlignResult AlignEuclidean(const cv::Mat& keyframe, const cv::Mat& frame,
                                  const cv::Mat& mask, const DirectAlignOptions& o) {
   DirectAlignResult res;
-  // 8-bit pyramids (fast); each level is smoothed into float once, below.
+  // 8-bit pyramids (fast); each level is smoothed once, below.
   std::vector<cv::Mat> key_pyr{keyframe}, frame_pyr{frame};
   std::vector<cv::Mat1b> mask_pyr{mask};
   for (int l = 1; l <= o.pyramid_levels; ++l) {
@@ -178,19 +197,31 @@ DirectAlignResult AlignEuclidean(const cv::Mat& keyframe, const cv::Mat& frame,
     const auto li = static_cast<size_t>(l);
     // The same smoothing on both images (as ECC does): sub-pixel gradients need it on noise.
     // (8-bit: the rounding adds 0.3 grey levels of noise, far below the sensor's).
-    cv::Mat1b ks, fs;
-    cv::GaussianBlur(key_pyr[li], ks, cv::Size(5, 5), 0.0);
-    cv::GaussianBlur(frame_pyr[li], fs, cv::Size(5, 5), 0.0);
-    const double cx = 0.5 * (ks.cols - 1), cy = 0.5 * (ks.rows - 1);
-    // Coarse levels only give the start of the next: fewer pixels.
-    const int pts = l == finest ? o.max_points : std::max(2000, o.max_points / 4);
-    const std::vector<Sel> sel = SelectPixels(ks, mask_pyr[li], cx, cy, pts);
-    if (sel.size() < 32) {
-      if (l > finest) continue;  // too coarse for this land: start finer
+    // Coarse levels only give the start of the next: fewer pixels, 8-bit smoothing. The finest
+    // level smooths in float: rounded 8-bit smoothing leaves the weak horizontal gradients of a
+    // shore strip at 0 or 1 grey level, and pan came out 2 mdeg off.
+    const bool fine = l == finest;
+    const int pts = fine ? o.max_points : std::max(2000, o.max_points / 4);
+    size_t n_sel = 0;
+    LevelOutcome lo;
+    if (fine) {
+      cv::Mat1f ks, fs;
+      key_pyr[li].convertTo(ks, CV_32F);
+      frame_pyr[li].convertTo(fs, CV_32F);
+      cv::GaussianBlur(ks, ks, cv::Size(5, 5), 0.0);
+      cv::GaussianBlur(fs, fs, cv::Size(5, 5), 0.0);
+      lo = SelectAndAlign(ks, fs, mask_pyr[li], pts, o, w, n_sel);
+    } else {
+      cv::Mat1b ks, fs;
+      cv::GaussianBlur(key_pyr[li], ks, cv::Size(5, 5), 0.0);
+      cv::GaussianBlur(frame_pyr[li], fs, cv::Size(5, 5), 0.0);
+      lo = SelectAndAlign(ks, fs, mask_pyr[li], pts, o, w, n_sel);
+    }
+    if (n_sel < 32) {
+      if (!fine) continue;  // too coarse for this land: start finer
       res.failure = "too few textured land pixels at pyramid level " + std::to_string(l);
       return res;
     }
-    const LevelOutcome lo = AlignLevel(sel, fs, cx, cy, o.max_iterations, o.eps_px, w);
     if (!lo.ok) {
       res.failure = "direct alignment diverged at pyramid level " + std::to_string(l);
       return res;
