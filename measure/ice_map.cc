@@ -86,7 +86,12 @@ SoftMask MakeSoftMask(const cv::Mat1b& mask, double sigma) {
   for (int r = 0; r < mask.rows; ++r) {
     float* pi = s.ice.ptr<float>(r);
     const float* pv = s.valid.ptr<float>(r);
-    for (int c = 0; c < mask.cols; ++c) pi[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+    // The division runs unconditionally (by a safe divisor, same quotient where used) so that
+    // the loop vectorises without -fno-trapping-math.
+    for (int c = 0; c < mask.cols; ++c) {
+      const float q = pi[c] / std::max(pv[c], 1e-3f);
+      pi[c] = pv[c] > 1e-3f ? q : 0.0f;
+    }
   }
   return s;
 }
@@ -102,17 +107,13 @@ struct BilinearTap {
   }
 };
 
+// (x, y) inside [0, cols-1] x [0, rows-1] (the caller checks): truncation is the floor and the
+// weights are in [0, 1).
 BilinearTap TapAt(const cv::Mat1f& m, double x, double y) {
-  const int x0 = std::clamp(static_cast<int>(std::floor(x)), 0, m.cols - 1);
-  const int y0 = std::clamp(static_cast<int>(std::floor(y)), 0, m.rows - 1);
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
   const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
   const int step = static_cast<int>(m.step1());
-  return {y0 * step + x0,
-          y0 * step + x1,
-          y1 * step + x0,
-          y1 * step + x1,
-          std::clamp(x - x0, 0.0, 1.0),
-          std::clamp(y - y0, 0.0, 1.0)};
+  return {y0 * step + x0, y0 * step + x1, y1 * step + x0, y1 * step + x1, x - x0, y - y0};
 }
 
 // Narrows [lo, hi] to the cols where a + b col >= 0 (empty: lo > hi).
