@@ -2,7 +2,7 @@
 // MotionToPoseCorrection) on 1080p frames rendered by the sim renderer, single thread, plus the
 // accuracy of each call (registration error against the known pointing change, ice IoU against
 // the renderer's truth) so before/after runs compare speed and numerics together.
-// usage: refine_speed [scenario.json] [N]
+// usage: refine_speed [scenario.json] [N] [all|seg|reg]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   const std::string path =
       argc > 1 ? argv[1] : std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
   const int n = argc > 2 ? std::max(1, std::atoi(argv[2])) : 5;
+  const std::string only = argc > 3 ? argv[3] : "all";
   cv::setNumThreads(1);
   const sim::Scenario s = sim::LoadScenario(path);
   sim::RenderOptions ro;
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
                                       {1, 0.25, -0.2, -0.15, 0.03}};
   std::vector<double> all_reg;
   for (const RegCase& c : cases) {
+    if (only == "seg") break;
     const auto& cam = s.cameras.at(static_cast<size_t>(c.camera));
     const Eigen::Vector2d d = -cam.enu.head<2>();
     sim::TruePointing key_true;
@@ -99,11 +101,11 @@ int main(int argc, char** argv) {
         1e3 * (corr.dpan_deg - c.dpan), 1e3 * (corr.dtilt_deg - c.dtilt),
         1e3 * (corr.droll_deg - c.droll), corr.quality);
   }
-  std::printf("registration median over cases: %.1f ms\n", Median(all_reg));
+  if (!all_reg.empty()) std::printf("registration median over cases: %.1f ms\n", Median(all_reg));
 
   // Segmentation: each camera towards the reservoir centre, every ice epoch.
   std::vector<double> split_ms, one_ms;
-  for (size_t ei = 0; ei < s.ice.size(); ++ei) {
+  for (size_t ei = 0; ei < s.ice.size() && only != "reg"; ++ei) {
     for (const auto& cam : s.cameras) {
       const Eigen::Vector2d d = -cam.enu.head<2>();
       sim::TruePointing p;

@@ -24,15 +24,34 @@ struct Features {
   cv::Mat1f l, a, b, texture;
 };
 
+// Per-thread work buffers, reused across calls. Why: fresh multi-megabyte temporaries are
+// returned to the kernel on free, and on the target VMs re-faulting their pages cost 50-65 ms per
+// call, several times the arithmetic (measured with bench/refine_speed). Contents are only valid
+// during one SegmentIce call on this thread.
+struct Scratch {
+  cv::Mat work, lab;
+  cv::Mat1b roi, labels, ice8, grown, ice_full;
+  std::vector<cv::Mat> ch;
+  cv::Mat1f weight, vw, v2w, sw, s1, s2;
+  Features f;
+  std::vector<cv::Point> pts;
+};
+
+Scratch& ThreadScratch() {
+  thread_local Scratch s;
+  return s;
+}
+
 // Masked local mean and std: land outside the ROI must not leak texture into the border.
-void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius,
+void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius, Scratch& sc,
                     cv::Mat1f& std_out) {
   const cv::Size k(2 * radius + 1, 2 * radius + 1);
-  cv::Mat1f vw = value.mul(weight), v2w = value.mul(value).mul(weight);
-  cv::Mat1f sw, s1, s2;
+  cv::multiply(value, weight, sc.vw);
+  cv::multiply(value, sc.vw, sc.v2w);
+  cv::Mat1f &sw = sc.sw, &s1 = sc.s1, &s2 = sc.s2;
   cv::boxFilter(weight, sw, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
-  cv::boxFilter(vw, s1, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
-  cv::boxFilter(v2w, s2, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+  cv::boxFilter(sc.vw, s1, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+  cv::boxFilter(sc.v2w, s2, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
   std_out.create(value.size());
   for (int r = 0; r < value.rows; ++r) {
     const float* w = sw[r];
@@ -50,19 +69,17 @@ void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius,
   }
 }
 
-Features ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius) {
+const Features& ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius,
+                                Scratch& sc) {
   // 8-bit Lab is several times faster than float; L is rescaled to 0..100, a/b centred on 0.
-  cv::Mat lab;
-  cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
-  std::vector<cv::Mat> ch(3);
-  cv::split(lab, ch);
-  Features f;
-  ch[0].convertTo(f.l, CV_32F, 100.0 / 255.0);
-  ch[1].convertTo(f.a, CV_32F, 1.0, -128.0);
-  ch[2].convertTo(f.b, CV_32F, 1.0, -128.0);
-  cv::Mat1f weight;
-  roi.convertTo(weight, CV_32F, 1.0 / 255.0);
-  MaskedLocalStd(f.l, weight, radius, f.texture);
+  cv::cvtColor(bgr, sc.lab, cv::COLOR_BGR2Lab);
+  cv::split(sc.lab, sc.ch);
+  Features& f = sc.f;
+  sc.ch[0].convertTo(f.l, CV_32F, 100.0 / 255.0);
+  sc.ch[1].convertTo(f.a, CV_32F, 1.0, -128.0);
+  sc.ch[2].convertTo(f.b, CV_32F, 1.0, -128.0);
+  roi.convertTo(sc.weight, CV_32F, 1.0 / 255.0);
+  MaskedLocalStd(f.l, sc.weight, radius, sc, f.texture);
   return f;
 }
 
@@ -246,26 +263,31 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
   if (options.work_width > 0 && frame_bgr.cols > options.work_width) {
     scale = static_cast<double>(options.work_width) / frame_bgr.cols;
   }
+  Scratch& sc = ThreadScratch();
   cv::Mat work;
-  cv::Mat1b roi;
+  cv::Mat1b& roi = sc.roi;
   if (scale < 1.0) {
     const cv::Size ws(options.work_width,
                       std::max(1, static_cast<int>(std::lround(frame_bgr.rows * scale))));
-    cv::resize(frame_bgr, work, ws, 0, 0, cv::INTER_AREA);
-    cv::resize(roi_full, roi, ws, 0, 0, cv::INTER_NEAREST);
-    roi = roi != 0;
+    cv::resize(frame_bgr, sc.work, ws, 0, 0, cv::INTER_AREA);
+    work = sc.work;
+    cv::resize(roi_full, sc.labels, ws, 0, 0, cv::INTER_NEAREST);
+    cv::compare(sc.labels, 0, roi, cv::CMP_NE);
   } else {
     work = frame_bgr;
-    roi = roi_full != 0;
+    cv::compare(roi_full, 0, roi, cv::CMP_NE);
   }
-  const Features f = ComputeFeatures(work, roi, options.texture_radius);
+  const Features& f = ComputeFeatures(work, roi, options.texture_radius, sc);
 
   SegmentationResult result;
   SegmentationStats& st = result.stats;
-  cv::Mat1b labels(work.size(), static_cast<unsigned char>(kSegOutside));
+  cv::Mat1b& labels = sc.labels;
+  labels.create(work.size());
+  labels.setTo(static_cast<unsigned char>(kSegOutside));
 
   // Samples inside the ROI (a regular subsample keeps k-means cheap and deterministic).
-  std::vector<cv::Point> pts;
+  std::vector<cv::Point>& pts = sc.pts;
+  pts.clear();
   for (int r = 0; r < roi.rows; ++r) {
     const unsigned char* m = roi[r];
     for (int c = 0; c < roi.cols; ++c) {
@@ -359,12 +381,12 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
   if (scale < 1.0) {
     // Outside the work ROI the ice layer is extended by a pixel so that full-resolution ROI
     // pixels on the border interpolate between decided values only.
-    cv::Mat1b ice8 = labels == kSegIce;
-    cv::Mat1b grown;
-    cv::dilate(ice8, grown, cv::Mat());
-    grown.copyTo(ice8, roi == 0);
+    cv::Mat1b& ice8 = sc.ice8;
+    cv::compare(labels, kSegIce, ice8, cv::CMP_EQ);
+    cv::dilate(ice8, sc.grown, cv::Mat());
+    sc.grown.copyTo(ice8, roi == 0);
     // One pass at full resolution (fresh full-size temporaries are costly: page faults).
-    cv::Mat1b ice_full;
+    cv::Mat1b& ice_full = sc.ice_full;
     cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
     result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
     const bool any = n_roi >= 50;
@@ -382,7 +404,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       }
     }
   } else {
-    result.mask = labels;
+    result.mask = labels.clone();  // labels is a per-thread buffer
     st.roi_pixels = cv::countNonZero(roi_full);
     st.ice_pixels = cv::countNonZero(result.mask == kSegIce);
     st.water_pixels = cv::countNonZero(result.mask == kSegWater);
