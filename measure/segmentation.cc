@@ -30,7 +30,8 @@ struct Features {
 // during one SegmentIce call on this thread.
 struct Scratch {
   cv::Mat work, lab;
-  cv::Mat1b roi, labels, ice8, grown, ice_full;
+  cv::Mat1b roi, labels, ice8, grown, ice_full, bin;
+  cv::Mat1i cc;
   std::vector<cv::Mat> ch;
   cv::Mat1f weight, vw, v2w, sw, s1, s2;
   Features f;
@@ -103,9 +104,10 @@ double Median(std::vector<float> v) {
 }
 
 // Removes connected components of `label` smaller than min_area by giving them `other`.
-void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, int min_area) {
-  cv::Mat1b bin = labels == label;
-  cv::Mat1i cc;
+// bin, cc: work buffers.
+void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, int min_area,
+                 cv::Mat1b& bin, cv::Mat1i& cc) {
+  cv::compare(labels, label, bin, cv::CMP_EQ);
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(bin, cc, stats, centroids, 8, CV_32S);
   std::vector<bool> small(static_cast<size_t>(n), false);
@@ -353,16 +355,18 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     if (options.morph_radius > 0 && st.split) {
       const cv::Mat k = cv::getStructuringElement(
           cv::MORPH_ELLIPSE, cv::Size(2 * options.morph_radius + 1, 2 * options.morph_radius + 1));
-      cv::Mat1b ice = labels == kSegIce;
-      cv::morphologyEx(ice, ice, cv::MORPH_OPEN, k);
-      cv::morphologyEx(ice, ice, cv::MORPH_CLOSE, k);
+      cv::Mat1b& ice = sc.ice8;
+      cv::compare(labels, kSegIce, ice, cv::CMP_EQ);
+      cv::morphologyEx(ice, sc.grown, cv::MORPH_OPEN, k);
+      cv::morphologyEx(sc.grown, ice, cv::MORPH_CLOSE, k);
+      cv::bitwise_and(ice, roi, ice);
       labels.setTo(kSegWater, roi);
-      labels.setTo(kSegIce, ice & roi);
+      labels.setTo(kSegIce, ice);
     }
     const int min_area = static_cast<int>(options.min_component_fraction * n_roi);
     if (min_area > 1 && st.split) {
-      RemoveSmall(labels, kSegIce, kSegWater, min_area);
-      RemoveSmall(labels, kSegWater, kSegIce, min_area);
+      RemoveSmall(labels, kSegIce, kSegWater, min_area, sc.bin, sc.cc);
+      RemoveSmall(labels, kSegWater, kSegIce, min_area, sc.bin, sc.cc);
     }
     // Class brightness for the stats.
     double sl[3] = {0, 0, 0};
