@@ -81,6 +81,44 @@ double PointingSigmaRad(const sim::ScenarioCamera& c) {
   return std::sqrt(s2) * M_PI / 180.0;
 }
 
+// Segmentation against the renderer's truth mask inside the pipeline's ROI (diagnostics).
+// Shares are of the ROI's pixels.
+struct SegVsTruth {
+  double ice_iou = 0.0, truth_ice_share = 0.0, missed_ice = 0.0, false_ice = 0.0,
+         undecided = 0.0, roi_on_land = 0.0;
+};
+SegVsTruth CompareSegmentation(const cv::Mat1b& mask, const cv::Mat1b& roi,
+                               const cv::Mat& truth) {
+  SegVsTruth out;
+  if (truth.empty() || mask.empty() || roi.empty()) return out;
+  long n = 0, inter = 0, uni = 0, t_ice = 0, missed = 0, false_ice = 0, und = 0, land = 0;
+  for (int r = 0; r < mask.rows; ++r) {
+    const unsigned char* m = mask.ptr<unsigned char>(r);
+    const unsigned char* q = roi.ptr<unsigned char>(r);
+    const unsigned char* t = truth.ptr<unsigned char>(r);
+    for (int c = 0; c < mask.cols; ++c) {
+      if (q[c] == 0) continue;
+      ++n;
+      const bool ti = t[c] == sim::kMaskIce, mi = m[c] == measure::kSegIce;
+      t_ice += ti;
+      inter += ti && mi;
+      uni += ti || mi;
+      missed += ti && m[c] == measure::kSegWater;
+      false_ice += mi && t[c] == sim::kMaskWater;
+      und += m[c] != measure::kSegIce && m[c] != measure::kSegWater;
+      land += t[c] == sim::kMaskLand || t[c] == sim::kMaskSky;
+    }
+  }
+  if (n == 0) return out;
+  out.ice_iou = uni > 0 ? static_cast<double>(inter) / uni : 1.0;
+  out.truth_ice_share = static_cast<double>(t_ice) / n;
+  out.missed_ice = static_cast<double>(missed) / n;
+  out.false_ice = static_cast<double>(false_ice) / n;
+  out.undecided = static_cast<double>(und) / n;
+  out.roi_on_land = static_cast<double>(land) / n;
+  return out;
+}
+
 }  // namespace
 
 void AccuracyOptions::Check() const {
@@ -98,7 +136,8 @@ void AccuracyOptions::Check() const {
 }
 
 EdgeScore ScoreEdge(const measure::IceMap& map, const std::vector<sim::Polygon>& truth,
-                    const Ring2& shoreline, double step_m, double shore_exclusion_m) {
+                    const Ring2& shoreline, double step_m, double shore_exclusion_m,
+                    std::vector<Eigen::Vector3d>* samples_out) {
   EdgeScore score;
   const std::vector<TruthSample> samples =
       SampleTruthEdge(truth, shoreline, step_m, shore_exclusion_m);
@@ -164,6 +203,7 @@ EdgeScore ScoreEdge(const measure::IceMap& map, const std::vector<sim::Polygon>&
       }
     }
     d.push_back(best);
+    if (samples_out != nullptr) samples_out->emplace_back(s.p.x(), s.p.y(), best);
   }
   double sum2 = 0.0;
   for (double x : d) sum2 += x * x;
@@ -188,6 +228,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   sim::RenderOptions render;
   render.truth_mask = false;
   render.noise_seed = options.seed;
+  sim::RenderOptions render_truth = render;
+  render_truth.truth_mask = true;
   const sim::Renderer renderer(scenario, render);
   std::vector<SimCamera> cams;
   const sim::Clock::time_point t_cal = scenario.ice.front().from;
@@ -238,6 +280,15 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   report.plan = measure::PlanPatrol(site.shoreline, site.surface_up_m, pcams, plan_opts);
   log("planned " + std::to_string(report.plan.stations.size()) + " stations, stereo coverage " +
       std::to_string(report.plan.stereo_coverage));
+  for (const auto& st : report.plan.stations) {
+    std::string line = st.name + " aim (" + std::to_string(st.target_en.x()) + ", " +
+                       std::to_string(st.target_en.y()) + ")";
+    for (const auto& p : st.poses) {
+      line += " " + site.cameras[p.camera].id + " pan " + std::to_string(p.pan_deg) + " tilt " +
+              std::to_string(p.tilt_deg) + " zoom " + std::to_string(p.zoom);
+    }
+    log(line);
+  }
 
   // 3. Reference keyframes: several captures per station on alternating approaches.
   measure::KeyframeStore keyframes;
@@ -286,12 +337,14 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       std::vector<measure::StationFrame> frames;
       std::vector<sim::TruePointing> truths;
       const auto t_render = std::chrono::steady_clock::now();
+      std::vector<cv::Mat> truth_masks;  // scorer diagnostics only (verbose)
       for (const auto& pose : st.poses) {
-        const Capture cap =
-            cams[pose.camera].MoveAndCapture({pose.pan_deg, pose.tilt_deg, pose.zoom}, render);
+        const Capture cap = cams[pose.camera].MoveAndCapture(
+            {pose.pan_deg, pose.tilt_deg, pose.zoom}, options.verbose ? render_truth : render);
         frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
                           cap.reported.tilt_deg, cap.reported.zoom});
         truths.push_back(cap.frame.pointing);
+        truth_masks.push_back(cap.frame.truth_mask);
       }
       fs.render_seconds += WallSince(t_render);
       const auto t0 = std::chrono::steady_clock::now();
@@ -309,6 +362,34 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                 measure::RadToDeg(a.depression_rad) - truths[k].depression_deg);
           };
           const Eigen::Vector2d e0 = err(c.reported_view.angles), e1 = err(c.view.angles);
+          const SegVsTruth sv = CompareSegmentation(c.mask, c.roi, truth_masks[k]);
+          std::vector<double> d_st, d_mo;
+          for (const auto& line : c.triangulated.polylines) {
+            for (const auto& p : line) {
+              double best = 1e9;
+              for (const auto& poly : epoch.polygons) {
+                for (const auto& ring : poly) {
+                  for (std::size_t i = 0; i < ring.size(); ++i) {
+                    best = std::min(best, SegmentDistance(p.point_en, ring[i],
+                                                          ring[(i + 1) % ring.size()]));
+                  }
+                }
+              }
+              (p.source == measure::EdgePointSource::kStereo ? d_st : d_mo).push_back(best);
+            }
+          }
+          std::fprintf(stderr,
+                       "[bench]  %s %s: triangulated to truth edge: stereo %zu median %.2f p90 "
+                       "%.2f m; mono %zu median %.2f p90 %.2f m\n",
+                       st.name.c_str(), pipe_cams[c.camera].id.c_str(), d_st.size(),
+                       Percentile(d_st, 0.5), Percentile(d_st, 0.9), d_mo.size(),
+                       Percentile(d_mo, 0.5), Percentile(d_mo, 0.9));
+          std::fprintf(stderr,
+                       "[bench]  %s %s: seg vs truth in ROI: ice IoU %.3f, truth ice %.3f, "
+                       "missed ice %.4f, false ice %.4f, undecided %.4f, ROI on land %.4f\n",
+                       st.name.c_str(), pipe_cams[c.camera].id.c_str(), sv.ice_iou,
+                       sv.truth_ice_share, sv.missed_ice, sv.false_ice, sv.undecided,
+                       sv.roi_on_land);
           std::fprintf(stderr,
                        "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s, "
                        "dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
@@ -337,8 +418,24 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     fs.coverage = map.coverage;
 
     // Scorer: edges against the truth polygons, and the PTZ-only precision on them.
+    std::vector<Eigen::Vector3d> edge_samples;
     const EdgeScore es = ScoreEdge(map, epoch.polygons, site.shoreline, options.edge_sample_m,
-                                   options.shore_exclusion_m);
+                                   options.shore_exclusion_m, &edge_samples);
+    if (!options.diagnostics_prefix.empty()) {
+      // Scorer diagnostics: every truth-edge sample with its distance, and the map's raster.
+      const std::string base = options.diagnostics_prefix + std::to_string(e);
+      if (FILE* f = std::fopen((base + "_edge.csv").c_str(), "w")) {
+        std::fprintf(f, "e,n,d\n");
+        for (const auto& q : edge_samples) std::fprintf(f, "%.2f,%.2f,%.3f\n", q.x(), q.y(), q.z());
+        std::fclose(f);
+      }
+      if (FILE* f = std::fopen((base + "_map.txt").c_str(), "w")) {
+        std::fprintf(f, "%d %d %.4f %.3f %.3f\n", map.raster.rows, map.raster.cols, map.cell_m,
+                     map.raster_origin_en.x(), map.raster_origin_en.y());
+        std::fwrite(map.raster.data, 1, map.raster.total(), f);
+        std::fclose(f);
+      }
+    }
     fs.edge_rmse_m = es.rmse_m;
     fs.edge_p95_m = es.p95_m;
     fs.edge_samples = es.samples;

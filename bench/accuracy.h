@@ -31,6 +31,9 @@ struct AccuracyOptions {
   SimCalibrationOptions calibration;
   measure::StationPipelineOptions pipeline;
   bool verbose = false;  // progress on stderr
+  // Scorer diagnostics: when set, per epoch <prefix><epoch>_edge.csv (truth-edge samples and
+  // their distances) and <prefix><epoch>_map.txt (header + raw BEV raster).
+  std::string diagnostics_prefix;
   void Check() const;
 };
 
@@ -72,7 +75,8 @@ struct EdgeScore {
 // Distances from the true ice edge (sampled every step_m inside the reservoir, farther than
 // shore_exclusion_m from the shoreline) to the map's 0.5 contour of the fused ice probability.
 EdgeScore ScoreEdge(const measure::IceMap& map, const std::vector<sim::Polygon>& truth,
-                    const measure::Ring2& shoreline, double step_m, double shore_exclusion_m);
+                    const measure::Ring2& shoreline, double step_m, double shore_exclusion_m,
+                    std::vector<Eigen::Vector3d>* samples_out = nullptr);  // (e, n, distance)
 
 // {"scenario", "method", "frames": [...], "summary": {...}} exactly as issue 5 specifies.
 nlohmann::json AccuracyJson(const AccuracyReport& report);

@@ -20,6 +20,7 @@ constexpr const char* kUsage =
     "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
     "                               [--seed N] [--json OUT] [--gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
+    "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
@@ -43,7 +44,7 @@ void WriteJson(const std::string& path, const nlohmann::json& j) {
 
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "json", "gsd", "epochs", "keyframes",
-                      "cell", "quiet"});
+                      "cell", "quiet", "diagnostics"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -64,6 +65,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.bev_cell_m = args.Num("cell", options.bev_cell_m);
   if (!(options.bev_cell_m > 0.0)) throw tools::UsageError("--cell must be > 0");
   options.verbose = !args.Flag("quiet");
+  options.diagnostics_prefix = args.Str("diagnostics", "");
   const sim::Scenario scenario = LoadScenarioArg(args);
   cv::setNumThreads(1);
   const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
