@@ -18,6 +18,10 @@ void PatrolPlanOptions::Check() const {
   positive(gsd_m, "gsd_m");
   positive(sample_spacing_m, "sample_spacing_m");
   positive(max_gsd_factor, "max_gsd_factor");
+  if (max_radial_gsd_m < 0.0) {
+    throw std::invalid_argument("PatrolPlanOptions.max_radial_gsd_m: must be >= 0, got " +
+                                std::to_string(max_radial_gsd_m));
+  }
   if (candidate_spacing_m < 0.0) {
     throw std::invalid_argument("PatrolPlanOptions.candidate_spacing_m: must be >= 0");
   }
@@ -107,7 +111,15 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
         const Eigen::Vector3d p(samples[s].x(), samples[s].y(), surface_up_m);
         const Eigen::Vector3d d = p - cam.center_in_enu;
         if (-d.z() / d.norm() < min_down) continue;
-        if (d.norm() / view.intrinsics.fx > options.max_gsd_factor * options.gsd_m) continue;
+        const double lateral_gsd = d.norm() / view.intrinsics.fx;
+        if (lateral_gsd > options.max_gsd_factor * options.gsd_m) continue;
+        // A pixel's footprint along the line of sight is the lateral one over sin(depression):
+        // at grazing rays it is metres, and the monocular range (hence the mask's edge on the
+        // map) is only as good as it.
+        if (options.max_radial_gsd_m > 0.0 &&
+            lateral_gsd * d.norm() / -d.z() > options.max_radial_gsd_m) {
+          continue;
+        }
         const Projection pr = PixelFromEnuPoint(view, p);
         if (!pr.ok()) continue;
         seen[s] = pr.pixel.x() >= mu && pr.pixel.x() <= view.intrinsics.width - 1 - mu &&

@@ -30,6 +30,9 @@ struct PatrolPlanOptions {
   double candidate_spacing_m = 0.0;  // aim-point grid; 0: a quarter of the frame width at gsd_m
   double image_margin = 0.04;     // share of the frame kept free at each border
   double max_gsd_factor = 3.0;    // a point counts as covered only at GSD <= this x gsd_m
+  // ... and only where a pixel's footprint along the line of sight (lateral GSD / sin of the
+  // depression) is at most this; 0 disables. Low cameras see far water at grazing angles.
+  double max_radial_gsd_m = 1.5;
   double min_depression_deg = 0.3;  // rays flatter than this are not used (horizon)
   int max_stations = 40;
   double min_gain = 0.002;  // stop when a station adds less than this share of the reservoir

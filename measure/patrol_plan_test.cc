@@ -33,7 +33,7 @@ TEST(PatrolPlanTest, CoversTheReservoirWithBothCamerasAtTheWantedGsd) {
   options.gsd_m = 0.05;
   const PatrolPlan plan = PlanPatrol(kShore, 0.0, cams, options);
   ASSERT_FALSE(plan.stations.empty());
-  EXPECT_GT(plan.stereo_coverage, 0.9);
+  EXPECT_GT(plan.stereo_coverage, 0.85);
   EXPECT_GE(plan.any_coverage, plan.stereo_coverage);
   EXPECT_LE(plan.stations.size(), 40u);
   for (const auto& st : plan.stations) {
@@ -57,6 +57,24 @@ TEST(PatrolPlanTest, CoversTheReservoirWithBothCamerasAtTheWantedGsd) {
   // Finer GSD needs more stations.
   options.gsd_m = 0.03;
   EXPECT_GT(PlanPatrol(kShore, 0.0, cams, options).stations.size(), plan.stations.size());
+}
+
+TEST(PatrolPlanTest, GrazingViewsDoNotCountAsCoverage) {
+  const auto cams = TwoCameras();
+  PatrolPlanOptions options;
+  options.gsd_m = 0.05;
+  options.max_radial_gsd_m = 0.0;  // lateral GSD only
+  const PatrolPlan lateral = PlanPatrol(kShore, 0.0, cams, options);
+  EXPECT_GT(lateral.stereo_coverage, 0.9);
+  // The radial footprint bound rejects far, grazing wide-angle views: more (zoomed) stations,
+  // and coverage can only drop.
+  options.max_radial_gsd_m = 1.5;
+  const PatrolPlan radial = PlanPatrol(kShore, 0.0, cams, options);
+  EXPECT_GT(radial.stations.size(), lateral.stations.size());
+  EXPECT_LE(radial.stereo_coverage, lateral.stereo_coverage + 1e-9);
+  EXPECT_GT(radial.stereo_coverage, 0.8);
+  options.max_radial_gsd_m = -1.0;
+  EXPECT_THROW(options.Check(), std::invalid_argument);
 }
 
 TEST(PatrolPlanTest, OrderKeepsTravelShorterThanTheGreedyOrder) {
