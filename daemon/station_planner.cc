@@ -3,30 +3,16 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "measure/patrol_plan.h"
+
 namespace icewatch::daemon {
 
 namespace {
-
-constexpr double kRad = 180.0 / M_PI;
-constexpr double kInset = 0.35;  // share of the way from the shore to the centroid
 
 double Wrap180(double a) {
   a = std::fmod(a + 180.0, 360.0);
   if (a < 0) a += 360.0;
   return a - 180.0;
-}
-
-// The zoom (0..1) whose focal length is focal_mm, clamped to the lens range.
-double ZoomForFocal(const LensConfig& lens, double focal_mm) {
-  const auto& c = lens.zoom_curve_mm;
-  if (focal_mm <= c.front().second) return c.front().first;
-  for (size_t i = 1; i < c.size(); ++i) {
-    if (focal_mm <= c[i].second) {
-      double f = (focal_mm - c[i - 1].second) / (c[i].second - c[i - 1].second);
-      return c[i - 1].first + f * (c[i].first - c[i - 1].first);
-    }
-  }
-  return c.back().first;
 }
 
 double Swing(const drivers::PtzPosition& a, const drivers::PtzPosition& b) {
@@ -35,57 +21,49 @@ double Swing(const drivers::PtzPosition& a, const drivers::PtzPosition& b) {
 
 }  // namespace
 
+// measure::PlanPatrol: stations chosen greedily for stereo coverage of the reservoir at the GSD
+// (the plan the accuracy benchmark measures), aimed with each camera's mount offsets (the
+// calibration file's, applied to cameras[].mapping at start).
 std::vector<StationConfig> GenerateStations(const SiteConfig& site,
                                             const std::vector<CameraConfig>& cameras,
                                             double gsd_m, int max_stations) {
-  const auto& ring = site.shoreline_enu;
-  if (ring.size() < 3 || cameras.empty()) {
+  if (site.shoreline_enu.size() < 3 || cameras.empty()) {
     throw std::invalid_argument("generate stations: needs a shoreline and at least one camera");
   }
-  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
-  for (const auto& p : ring) centroid += p;
-  centroid /= static_cast<double>(ring.size());
-  std::vector<Eigen::Vector2d> inset;
-  for (const auto& p : ring) inset.push_back(p + kInset * (centroid - p));
-  double perimeter = 0;
-  for (size_t i = 0; i < inset.size(); ++i) perimeter += (inset[(i + 1) % inset.size()] - inset[i]).norm();
-  int min_width_px = cameras.front().lens.width_px;
-  for (const auto& c : cameras) min_width_px = std::min(min_width_px, c.lens.width_px);
-  const double spacing = std::max(perimeter / max_stations, 0.8 * min_width_px * gsd_m);
-  const int count = std::max(1, static_cast<int>(std::ceil(perimeter / spacing)));
-
+  std::vector<measure::PatrolCamera> pcams;
+  for (const auto& c : cameras) {
+    measure::PatrolCamera pc;
+    pc.id = c.id;
+    pc.center_in_enu = c.position_enu;
+    pc.lens.width = c.lens.width_px;
+    pc.lens.height = c.lens.height_px;
+    pc.lens.pixel_um = c.lens.pixel_um;
+    pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
+    pc.lens.k1 = c.lens.k1;
+    pc.lens.k2 = c.lens.k2;
+    pc.calibration.mount.pan_zero_azimuth_deg = c.mapping.pan_zero_azimuth_deg;
+    pc.calibration.mount.tilt_offset_deg = c.mapping.tilt_offset_deg;
+    pc.calibration.focal_scale_by_zoom = {{0.0, 1.0}};
+    pcams.push_back(pc);
+  }
+  measure::PatrolPlanOptions options;
+  options.gsd_m = gsd_m;
+  options.max_stations = max_stations;
+  const measure::PatrolPlan plan =
+      measure::PlanPatrol(site.shoreline_enu, site.surface_up_m, pcams, options);
   std::vector<StationConfig> stations;
-  for (int k = 0; k < count; ++k) {
-    // The point at arc length k * perimeter / count along the inset ring.
-    double s = k * perimeter / count;
-    Eigen::Vector2d point = inset[0];
-    for (size_t i = 0; i < inset.size(); ++i) {
-      const Eigen::Vector2d& a = inset[i];
-      const Eigen::Vector2d& b = inset[(i + 1) % inset.size()];
-      double len = (b - a).norm();
-      if (s <= len) {
-        point = a + (len > 0 ? s / len : 0.0) * (b - a);
-        break;
-      }
-      s -= len;
-    }
+  for (const auto& ps : plan.stations) {
     StationConfig st;
-    st.name = "gen-" + std::to_string(k + 1);
-    for (const auto& cam : cameras) {
-      const Eigen::Vector2d d = point - cam.position_enu.head<2>();
-      const double height = cam.position_enu.z() - site.surface_up_m;
-      const double ground = d.norm();
-      const double azimuth = std::atan2(d.x(), d.y()) * kRad;
-      const double depression = std::atan2(height, ground) * kRad;
-      const double range = std::hypot(ground, height);
-      const double focal_mm = range * cam.lens.pixel_um * 1e-3 / gsd_m;
+    st.name = "gen-" + ps.name;
+    for (const auto& pose : ps.poses) {
       StationTarget t;
-      t.position = drivers::PtzPosition{Wrap180(azimuth - cam.mapping.pan_zero_azimuth_deg),
-                                        depression - cam.mapping.tilt_offset_deg,
-                                        ZoomForFocal(cam.lens, focal_mm)};
-      st.targets[cam.id] = t;
+      t.position = drivers::PtzPosition{Wrap180(pose.pan_deg), pose.tilt_deg, pose.zoom};
+      st.targets[cameras[static_cast<size_t>(pose.camera)].id] = t;
     }
-    stations.push_back(st);
+    if (!st.targets.empty()) stations.push_back(st);
+  }
+  if (stations.empty()) {
+    throw std::invalid_argument("generate stations: no station of the shoreline is in view");
   }
   return stations;
 }

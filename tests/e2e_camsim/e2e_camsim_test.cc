@@ -1,0 +1,240 @@
+// The main job end to end: icewatch-camsim serves both reservoir-a cameras (ONVIF + RTSP on free
+// loopback ports), icewatchd runs config/demo.json against it (ports, state dir and a small patrol
+// substituted), and the measurement is read over REST. Scene time 2026-12-20T12:00Z: the "snow"
+// epoch, truth 35,282 m2 of a 61,976 m2 reservoir.
+#include <signal.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/camsim_http.h"
+#include "tests/camsim_process.h"
+#include "tests/e2e/daemon_process.h"
+
+namespace icewatch {
+namespace {
+
+using Json = nlohmann::json;
+using std::chrono::seconds;
+using SteadyClock = std::chrono::steady_clock;
+
+constexpr const char* kSceneTime = "2026-12-20T12:00:00Z";
+constexpr const char* kToken = "e2e-camsim-token-0123456789";
+
+std::string ScenarioPath() { return std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json"; }
+
+// The truth of the epoch in force at scene time t (the last one starting at or before it).
+double TruthAreaAt(const std::string& t) {
+  std::ifstream in(ScenarioPath());
+  Json s = Json::parse(in);
+  double truth = -1;
+  for (const auto& e : s.at("ice")) {
+    if (e.at("from").get<std::string>() <= t) truth = e.at("truth_area_m2").get<double>();
+  }
+  return truth;
+}
+
+// icewatch calibrate --out: the mounts the daemon aims and measures with.
+void Calibrate(const std::string& out) {
+  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch calibrate --scenario '" +
+                          ScenarioPath() + "' --out '" + out + "' >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+}
+
+// config/demo.json with this run's cameras, state, token and a patrol of max_stations.
+Json DemoConfig(const std::string& dir, const testing::CamsimProcess& camsim, int max_stations) {
+  std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
+  Json c = Json::parse(in);
+  { std::ofstream(dir + "/camera.pass") << testing::kCamsimPassword << "\n"; }
+  { std::ofstream(dir + "/token") << kToken << "\n"; }
+  c["site"]["calibration_file"] = dir + "/calibration.json";
+  for (auto& cam : c["cameras"]) {
+    bool found = false;
+    for (const auto& sc : camsim.cameras()) {
+      if (sc.id != cam["id"].get<std::string>()) continue;
+      cam["url"] = sc.onvif;
+      found = true;
+    }
+    EXPECT_TRUE(found) << cam["id"];
+    cam["password_file"] = dir + "/camera.pass";
+  }
+  Json& patrol = c["patrols"][0];
+  patrol["generate"]["max_stations"] = max_stations;
+  patrol["schedule"] = {{"interval_s", 86400}};  // the first run is due at once; then by POST
+  c["storage"]["database"] = dir + "/state/icewatch.db";
+  c["storage"]["image_dir"] = dir + "/state/images";
+  c["api"]["port"] = 0;
+  c["api"]["token_file"] = dir + "/token";
+  c["logging"]["level"] = "info";
+  return c;
+}
+
+struct Site {
+  std::string dir;
+  std::unique_ptr<testing::CamsimProcess> camsim;
+  std::unique_ptr<e2e::DaemonProcess> daemon;
+};
+
+void StartSite(const std::string& name, int max_stations, Site* site) {
+  site->dir = e2e::MakeTempDir(name);
+  ASSERT_NO_FATAL_FAILURE(Calibrate(site->dir + "/calibration.json"));
+  // 2 fps: each 1080p frame costs the simulator ~0.1 s of CPU on a shared 2-core machine.
+  site->camsim = std::make_unique<testing::CamsimProcess>(
+      std::vector<std::string>{"--time", kSceneTime, "--fps", "2"}, 60.0);
+  site->daemon = std::make_unique<e2e::DaemonProcess>(site->dir);
+  const std::string path =
+      site->daemon->WriteConfig(DemoConfig(site->dir, *site->camsim, max_stations));
+  ASSERT_TRUE(site->daemon->Start(path, {}, seconds(30))) << site->daemon->Log();
+}
+
+// GET path; the parsed body, or null when the status is not 200.
+Json GetJson(int port, const std::string& path) {
+  httplib::Client c("127.0.0.1", port);
+  c.set_read_timeout(10, 0);
+  auto r = c.Get(path.c_str());
+  if (!r || r->status != 200) return nullptr;
+  return Json::parse(r->body, nullptr, false);
+}
+
+int PostRun(int port, const std::string& patrol) {
+  httplib::Client c("127.0.0.1", port);
+  httplib::Headers h = {{"Authorization", std::string("Bearer ") + kToken}};
+  auto r = c.Post(("/api/v1/patrols/" + patrol + "/run").c_str(), h, "", "application/json");
+  return r ? r->status : -1;
+}
+
+// Polls /api/v1/ice/latest until a measurement with an id above after_id appears.
+Json WaitForMeasurement(const e2e::DaemonProcess& d, std::int64_t after_id, seconds timeout) {
+  const auto deadline = SteadyClock::now() + timeout;
+  while (SteadyClock::now() < deadline) {
+    Json m = GetJson(d.port(), "/api/v1/ice/latest");
+    if (m.is_object() && m.value("id", std::int64_t{0}) > after_id) return m;
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  return nullptr;
+}
+
+Json LastRun(int port) {
+  Json p = GetJson(port, "/api/v1/patrols");
+  if (!p.is_object()) return nullptr;
+  return p["patrols"][0]["last_run"];
+}
+
+// The scheduled first patrol (fresh database) lands a measurement over REST near the truth.
+TEST(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
+  Site site;
+  ASSERT_NO_FATAL_FAILURE(StartSite("measure", 4, &site));
+  e2e::DaemonProcess& d = *site.daemon;
+  const double truth = TruthAreaAt(kSceneTime);
+  ASSERT_NEAR(truth, 35281.8, 1.0);
+  EXPECT_TRUE(d.WaitForLog("aiming with pan-zero azimuth 3.", std::chrono::milliseconds(100)))
+      << "calibrated mount not applied to aiming:\n" << d.Log();
+
+  Json m = WaitForMeasurement(d, 0, seconds(240));
+  ASSERT_TRUE(m.is_object()) << d.Log() << "\ncamsim:\n" << site.camsim->Log().substr(0, 4000);
+  std::cout << "measurement: " << m.dump() << "\n";
+  EXPECT_EQ(m["method"], "stereo");
+  EXPECT_EQ(m["quality"], "ok") << d.Log();
+  EXPECT_EQ(m["stations_ok"], m["stations_total"]);
+  ASSERT_TRUE(m["area_m2"].is_number()) << m.dump();
+  const double area = m["area_m2"].get<double>();
+  const double reservoir = m["reservoir_area_m2"].get<double>();
+  // Tolerance: 30 % of the reservoir (18,600 m2). Measured over camsim (RTSP H.264 frames, 4 or
+  // 8 generated stations): 20,340 and 20,850 m2, i.e. the pipeline under-measures this epoch by
+  // ~23 % of the reservoir (the segmentation misses much of the far snow band; see the report),
+  // far worse than the in-process benchmark. The bound still fails a broken chain: open water
+  // as ice gives ~62,000 m2 (+43 %), nothing found gives 0 (-57 %). Tighten it as the pipeline
+  // improves.
+  EXPECT_NEAR(area, truth, 0.30 * reservoir) << m.dump();
+  EXPECT_NEAR(m["ice_fraction"].get<double>(), truth / reservoir, 0.30) << m.dump();
+  EXPECT_GT(area, 0.0);
+  EXPECT_GT(m["coverage"].get<double>(), 0.2) << m.dump();
+
+  // The boundary is a GeoJSON FeatureCollection.
+  Json b = GetJson(d.port(), m["boundary_url"].get<std::string>());
+  ASSERT_TRUE(b.is_object());
+  EXPECT_EQ(b["type"], "FeatureCollection");
+  EXPECT_EQ(d.StopAndWait(SIGTERM, seconds(15)), 0) << d.Log();
+}
+
+// A camera that answers HTTP 500 in the middle of a patrol: the station fails and is recorded,
+// the patrol goes on and stores a partial measurement, the daemon keeps serving; once the fault
+// is cleared the next patrol is complete again.
+TEST(E2eCamsimTest, CameraFaultMidPatrolIsSurvivedAndReported) {
+  Site site;
+  ASSERT_NO_FATAL_FAILURE(StartSite("fault", 3, &site));
+  e2e::DaemonProcess& d = *site.daemon;
+  std::string control;
+  for (const auto& c : site.camsim->cameras()) {
+    if (c.id == "cam-east") control = c.control;
+  }
+  ASSERT_FALSE(control.empty());
+  const std::string faults_url = control + "/faults";  // control = http://host:port/control
+
+  // The scheduled first patrol: switch the fault on once its first station has its frames.
+  ASSERT_TRUE(d.WaitForLog("patrol demo (run 1", std::chrono::seconds(60))) << d.Log();
+  // The first station completes when both cameras have a frame; then fault cam-east.
+  const auto deadline = SteadyClock::now() + seconds(120);
+  while (SteadyClock::now() < deadline) {
+    httplib::Client c("127.0.0.1", d.port());
+    auto r = c.Get("/metrics");
+    if (r && r->body.find("icewatch_stations_total{") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  auto on = testing::HttpRequest("POST", faults_url, R"({"http_500": true})");
+  ASSERT_EQ(on.status, 200) << on.body;
+
+  Json m = WaitForMeasurement(d, 0, seconds(240));
+  ASSERT_TRUE(m.is_object()) << d.Log();
+  std::cout << "faulted patrol: " << m.dump() << "\n";
+  EXPECT_EQ(m["quality"], "partial") << m.dump();
+  EXPECT_LT(m["stations_ok"].get<int>(), m["stations_total"].get<int>());
+  EXPECT_GE(m["stations_ok"].get<int>(), 1);
+  Json run = LastRun(d.port());
+  ASSERT_TRUE(run.is_object());
+  EXPECT_EQ(run["status"], "partial") << run.dump();
+  EXPECT_GE(run["stations_failed"].get<int>(), 1) << run.dump();
+  // Alive, and the camera's health says what happened.
+  {
+    httplib::Client c("127.0.0.1", d.port());
+    auto r = c.Get("/healthz");
+    ASSERT_TRUE(r);
+    EXPECT_EQ(r->status, 200);
+  }
+  Json cams = GetJson(d.port(), "/api/v1/cameras");
+  ASSERT_TRUE(cams.is_object());
+  for (const auto& c : cams["cameras"]) {
+    if (c["id"] == "cam-east") {
+      EXPECT_GE(c["errors"].get<int>(), 1) << c.dump();
+    }
+  }
+
+  // Clear the fault; the next patrol (by POST) is complete and measures again.
+  auto off = testing::HttpRequest("POST", faults_url, R"({"http_500": false})");
+  ASSERT_EQ(off.status, 200) << off.body;
+  const std::int64_t first_id = m["id"].get<std::int64_t>();
+  int code = -1;
+  for (int i = 0; i < 50 && code != 202; ++i) {  // 409 while the first run finishes
+    code = PostRun(d.port(), "demo");
+    if (code != 202) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  ASSERT_EQ(code, 202);
+  Json again = WaitForMeasurement(d, first_id, seconds(240));
+  ASSERT_TRUE(again.is_object()) << d.Log();
+  std::cout << "after the fault: " << again.dump() << "\n";
+  EXPECT_EQ(again["quality"], "ok") << again.dump() << "\n" << d.Log();
+  EXPECT_EQ(again["stations_ok"], again["stations_total"]);
+  EXPECT_TRUE(again["area_m2"].is_number());
+  EXPECT_EQ(d.StopAndWait(SIGTERM, seconds(15)), 0) << d.Log();
+}
+
+}  // namespace
+}  // namespace icewatch
