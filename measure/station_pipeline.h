@@ -40,7 +40,15 @@ struct PipelineCamera {
 
 struct StationPipelineOptions {
   PipelineMethod method = PipelineMethod::kStereoRefined;
-  SegmentationOptions segmentation;
+  // Small ice shares (a shore band seen from afar, a few floes) are a split too: the 1 % / 0.2 %
+  // defaults dropped them whole (bench/ACCURACY_NOTES.md); the colour and separation tests still
+  // guard open water.
+  SegmentationOptions segmentation = [] {
+    SegmentationOptions o;
+    o.min_cluster_fraction = 0.002;
+    o.min_component_fraction = 0.0005;
+    return o;
+  }();
   IceEdgeOptions edge;
   // Corrections larger than a few sigmas of the head's pointing noise are registration
   // failures, not pointing; half resolution keeps a station within the time budget.
