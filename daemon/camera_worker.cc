@@ -278,11 +278,15 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     }
     if (dwell_s > 0 && !Sleep(Ms(dwell_s), abort)) return fail("aborted", "during the dwell");
     if (!frames_) return fail("no_frame", "camera has no frame source");
-    auto frame = frames_->FrameAfter(c.steady_at, Ms(config_.timeouts.frame_s));
+    // A stream that has not delivered its first frame yet (opened at connect, RTSP setup and
+    // the first keyframe take seconds) also gets the connect timeout.
+    const bool first_frame = !frames_->Health().last_frame_at.has_value();
+    const double wait_s = config_.timeouts.frame_s + (first_frame ? config_.timeouts.connect_s : 0);
+    auto frame = frames_->FrameAfter(c.steady_at, Ms(wait_s));
     if (!frame) {
       auto h = frames_->Health();
       return fail("no_frame", "no frame newer than the steady moment within " +
-                                  std::to_string(config_.timeouts.frame_s) + " s" +
+                                  std::to_string(wait_s) + " s" +
                                   (h.last_error.empty() ? "" : " (" + h.last_error + ")"));
     }
     c.frame = std::move(frame);
