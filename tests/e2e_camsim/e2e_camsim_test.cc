@@ -147,14 +147,14 @@ TEST(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
   ASSERT_TRUE(m["area_m2"].is_number()) << m.dump();
   const double area = m["area_m2"].get<double>();
   const double reservoir = m["reservoir_area_m2"].get<double>();
-  // Tolerance: 30 % of the reservoir (18,600 m2). Measured over camsim (RTSP H.264 frames, 4 or
-  // 8 generated stations): 20,340 and 20,850 m2, i.e. the pipeline under-measures this epoch by
-  // ~23 % of the reservoir (the segmentation misses much of the far snow band; see the report),
-  // far worse than the in-process benchmark. The bound still fails a broken chain: open water
-  // as ice gives ~62,000 m2 (+43 %), nothing found gives 0 (-57 %). Tighten it as the pipeline
-  // improves.
-  EXPECT_NEAR(area, truth, 0.30 * reservoir) << m.dump();
-  EXPECT_NEAR(m["ice_fraction"].get<double>(), truth / reservoir, 0.30) << m.dump();
+  // Tolerance: 15 % of the reservoir (9,300 m2). Measured over camsim (RTSP H.264 frames) with
+  // this 4-station plan: 32,748 and 32,811 m2 (-4 % of the reservoir; the in-process benchmark
+  // gets -0.8 % with 8 stations). With 8 stations over camsim it drops to 20,847 m2 (-23 %):
+  // some frames showing ice are segmented "no neutral cluster; water" (see daemon/README.md).
+  // The bound fails a broken chain: open water as ice ~62,000 m2 (+43 %), nothing found 0
+  // (-57 %), a stale or mis-aimed frame per station.
+  EXPECT_NEAR(area, truth, 0.15 * reservoir) << m.dump();
+  EXPECT_NEAR(m["ice_fraction"].get<double>(), truth / reservoir, 0.15) << m.dump();
   EXPECT_GT(area, 0.0);
   EXPECT_GT(m["coverage"].get<double>(), 0.2) << m.dump();
 
