@@ -1,5 +1,8 @@
 #include "drivers/vendor_http.h"
 
+#include <cstdlib>
+#include <set>
+
 namespace icewatch::drivers {
 
 std::string VendorRequest(http::HttpClient& client, const http::HttpRequest& request,
@@ -24,6 +27,19 @@ std::string VendorRequest(http::HttpClient& client, const http::HttpRequest& req
     throw DriverError(ErrorKind::kUnsupported, client.camera_id(), operation, detail, code);
   }
   throw DriverError(ErrorKind::kFault, client.camera_id(), operation, detail, code);
+}
+
+std::string PresetIdFor(const std::string& name, const std::vector<Preset>& presets) {
+  std::string named;  // the last preset with this name, as listed
+  std::set<int> used;
+  for (const auto& p : presets) {
+    if (p.name == name) named = p.token;
+    used.insert(std::atoi(p.token.c_str()));
+  }
+  if (!named.empty()) return named;
+  int next = 1;
+  while (used.count(next) != 0) ++next;
+  return std::to_string(next);
 }
 
 }  // namespace icewatch::drivers

@@ -2,8 +2,10 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "drivers/http/http_client.h"
+#include "drivers/ptz_driver.h"
 
 namespace icewatch::drivers {
 
@@ -13,5 +15,9 @@ namespace icewatch::drivers {
 std::string VendorRequest(http::HttpClient& client, const http::HttpRequest& request,
                           const std::string& operation,
                           std::string (*describe)(const std::string& body) = nullptr);
+
+// The preset id to store name under: the id of a preset already named so, else the lowest
+// free numeric id (vendors with numbered preset slots).
+std::string PresetIdFor(const std::string& name, const std::vector<Preset>& presets);
 
 }  // namespace icewatch::drivers

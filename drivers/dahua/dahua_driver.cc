@@ -143,18 +143,7 @@ void DahuaDriver::GotoPreset(const std::string& token, double /*speed*/) {
 }
 
 std::string DahuaDriver::SetPreset(const std::string& name) {
-  const auto presets = GetPresets();
-  std::string id;
-  std::set<int> used;
-  for (const auto& p : presets) {
-    if (p.name == name) id = p.token;
-    used.insert(std::atoi(p.token.c_str()));
-  }
-  if (id.empty()) {
-    int next = 1;
-    while (used.count(next) != 0) ++next;
-    id = std::to_string(next);
-  }
+  const std::string id = PresetIdFor(name, GetPresets());
   Control("action=start&code=SetPreset&arg1=0&arg2=" + UrlEncode(id) + "&arg3=0", "SetPreset");
   return id;
 }

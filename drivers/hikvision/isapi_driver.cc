@@ -159,19 +159,7 @@ void IsapiDriver::GotoPreset(const std::string& token, double /*speed*/) {
 }
 
 std::string IsapiDriver::SetPreset(const std::string& name) {
-  // Reuse the id of a preset with this name, else the lowest free id.
-  const auto presets = GetPresets();
-  std::string id;
-  std::set<int> used;
-  for (const auto& p : presets) {
-    if (p.name == name) id = p.token;
-    used.insert(std::atoi(p.token.c_str()));
-  }
-  if (id.empty()) {
-    int next = 1;
-    while (used.count(next) != 0) ++next;
-    id = std::to_string(next);
-  }
+  const std::string id = PresetIdFor(name, GetPresets());
   Request("PUT", PtzPath("/presets/" + id), "SetPreset", BuildIsapiPreset(id, name));
   return id;
 }

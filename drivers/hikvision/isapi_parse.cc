@@ -20,20 +20,6 @@ pugi::xml_node Root(std::string_view body, pugi::xml_document* doc, std::string_
   return root;
 }
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else
-      out += c;
-  }
-  return out;
-}
 }  // namespace
 
 IsapiPosition ParseIsapiStatus(std::string_view body) {
@@ -89,7 +75,7 @@ std::string BuildIsapiAbsolute(const IsapiPosition& position) {
 }
 
 std::string BuildIsapiPreset(const std::string& id, const std::string& name) {
-  return "<PTZPreset><id>" + Escape(id) + "</id><presetName>" + Escape(name) +
+  return "<PTZPreset><id>" + xml::Escape(id) + "</id><presetName>" + xml::Escape(name) +
          "</presetName></PTZPreset>";
 }
 

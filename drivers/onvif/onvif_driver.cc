@@ -16,22 +16,6 @@ std::string Num(double v) {
   return buf;
 }
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    if (c == '<')
-      out += "&lt;";
-    else if (c == '>')
-      out += "&gt;";
-    else if (c == '&')
-      out += "&amp;";
-    else if (c == '"')
-      out += "&quot;";
-    else
-      out += c;
-  }
-  return out;
-}
 
 template <typename F>
 auto Parsed(const std::string& camera, const std::string& operation, F&& parse) {
@@ -217,7 +201,7 @@ void OnvifDriver::Connect() {
     try {
       const std::string reply =
           Call(kNsPtz, "GetConfigurationOptions",
-               "<ConfigurationToken>" + Escape(profile_.ptz_configuration_token) +
+               "<ConfigurationToken>" + xml::Escape(profile_.ptz_configuration_token) +
                    "</ConfigurationToken>");
       spaces = Parsed(camera_id_, "GetConfigurationOptions",
                       [&] { return ParseConfigurationOptions(reply); });
@@ -256,7 +240,7 @@ PtzPosition OnvifDriver::ToDegreesChecked(const OnvifPtzStatus& s,
 PtzStatus OnvifDriver::GetStatus() {
   RequireConnected("GetStatus");
   const std::string reply =
-      Call(kNsPtz, "GetStatus", "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken>");
+      Call(kNsPtz, "GetStatus", "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken>");
   PtzStatus status;
   status.received_at = Clock::now();
   const OnvifPtzStatus s = Parsed(camera_id_, "GetStatus", [&] { return ParsePtzStatus(reply); });
@@ -278,26 +262,26 @@ void OnvifDriver::AbsoluteMove(const PtzPosition& target, double speed) {
   RequireConnected("AbsoluteMove");
   const SpacePosition s = FromDegrees(target, plan_, options_.mapping);
   std::string position = "<Position><tt:PanTilt x=\"" + Num(s.x) + "\" y=\"" + Num(s.y) +
-                         "\" space=\"" + Escape(plan_.pan_tilt.uri) + "\"/>";
+                         "\" space=\"" + xml::Escape(plan_.pan_tilt.uri) + "\"/>";
   if (plan_.has_zoom) {
-    position += "<tt:Zoom x=\"" + Num(s.zoom) + "\" space=\"" + Escape(plan_.zoom.uri) + "\"/>";
+    position += "<tt:Zoom x=\"" + Num(s.zoom) + "\" space=\"" + xml::Escape(plan_.zoom.uri) + "\"/>";
   }
   position += "</Position>";
   Call(kNsPtz, "AbsoluteMove",
-       "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken>" + position + SpeedXml(speed));
+       "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken>" + position + SpeedXml(speed));
 }
 
 void OnvifDriver::Stop() {
   RequireConnected("Stop");
   Call(kNsPtz, "Stop",
-       "<ProfileToken>" + Escape(profile_.token) +
+       "<ProfileToken>" + xml::Escape(profile_.token) +
            "</ProfileToken><PanTilt>true</PanTilt><Zoom>true</Zoom>");
 }
 
 std::vector<Preset> OnvifDriver::GetPresets() {
   RequireConnected("GetPresets");
   const std::string reply =
-      Call(kNsPtz, "GetPresets", "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken>");
+      Call(kNsPtz, "GetPresets", "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken>");
   const auto presets = Parsed(camera_id_, "GetPresets", [&] { return ParsePresets(reply); });
   std::vector<Preset> out;
   std::lock_guard<std::mutex> lock(mutex_);
@@ -314,7 +298,7 @@ std::vector<Preset> OnvifDriver::GetPresets() {
 void OnvifDriver::GotoPreset(const std::string& token, double speed) {
   RequireConnected("GotoPreset");
   Call(kNsPtz, "GotoPreset",
-       "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken><PresetToken>" + Escape(token) +
+       "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken><PresetToken>" + xml::Escape(token) +
            "</PresetToken>" + SpeedXml(speed));
 }
 
@@ -322,8 +306,8 @@ std::string OnvifDriver::SetPreset(const std::string& name) {
   RequireConnected("SetPreset");
   const std::string reply =
       Call(kNsPtz, "SetPreset",
-           "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken><PresetName>" +
-               Escape(name) + "</PresetName>");
+           "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken><PresetName>" +
+               xml::Escape(name) + "</PresetName>");
   return Parsed(camera_id_, "SetPreset", [&] { return ParseSetPresetToken(reply); });
 }
 
@@ -335,7 +319,7 @@ std::string OnvifDriver::StreamUri() {
         Call(kNsMedia, "GetStreamUri",
              "<StreamSetup><tt:Stream>RTP-Unicast</tt:Stream><tt:Transport><tt:Protocol>RTSP"
              "</tt:Protocol></tt:Transport></StreamSetup><ProfileToken>" +
-                 Escape(profile_.token) + "</ProfileToken>");
+                 xml::Escape(profile_.token) + "</ProfileToken>");
     const std::string uri =
         Parsed(camera_id_, "GetStreamUri", [&] { return ParseMediaUri(reply); });
     stream_uri_ = http::RewriteDeviceUrl(uri, device_url_);
@@ -348,7 +332,7 @@ std::string OnvifDriver::SnapshotUri() {
   RequireConnected("GetSnapshotUri");
   if (snapshot_uri_.empty()) {
     const std::string reply = Call(kNsMedia, "GetSnapshotUri",
-                                   "<ProfileToken>" + Escape(profile_.token) + "</ProfileToken>");
+                                   "<ProfileToken>" + xml::Escape(profile_.token) + "</ProfileToken>");
     const std::string uri =
         Parsed(camera_id_, "GetSnapshotUri", [&] { return ParseMediaUri(reply); });
     snapshot_uri_ = http::RewriteDeviceUrl(uri, device_url_);

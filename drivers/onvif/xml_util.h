@@ -24,6 +24,8 @@ pugi::xml_node Descendant(const pugi::xml_node& node, std::string_view local);
 std::string Text(const pugi::xml_node& node);  // trimmed child text, "" if none
 std::string ChildText(const pugi::xml_node& node, std::string_view local);
 std::string Attr(const pugi::xml_node& node, std::string_view local);
+// Escapes text for an XML element or a double-quoted attribute.
+std::string Escape(std::string_view text);
 // Strict number parsing: the whole (trimmed) text must be a finite number.
 std::optional<double> ToNumber(std::string_view text);
 double RequireNumber(const pugi::xml_node& node, std::string_view what);
