@@ -1,11 +1,13 @@
 #include "bench/speed.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <stdexcept>
 #include <vector>
+
+#include <opencv2/imgproc.hpp>
 
 #include "bench/sim_calibration.h"
 #include "bench/site_knowledge.h"
@@ -19,6 +21,80 @@ double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// Thread CPU time: the machine running the benchmark is often shared, wall time is not a
+// measure of the code.
+double ThreadCpuMs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
+measure::Pointing PointingOf(const measure::ViewAngles& a) {
+  return {measure::RadToDeg(a.azimuth_rad), measure::RadToDeg(a.depression_rad),
+          measure::RadToDeg(a.roll_rad)};
+}
+
+cv::Mat ToGray(const cv::Mat& image) {
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+struct StageMs {
+  double roi = 0, refinement = 0, segmentation = 0, edge = 0, correspondence = 0;
+};
+
+// Re-runs each stage of ProcessStation on the inputs it saw (its result holds the views, ROI
+// and masks), timing each with the thread CPU clock. The stereo loop is timed with the final
+// views: the work per call does not depend on them.
+StageMs TimeStages(const std::string& station, const std::vector<measure::StationFrame>& frames,
+                   const std::vector<measure::PipelineCamera>& cams, const measure::Ring2& shore,
+                   double surface_up_m, const measure::KeyframeStore& keys,
+                   const measure::StationPipelineOptions& o, const measure::StationResult& res) {
+  StageMs ms;
+  for (std::size_t i = 0; i < frames.size() && i < res.cameras.size(); ++i) {
+    const measure::StationFrame& f = frames[i];
+    const measure::StationCameraResult& cr = res.cameras[i];
+    const cv::Mat gray = ToGray(f.image);
+    double t = ThreadCpuMs();
+    if (o.method == measure::PipelineMethod::kStereoRefined) {
+      (void)keys.Refine(station, cams[f.camera].id, gray, PointingOf(cr.reported_view.angles),
+                        o.registration);
+    }
+    ms.refinement += ThreadCpuMs() - t;
+    t = ThreadCpuMs();
+    cv::Mat1b roi;
+    measure::ReservoirMasks(cr.view, shore, surface_up_m, o.roi_step_px, o.land_margin_m, &roi,
+                            nullptr);
+    if (o.roi_erode_px > 0.0) {
+      const int k = static_cast<int>(std::ceil(o.roi_erode_px));
+      cv::erode(roi, roi,
+                cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * k + 1, 2 * k + 1)));
+    }
+    ms.roi += ThreadCpuMs() - t;
+    t = ThreadCpuMs();
+    (void)measure::SegmentIce(f.image, cr.roi, o.segmentation);
+    ms.segmentation += ThreadCpuMs() - t;
+    t = ThreadCpuMs();
+    (void)measure::ExtractIceEdge(cr.mask, gray, o.edge);
+    ms.edge += ThreadCpuMs() - t;
+  }
+  if (o.method != measure::PipelineMethod::kMono && res.cameras.size() >= 2) {
+    const double t = ThreadCpuMs();
+    for (int it = 0; it < o.stereo_iterations; ++it) {
+      for (std::size_t a = 0; a < res.cameras.size(); ++a) {
+        const auto& ra = res.cameras[a];
+        const auto& rb = res.cameras[(a + 1) % res.cameras.size()];
+        (void)measure::TriangulateEdge(ra.edges, ra.view, cams[ra.camera].error, rb.view,
+                                       cams[rb.camera].error, rb.mask, surface_up_m,
+                                       o.triangulation);
+      }
+    }
+    ms.correspondence = ThreadCpuMs() - t;
+  }
+  return ms;
 }
 }  // namespace
 
@@ -108,20 +184,20 @@ SpeedReport RunSpeed(const sim::Scenario& scenario, const SpeedOptions& options)
                                          two.shoreline, two.surface_up_m, &keys, popt);
   }
   for (int r = 0; r < options.repeats; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    const double c0 = ThreadCpuMs();
     const measure::StationResult res = measure::ProcessStation(
         plan.stations[s].name, all_frames[s], pipe, two.shoreline, two.surface_up_m, &keys, popt);
-    total.push_back(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() * 1e3);
-    roi.push_back(res.timings.roi_s * 1e3);
-    ref.push_back(res.timings.refinement_s * 1e3);
-    seg.push_back(res.timings.segmentation_s * 1e3);
-    edge.push_back(res.timings.edge_s * 1e3);
-    corr.push_back(res.timings.correspondence_s * 1e3);
-    const auto t1 = std::chrono::steady_clock::now();
+    total.push_back(ThreadCpuMs() - c0);
+    const StageMs ms = TimeStages(plan.stations[s].name, all_frames[s], pipe, two.shoreline,
+                                  two.surface_up_m, keys, popt, res);
+    roi.push_back(ms.roi);
+    ref.push_back(ms.refinement);
+    seg.push_back(ms.segmentation);
+    edge.push_back(ms.edge);
+    corr.push_back(ms.correspondence);
+    const double c1 = ThreadCpuMs();
     measure::MergePatrol(results, pipe, two.shoreline, two.surface_up_m);
-    merge.push_back(
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count() * 1e3);
+    merge.push_back(ThreadCpuMs() - c1);
   }
   rep.roi_ms = Median(roi);
   rep.refinement_ms = Median(ref);
@@ -137,7 +213,7 @@ std::string SpeedTable(const SpeedReport& r) {
   char buf[1024];
   std::snprintf(buf, sizeof(buf),
                 "scenario %s, epoch %s, station %s of %d, median of %d runs, one thread\n"
-                "stage (both cameras)          ms\n"
+                "stage (both cameras)   thread CPU ms\n"
                 "roi (shoreline projection) %8.1f\n"
                 "refinement (registration)  %8.1f\n"
                 "segmentation               %8.1f\n"

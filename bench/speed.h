@@ -1,6 +1,7 @@
-// The speed benchmark (issue 5): per-stage wall time of one station (two 1080p frames: ROI,
-// refinement, segmentation, edge, correspondence + triangulation) and of one patrol's merge;
-// medians of repeated runs on one thread (the caller sets cv::setNumThreads(1)).
+// The speed benchmark (issue 5): per-stage thread CPU time of one station (two 1080p frames:
+// ROI, refinement, segmentation, edge, correspondence + triangulation) and of one patrol's merge;
+// medians of repeated runs on one thread (the caller sets cv::setNumThreads(1)). The station
+// total is ProcessStation's; each stage is re-run alone on the inputs it saw there.
 #pragma once
 
 #include <string>
