@@ -3,7 +3,8 @@
 //   - patrol duration vs the mechanical lower bound (sum of move + settle times the route needs),
 //   - RSS after patrols, CPU share between patrols (10 s idle window),
 //   - REST latency of GET /api/v1/ice/latest at a fixed request rate (p50/p99/max).
-// Usage: daemon_bench [--rate 1000] [--seconds 5] [--move-ms 400]
+// Usage: daemon_bench [--rate 1000] [--seconds 5] [--move-ms 400] [--timeline]
+//   --timeline: the daemon logs at debug level; prints each station's and patrol's timeline.
 #include <signal.h>
 #include <unistd.h>
 
@@ -60,7 +61,17 @@ Json Get(int port, const char* path) {
 
 int main(int argc, char** argv) {
   int rate = 1000, seconds = 5, move_ms = 400;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  bool timeline = false;
+  for (int i = 1; i < argc; i += 2) {
+    if (!std::strcmp(argv[i], "--timeline")) {
+      timeline = true;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "daemon_bench: %s needs a value\n", argv[i]);
+      return 2;
+    }
     if (!std::strcmp(argv[i], "--rate")) rate = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--move-ms")) move_ms = std::atoi(argv[i + 1]);
@@ -73,7 +84,7 @@ int main(int argc, char** argv) {
   DaemonProcess d(dir);
   const std::string url = "fake://?width=1920&height=1080&move_ms=" + std::to_string(move_ms);
   Json cfg = icewatch::e2e::FakeSiteConfig(dir, url, url, 86400);
-  cfg["logging"]["level"] = "info";  // the ready line is an info line
+  cfg["logging"]["level"] = timeline ? "debug" : "info";  // the ready line is an info line
   const double steady_s = cfg["cameras"][0]["timeouts"]["steady_s"].get<double>();
   const int stations = static_cast<int>(cfg["patrols"][0]["stations"].size());
   if (!d.Start(d.WriteConfig(cfg))) {
@@ -105,6 +116,13 @@ int main(int argc, char** argv) {
   for (size_t i = 0; i < durations.size(); ++i) {
     std::printf("patrol %zu: %.3f s, mechanical lower bound %.3f s, ratio %.2f (target <= 1.3)\n",
                 i + 1, durations[i], bound_s, durations[i] / bound_s);
+  }
+  if (timeline) {
+    std::istringstream log(d.Log());
+    std::string line;
+    while (std::getline(log, line)) {
+      if (line.find("timeline") != std::string::npos) std::printf("  %s\n", line.c_str());
+    }
   }
   std::printf("rss after patrols: %.1f MB (target <= 200 MB)\n", RssKb(d.pid()) / 1024.0);
   const double cpu0 = CpuSeconds(d.pid());

@@ -240,6 +240,7 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     return c;
   }
   const char* op = "AbsoluteMove";
+  const auto t_cmd = SteadyClock::now();
   try {
     if (target.position) {
       ptz_->AbsoluteMove(*target.position, speed);
@@ -247,35 +248,48 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
       op = "GotoPreset";
       ptz_->GotoPreset(target.preset, speed);
     }
-    // Wait until idle and steady: the reported position unchanged for steady_s.
+    // Wait until idle and steady: the reported position unchanged for steady_s, counted from
+    // the first sample that showed it (not from the second one), and the last sample taken right
+    // when that window closes rather than on the next poll tick.
     op = "GetStatus";
-    const auto deadline = SteadyClock::now() + Ms(config_.timeouts.move_s);
+    const auto deadline = t_cmd + Ms(config_.timeouts.move_s);
     const auto poll = std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(100));
+    const auto steady_for = Ms(config_.timeouts.steady_s);
     const bool has_status = ptz_->capabilities().move_status;
     std::optional<drivers::PtzPosition> last;
-    bool same = false;
-    SteadyClock::time_point same_since{};
+    bool idle_seen = false, same = false;
+    SteadyClock::time_point idle_at = t_cmd, same_since = t_cmd;
     while (true) {
+      const auto sampled = SteadyClock::now();
       drivers::PtzStatus s = ptz_->GetStatus();
       RecordOnline(s);
       const bool idle = !has_status || s.move_status == drivers::MoveStatus::kIdle;
-      if (idle && last && Same(*last, s.position)) {
-        if (!same) same_since = SteadyClock::now();
-        same = true;
-      } else {
+      if (idle && !idle_seen) {
+        idle_seen = true;
+        idle_at = sampled;
+      }
+      if (!idle) {
         same = false;
+      } else if (!same || !last || !Same(*last, s.position)) {
+        same = true;
+        same_since = sampled;
       }
       last = s.position;
-      if (idle && same && SteadyClock::now() - same_since >= Ms(config_.timeouts.steady_s)) {
+      const auto now = SteadyClock::now();
+      if (same && now - same_since >= steady_for) {
         c.steady_at = Clock::now();
         break;
       }
-      if (SteadyClock::now() > deadline) {
+      if (now > deadline) {
         return fail("move_timeout", "not idle and steady within " +
                                         std::to_string(config_.timeouts.move_s) + " s");
       }
-      if (!Sleep(poll, abort)) return fail("aborted", "during the move");
+      auto next = now + poll;
+      if (same) next = std::min(next, same_since + steady_for);
+      const auto wait = std::chrono::duration_cast<milliseconds>(next - now) + milliseconds(1);
+      if (!Sleep(wait, abort)) return fail("aborted", "during the move");
     }
+    const auto t_steady = SteadyClock::now();
     if (dwell_s > 0 && !Sleep(Ms(dwell_s), abort)) return fail("aborted", "during the dwell");
     if (!frames_) return fail("no_frame", "camera has no frame source");
     // A stream that has not delivered its first frame yet (opened at connect, RTSP setup and
@@ -290,12 +304,22 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
                                   (h.last_error.empty() ? "" : " (" + h.last_error + ")"));
     }
     c.frame = std::move(frame);
+    const auto t_frame = SteadyClock::now();
     {
       std::lock_guard lock(mutex_);
       view_.last_frame_at = c.frame->captured_at;
     }
     op = "GetStatus";
     c.reported = ptz_->GetStatus().position;
+    // The station timeline (bench/daemon_bench.cc --timeline prints these).
+    auto ms = [](SteadyClock::duration d) {
+      return std::chrono::duration<double, std::milli>(d).count();
+    };
+    spdlog::debug("[{}] station {} timeline: move->idle {:.0f} ms, idle->steady {:.0f} ms, "
+                  "dwell+frame {:.0f} ms, readback {:.0f} ms, total {:.0f} ms",
+                  config_.id, station, ms(idle_at - t_cmd),
+                  ms(t_steady - idle_at), ms(t_frame - t_steady),
+                  ms(SteadyClock::now() - t_frame), ms(SteadyClock::now() - t_cmd));
     next_poll_ = SteadyClock::now() + kHealthInterval;
     return c;
   } catch (const std::exception& e) {

@@ -1,5 +1,7 @@
 #include "daemon/fake_camera.h"
 
+#include <algorithm>
+#include <chrono>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -111,7 +113,9 @@ class FakePtz : public drivers::PtzDriver {
 
 class FakeFrames : public drivers::FrameSource {
  public:
-  explicit FakeFrames(std::shared_ptr<FakeCameraState> s) : s_(std::move(s)) {}
+  explicit FakeFrames(std::shared_ptr<FakeCameraState> s)
+      : s_(std::move(s)),
+        grey_(s_->options().height, s_->options().width, CV_8UC3, cv::Scalar(120, 120, 120)) {}
   const std::string& camera_id() const override { return s_->id(); }
   void Start() override {}
   void Stop() override {}
@@ -124,12 +128,19 @@ class FakeFrames : public drivers::FrameSource {
       std::this_thread::sleep_for(std::min(timeout, std::chrono::milliseconds(200)));
       return std::nullopt;
     }
-    // A 25 fps stream: the next frame after t.
-    auto now = drivers::Clock::now();
-    if (now <= t) std::this_thread::sleep_until(t + std::chrono::milliseconds(1));
-    std::this_thread::sleep_for(std::chrono::milliseconds(40));
+    // A 25 fps stream running since the camera was made: the first frame captured after both t
+    // and now arrives on the next 40 ms tick (on average half a period, as from a real stream).
+    constexpr auto kPeriod = std::chrono::milliseconds(40);
+    const auto after = std::max(t, drivers::Clock::now());
+    const auto ticks = (after - epoch_) / kPeriod + 1;
+    const auto due = epoch_ + ticks * kPeriod;
+    if (due - drivers::Clock::now() > timeout) {
+      std::this_thread::sleep_for(timeout);
+      return std::nullopt;
+    }
+    std::this_thread::sleep_until(due);
     drivers::Frame f;
-    f.image = cv::Mat(s_->options().height, s_->options().width, CV_8UC3, cv::Scalar(120, 120, 120));
+    f.image = grey_;  // never written to: frames can share it (a decoder fills its own buffers)
     f.captured_at = drivers::Clock::now();
     f.sequence = ++sequence_;
     last_ = f;
@@ -145,8 +156,10 @@ class FakeFrames : public drivers::FrameSource {
 
  private:
   std::shared_ptr<FakeCameraState> s_;
+  cv::Mat grey_;
   std::optional<drivers::Frame> last_;
   std::uint64_t sequence_ = 0;
+  drivers::Clock::time_point epoch_ = drivers::Clock::now();
 };
 
 }  // namespace

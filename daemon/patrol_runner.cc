@@ -1,5 +1,7 @@
 #include "daemon/patrol_runner.h"
 
+#include <future>
+
 #include <spdlog/spdlog.h>
 
 #include "daemon/geojson.h"
@@ -7,6 +9,42 @@
 #include "daemon/station_planner.h"
 
 namespace icewatch::daemon {
+
+namespace {
+
+// Runs the station through the patrol's measurement and writes its overlays (measuring thread).
+std::vector<MeasuredCapture> MeasureStation(PatrolMeasurement* measuring,
+                                            const StationObservations& obs,
+                                            const std::string& image_dir, std::int64_t run_id) {
+  std::vector<MeasuredCapture> out;
+  std::vector<CameraObservationStats> stats;
+  try {
+    stats = measuring->AddStation(obs);
+  } catch (const std::exception& e) {
+    spdlog::error("station {}: measurement failed: {}", obs.station, e.what());
+    return out;
+  }
+  for (auto& s : stats) {
+    MeasuredCapture mc;
+    if (!s.overlay.empty()) {
+      Clock::time_point t = Clock::now();
+      for (const auto& c : obs.captures) {
+        if (c.camera_id == s.camera_id && c.frame) t = c.frame->captured_at;
+      }
+      try {
+        mc.overlay_file = WriteOverlay(image_dir, run_id, obs.station, s.camera_id, t, s.overlay);
+      } catch (const std::exception& e) {
+        spdlog::error("[{}] {}", s.camera_id, e.what());
+      }
+      s.overlay = cv::Mat();
+    }
+    mc.stats = std::move(s);
+    out.push_back(std::move(mc));
+  }
+  return out;
+}
+
+}  // namespace
 
 std::vector<StationConfig> PatrolStations(const Config& config, const PatrolConfig& patrol) {
   if (patrol.generate_gsd_m) {
@@ -32,22 +70,28 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   spdlog::info("patrol {} (run {}, {}): {} stations", patrol.name, out.run_id, trigger,
                stations.size());
 
-  std::vector<StationObservations> observed;
-  for (const auto& st : stations) {
+  // Station k is measured (and its overlays written) on a measuring thread while the cameras
+  // move on to station k+1; each job waits for the previous one, so stations arrive in order.
+  std::unique_ptr<PatrolMeasurement> measuring = measurer_->Begin(config);
+  std::vector<std::vector<MeasuredCapture>> measured(stations.size());
+  std::future<void> previous;
+  std::vector<StationObservations> observed;  // statuses and frame times, pixels dropped
+  for (size_t k = 0; k < stations.size(); ++k) {
+    const auto& st = stations[k];
     if (abort && abort->load()) break;
     // Both cameras move together; the station completes when the slower one has its frame.
     std::vector<std::future<StationCapture>> pending;
-    StationObservations obs;
-    obs.station = st.name;
+    auto obs = std::make_shared<StationObservations>();
+    obs->station = st.name;
     for (const auto& [cam, target] : st.targets) {
       auto it = workers.find(cam);
       if (it == workers.end()) continue;
       pending.push_back(it->second->Visit(st.name, target, patrol.speed, patrol.dwell_s, abort));
     }
-    for (auto& f : pending) obs.captures.push_back(f.get());
-    bool ok = !obs.captures.empty();
+    for (auto& f : pending) obs->captures.push_back(f.get());
+    bool ok = !obs->captures.empty();
     std::string why;
-    for (const auto& c : obs.captures) {
+    for (const auto& c : obs->captures) {
       if (!c.ok()) {
         ok = false;
         why += (why.empty() ? "" : ", ") + c.camera_id + " " + c.status;
@@ -60,11 +104,23 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       spdlog::warn("patrol {}: station {} failed ({}); going on", patrol.name, st.name, why);
     }
     metrics_->Add("icewatch_stations_total", {{"patrol", patrol.name}, {"result", ok ? "ok" : "failed"}});
-    observed.push_back(std::move(obs));
+    StationObservations light = *obs;
+    for (auto& c : light.captures) {
+      if (c.frame) c.frame->image = cv::Mat();
+    }
+    observed.push_back(std::move(light));
+    previous = std::async(std::launch::async, [&, k, obs, prev = std::move(previous)]() mutable {
+      if (prev.valid()) prev.get();
+      measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
+    });
   }
+  const auto t_captured = std::chrono::steady_clock::now();
+  if (previous.valid()) previous.get();
   const bool aborted = abort && abort->load();
+  const auto t_stations = std::chrono::steady_clock::now();
 
-  IceMeasurement m = measurer_->Measure(observed, config);
+  IceMeasurement m = measuring->Finish();
+  const auto t_measured = std::chrono::steady_clock::now();
   MeasurementRecord rec;
   rec.time = Clock::now();
   rec.patrol = patrol.name;
@@ -79,9 +135,10 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   rec.stations_total = static_cast<int>(stations.size());
   rec.quality = !m.area_m2 ? "failed" : (out.stations_failed > 0 || aborted ? "partial" : "ok");
 
-  // Observations: one per camera per station, with the overlay written beside the database.
+  // Observations: one per camera per station, with the overlay already beside the database.
   std::vector<ObservationRecord> records;
-  for (const auto& st : observed) {
+  for (size_t k = 0; k < observed.size(); ++k) {
+    const auto& st = observed[k];
     for (const auto& c : st.captures) {
       ObservationRecord o;
       o.camera_id = c.camera_id;
@@ -90,18 +147,11 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       o.time = c.frame ? c.frame->captured_at : Clock::now();
       o.reported = c.reported;
       nlohmann::json seg = {{"detail", c.detail}};
-      for (const auto& s : m.stats) {
-        if (s.camera_id != c.camera_id || s.station != st.station) continue;
-        o.refined = s.refined;
-        seg = s.segmentation;
-        if (!s.overlay.empty()) {
-          try {
-            o.overlay_file = WriteOverlay(config.storage.image_dir, out.run_id, st.station,
-                                          c.camera_id, o.time, s.overlay);
-          } catch (const std::exception& e) {
-            spdlog::error("[{}] {}", c.camera_id, e.what());
-          }
-        }
+      for (const auto& mc : measured[k]) {
+        if (mc.stats.camera_id != c.camera_id) continue;
+        o.refined = mc.stats.refined;
+        seg = mc.stats.segmentation;
+        o.overlay_file = mc.overlay_file;
       }
       o.segmentation_json = seg.dump();
       records.push_back(o);
@@ -130,7 +180,15 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       out.detail = e.what();
     }
   }
-  out.duration_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto t_end = std::chrono::steady_clock::now();
+  out.duration_s = std::chrono::duration<double>(t_end - t0).count();
+  auto ms = [](std::chrono::steady_clock::duration d) {
+    return std::chrono::duration<double, std::milli>(d).count();
+  };
+  spdlog::debug("patrol {} (run {}) timeline: stations {:.0f} ms, then the last station's "
+                "measurement {:.0f} ms, merge {:.0f} ms, store {:.0f} ms",
+                patrol.name, out.run_id, ms(t_captured - t0), ms(t_stations - t_captured),
+                ms(t_measured - t_stations), ms(t_end - t_measured));
   PatrolRunRecord run;
   run.id = out.run_id;
   run.finished = Clock::now();

@@ -26,6 +26,12 @@ struct PatrolOutcome {
   std::string detail;
 };
 
+// A camera's stats at a station once measured, with the overlay file written for it.
+struct MeasuredCapture {
+  CameraObservationStats stats;  // overlay pixels released
+  std::string overlay_file;
+};
+
 class PatrolRunner {
  public:
   PatrolRunner(Store* store, Metrics* metrics, StationMeasurer* measurer)

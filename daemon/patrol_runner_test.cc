@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -142,6 +143,78 @@ TEST_F(DaemonPatrolTest, AbortStopsThePatrol) {
   auto out = runner.Run(cfg_, cfg_.patrols[0], Workers(-1), "test", &abort);
   EXPECT_EQ(out.status, "aborted");
   EXPECT_EQ(out.stations_ok, 0);
+}
+
+// A visit keeps its semantics: steady only after the move ended and the position stayed put
+// for steady_s, and the frame was captured after that moment.
+TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
+  auto workers = Workers(-1);
+  const auto sent = drivers::Clock::now();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture c = workers.at("a")->Visit("s", target, 1.0, 0.0, nullptr).get();
+  ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  // move_ms 60 + steady_s 0.05 at the least (a lower bound: no speed assertion).
+  EXPECT_GE(c.steady_at - sent, std::chrono::milliseconds(110));
+  ASSERT_TRUE(c.frame.has_value());
+  EXPECT_GT(c.frame->captured_at, c.steady_at);
+  ASSERT_TRUE(c.reported.has_value());
+  EXPECT_NEAR(c.reported->pan_deg, 25, 1e-9);
+}
+
+// Records the stations it is given; station s0's measurement waits until a camera has taken a
+// later frame, which happens only if the cameras move on while a station is being measured.
+class OverlapMeasurer : public StationMeasurer {
+ public:
+  explicit OverlapMeasurer(CameraWorker* watched) : watched_(watched) {}
+  class Patrol : public PatrolMeasurement {
+   public:
+    explicit Patrol(OverlapMeasurer* m) : m_(m) {}
+    std::vector<CameraObservationStats> AddStation(const StationObservations& st) override {
+      m_->order.push_back(st.station);
+      if (st.station == "s0" && !st.captures.empty() && st.captures[0].frame) {
+        const auto mine = st.captures[0].frame->captured_at;
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+        while (std::chrono::steady_clock::now() < deadline) {
+          auto last = m_->watched_->View().last_frame_at;
+          if (last && *last > mine) {
+            m_->overlapped = true;
+            break;
+          }
+          std::this_thread::sleep_for(std::chrono::milliseconds(5));
+        }
+      }
+      return {};
+    }
+    IceMeasurement Finish() override {
+      IceMeasurement m;
+      m.method = "fixed";
+      m.coverage = 1.0;
+      m.area_m2 = 1.0;
+      return m;
+    }
+
+   private:
+    OverlapMeasurer* m_;
+  };
+  std::unique_ptr<PatrolMeasurement> Begin(const Config&) override {
+    return std::make_unique<Patrol>(this);
+  }
+  std::vector<std::string> order;
+  bool overlapped = false;
+
+ private:
+  CameraWorker* watched_;
+};
+
+TEST_F(DaemonPatrolTest, StationIsMeasuredWhileTheCamerasMoveOn) {
+  auto workers = Workers(-1);
+  OverlapMeasurer measurer(workers.at("a"));
+  PatrolRunner runner(store_.get(), &metrics_, &measurer);
+  auto out = runner.Run(cfg_, cfg_.patrols[0], workers, "test", nullptr);
+  EXPECT_EQ(out.status, "ok");
+  EXPECT_TRUE(measurer.overlapped) << "station s0 was measured only after the patrol stopped";
+  EXPECT_EQ(measurer.order, (std::vector<std::string>{"s0", "s1", "s2"}));
 }
 
 TEST(DaemonStationPlannerTest, OrdersToKeepTravelShort) {

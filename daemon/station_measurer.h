@@ -56,11 +56,27 @@ struct IceMeasurement {
   std::string note;  // why a value is missing, if one is
 };
 
+// One patrol's measurement, fed station by station in patrol order. The patrol runner hands a
+// station over as soon as its captures are in, on a measuring thread, so station k is measured
+// while the cameras move to station k+1 (the patrol's duration is then the moves, not the sum
+// of moves and measurements).
+class PatrolMeasurement {
+ public:
+  virtual ~PatrolMeasurement() = default;
+  // The station's per-camera stats, overlays included (the runner writes them right away).
+  virtual std::vector<CameraObservationStats> AddStation(const StationObservations& station) = 0;
+  // After the last station: the patrol's measurement. Its `stats` stay empty (AddStation gave
+  // them station by station).
+  virtual IceMeasurement Finish() = 0;
+};
+
 class StationMeasurer {
  public:
   virtual ~StationMeasurer() = default;
-  virtual IceMeasurement Measure(const std::vector<StationObservations>& stations,
-                                 const Config& config) = 0;
+  // config must outlive the returned measurement.
+  virtual std::unique_ptr<PatrolMeasurement> Begin(const Config& config) = 0;
+  // All stations at once: Begin, AddStation each, Finish, with every station's stats gathered.
+  IceMeasurement Measure(const std::vector<StationObservations>& stations, const Config& config);
 };
 
 // measurement.method "fixed": reports fixed_area_m2 scaled by the stations covered (tests, dry

@@ -22,6 +22,97 @@ measure::CameraCalibration DefaultCalibration(const CameraConfig& c) {
   return cal;
 }
 
+using Calibrations = std::map<std::string, measure::CameraCalibration>;
+
+// One patrol: each station through the station pipeline as it arrives, fused at the end.
+class PipelinePatrol : public PatrolMeasurement {
+ public:
+  PipelinePatrol(const Config& config, const Calibrations& calibrations) : config_(config) {
+    for (const auto& c : config.cameras) {
+      measure::PipelineCamera pc;
+      pc.id = c.id;
+      pc.center_in_enu = c.position_enu;
+      pc.lens.width = c.lens.width_px;
+      pc.lens.height = c.lens.height_px;
+      pc.lens.pixel_um = c.lens.pixel_um;
+      pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
+      pc.lens.k1 = c.lens.k1;
+      pc.lens.k2 = c.lens.k2;
+      auto cal = calibrations.find(c.id);
+      pc.calibration = cal != calibrations.end() ? cal->second : DefaultCalibration(c);
+      index_[c.id] = static_cast<int>(cameras_.size());
+      cameras_.push_back(pc);
+    }
+    options_.method = measure::PipelineMethod::kStereo;  // no reference keyframes stored yet
+  }
+
+  std::vector<CameraObservationStats> AddStation(const StationObservations& st) override {
+    std::vector<CameraObservationStats> out;
+    std::vector<measure::StationFrame> frames;
+    for (const auto& c : st.captures) {
+      if (!c.ok() || !c.frame || !c.reported || !index_.count(c.camera_id)) continue;
+      frames.push_back({index_[c.camera_id], c.frame->image, c.reported->pan_deg,
+                        c.reported->tilt_deg, c.reported->zoom});
+    }
+    if (frames.empty()) return out;
+    try {
+      results_.push_back(measure::ProcessStation(st.station, frames, cameras_,
+                                                 config_.site.shoreline_enu,
+                                                 config_.site.surface_up_m, nullptr, options_));
+    } catch (const std::exception& e) {
+      spdlog::error("station {}: measurement failed: {}", st.station, e.what());
+      return out;
+    }
+    for (const auto& r : results_.back().cameras) {
+      CameraObservationStats s;
+      s.camera_id = cameras_[r.camera].id;
+      s.station = st.station;
+      s.segmentation = {{"roi_pixels", r.segmentation.roi_pixels},
+                        {"ice_pixels", r.segmentation.ice_pixels},
+                        {"water_pixels", r.segmentation.water_pixels},
+                        {"ice_fraction", r.segmentation.ice_fraction},
+                        {"decision", r.segmentation.decision},
+                        {"edges", r.edges.size()},
+                        {"depression_correction_deg", r.depression_correction_deg}};
+      for (const auto& f : frames) {
+        if (f.camera != r.camera) continue;
+        s.overlay = f.image.clone();
+        for (const auto& e : r.edges) {
+          std::vector<cv::Point> pts;
+          for (const auto& p : e.points) pts.emplace_back(cvRound(p.x), cvRound(p.y));
+          cv::polylines(s.overlay, pts, false, cv::Scalar(0, 0, 255), 2);
+        }
+      }
+      out.push_back(std::move(s));
+    }
+    return out;
+  }
+
+  IceMeasurement Finish() override {
+    IceMeasurement m;
+    m.method = "stereo";
+    if (results_.empty()) {
+      m.note = "no station gave frames to measure";
+      return m;
+    }
+    measure::IceMap map = measure::MergePatrol(results_, cameras_, config_.site.shoreline_enu,
+                                               config_.site.surface_up_m);
+    m.area_m2 = map.ice_area_m2;
+    m.area_sigma_m2 = map.area_sigma_m2;
+    m.ice_fraction = map.ice_fraction;
+    m.coverage = map.coverage;
+    m.polygons = map.ice_polygons;
+    return m;
+  }
+
+ private:
+  const Config& config_;
+  std::vector<measure::PipelineCamera> cameras_;
+  std::map<std::string, int> index_;
+  measure::StationPipelineOptions options_;
+  std::vector<measure::StationResult> results_;
+};
+
 class PipelineMeasurer : public StationMeasurer {
  public:
   explicit PipelineMeasurer(const Config& config) {
@@ -45,85 +136,12 @@ class PipelineMeasurer : public StationMeasurer {
     }
   }
 
-  IceMeasurement Measure(const std::vector<StationObservations>& stations,
-                         const Config& config) override {
-    IceMeasurement m;
-    m.method = "stereo";
-    std::vector<measure::PipelineCamera> cameras;
-    std::map<std::string, int> index;
-    for (const auto& c : config.cameras) {
-      measure::PipelineCamera pc;
-      pc.id = c.id;
-      pc.center_in_enu = c.position_enu;
-      pc.lens.width = c.lens.width_px;
-      pc.lens.height = c.lens.height_px;
-      pc.lens.pixel_um = c.lens.pixel_um;
-      pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-      pc.lens.k1 = c.lens.k1;
-      pc.lens.k2 = c.lens.k2;
-      auto cal = calibrations_.find(c.id);
-      pc.calibration = cal != calibrations_.end() ? cal->second : DefaultCalibration(c);
-      index[c.id] = static_cast<int>(cameras.size());
-      cameras.push_back(pc);
-    }
-    measure::StationPipelineOptions options;
-    options.method = measure::PipelineMethod::kStereo;  // no reference keyframes stored yet
-    std::vector<measure::StationResult> results;
-    for (const auto& st : stations) {
-      std::vector<measure::StationFrame> frames;
-      for (const auto& c : st.captures) {
-        if (!c.ok() || !c.frame || !c.reported || !index.count(c.camera_id)) continue;
-        frames.push_back({index[c.camera_id], c.frame->image, c.reported->pan_deg,
-                          c.reported->tilt_deg, c.reported->zoom});
-      }
-      if (frames.empty()) continue;
-      try {
-        results.push_back(measure::ProcessStation(st.station, frames, cameras,
-                                                  config.site.shoreline_enu,
-                                                  config.site.surface_up_m, nullptr, options));
-      } catch (const std::exception& e) {
-        spdlog::error("station {}: measurement failed: {}", st.station, e.what());
-        continue;
-      }
-      for (const auto& r : results.back().cameras) {
-        CameraObservationStats s;
-        s.camera_id = cameras[r.camera].id;
-        s.station = st.station;
-        s.segmentation = {{"roi_pixels", r.segmentation.roi_pixels},
-                          {"ice_pixels", r.segmentation.ice_pixels},
-                          {"water_pixels", r.segmentation.water_pixels},
-                          {"ice_fraction", r.segmentation.ice_fraction},
-                          {"decision", r.segmentation.decision},
-                          {"edges", r.edges.size()},
-                          {"depression_correction_deg", r.depression_correction_deg}};
-        for (const auto& f : frames) {
-          if (f.camera != r.camera) continue;
-          s.overlay = f.image.clone();
-          for (const auto& e : r.edges) {
-            std::vector<cv::Point> pts;
-            for (const auto& p : e.points) pts.emplace_back(cvRound(p.x), cvRound(p.y));
-            cv::polylines(s.overlay, pts, false, cv::Scalar(0, 0, 255), 2);
-          }
-        }
-        m.stats.push_back(std::move(s));
-      }
-    }
-    if (results.empty()) {
-      m.note = "no station gave frames to measure";
-      return m;
-    }
-    measure::IceMap map = measure::MergePatrol(results, cameras, config.site.shoreline_enu,
-                                               config.site.surface_up_m);
-    m.area_m2 = map.ice_area_m2;
-    m.area_sigma_m2 = map.area_sigma_m2;
-    m.ice_fraction = map.ice_fraction;
-    m.coverage = map.coverage;
-    m.polygons = map.ice_polygons;
-    return m;
+  std::unique_ptr<PatrolMeasurement> Begin(const Config& config) override {
+    return std::make_unique<PipelinePatrol>(config, calibrations_);
   }
 
  private:
-  std::map<std::string, measure::CameraCalibration> calibrations_;
+  Calibrations calibrations_;
 };
 
 }  // namespace
