@@ -8,8 +8,10 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "measure/scratch.h"
+#include "measure/segmentation.h"
 #include "measure/stereo.h"
 
 namespace icewatch::measure {
@@ -118,27 +120,109 @@ struct Indicator {
   cv::Mat1f valid;  // blur(valid)
 };
 
+// Gaussian kernel half-width OpenCV uses for a float image (ksize = round(8 sigma + 1) | 1), plus
+// a pixel of slack.
+int KernelRadius(double sigma) { return (cvRound(sigma * 8 + 1) | 1) / 2 + 1; }
+
 Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
-  // Per-thread reused buffers, blurred in place: fresh full-frame buffers cost a page fault
-  // per 4 KiB on every call.
+  // Per-thread reused buffers: fresh full-frame buffers cost a page fault per 4 KiB on every
+  // call.
   Indicator ind;
   ind.ice = internal::ScratchMat(internal::kScratchFrameA, mask.rows, mask.cols, CV_32F);
   ind.valid = internal::ScratchMat(internal::kScratchFrameB, mask.rows, mask.cols, CV_32F);
-  for (int r = 0; r < mask.rows; ++r) {
-    const unsigned char* m = mask.ptr(r);
-    float* pi = ind.ice.ptr<float>(r);
-    float* pv = ind.valid.ptr<float>(r);
-    for (int c = 0; c < mask.cols; ++c) {
-      pi[c] = m[c] == 2 ? 1.0f : 0.0f;
-      pv[c] = (m[c] == 1 || m[c] == 2) ? 1.0f : 0.0f;
+  // Why tiles: the blur changes nothing where the mask is constant over the kernel's support,
+  // and transitions cover a few percent of a frame; blurring only the tiles near one (each
+  // from a patch with the kernel's full support, replicated only at the frame border) gives the
+  // full-frame blur's values at a fraction of its cost (the 33-tap row kernel dominated).
+  constexpr int kTileW = 128, kTileH = 32;
+  const int rx = KernelRadius(sigma_x), ry = KernelRadius(sigma_y);
+  const int tw = (mask.cols + kTileW - 1) / kTileW, th = (mask.rows + kTileH - 1) / kTileH;
+  // Per tile: the constant code of the mask over it, or -1 if it is not constant.
+  std::vector<int> code(static_cast<size_t>(tw) * th);
+  for (int ty = 0; ty < th; ++ty) {
+    const int y0 = ty * kTileH, y1 = std::min(mask.rows, y0 + kTileH);
+    for (int tx = 0; tx < tw; ++tx) {
+      const int x0 = tx * kTileW, x1 = std::min(mask.cols, x0 + kTileW);
+      const unsigned char v = mask(y0, x0);
+      bool same = true;
+      for (int r = y0; r < y1 && same; ++r) {
+        const unsigned char* m = mask.ptr(r);
+        unsigned char diff = 0;
+        for (int c = x0; c < x1; ++c) diff |= static_cast<unsigned char>(m[c] ^ v);
+        same = diff == 0;
+      }
+      code[static_cast<size_t>(ty) * tw + tx] = same ? v : -1;
     }
   }
-  cv::GaussianBlur(ind.ice, ind.ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
-  cv::GaussianBlur(ind.valid, ind.valid, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
-  for (int r = 0; r < mask.rows; ++r) {
-    float* pi = ind.ice.ptr<float>(r);
-    const float* pv = ind.valid.ptr<float>(r);
-    for (int c = 0; c < mask.cols; ++c) pi[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+  // The tile dimensions exceed the kernel radii, so a tile's kernel support lies within its
+  // 3x3 tile neighbourhood.
+  CV_Assert(rx <= kTileW && ry <= kTileH);
+  const cv::Rect frame(0, 0, mask.cols, mask.rows);
+  auto constant_over = [&](const cv::Rect& rect, unsigned char v) {
+    for (int r = rect.y; r < rect.y + rect.height; ++r) {
+      const unsigned char* m = mask.ptr(r);
+      unsigned char diff = 0;
+      for (int c = rect.x; c < rect.x + rect.width; ++c) diff |= static_cast<unsigned char>(m[c] ^ v);
+      if (diff != 0) return false;
+    }
+    return true;
+  };
+  cv::Mat1f patch_ice, patch_valid;
+  for (int ty = 0; ty < th; ++ty) {
+    for (int tx = 0; tx < tw; ++tx) {
+      const int v = code[static_cast<size_t>(ty) * tw + tx];
+      const cv::Rect tile(tx * kTileW, ty * kTileH, std::min(kTileW, mask.cols - tx * kTileW),
+                          std::min(kTileH, mask.rows - ty * kTileH));
+      const cv::Rect support =
+          cv::Rect(tile.x - rx, tile.y - ry, tile.width + 2 * rx, tile.height + 2 * ry) & frame;
+      bool uniform = v >= 0;
+      bool neighbours_same = true;
+      for (int dy = -1; dy <= 1 && uniform && neighbours_same; ++dy) {
+        for (int dx = -1; dx <= 1 && neighbours_same; ++dx) {
+          const int yy = ty + dy, xx = tx + dx;
+          if (yy < 0 || xx < 0 || yy >= th || xx >= tw) continue;
+          neighbours_same = code[static_cast<size_t>(yy) * tw + xx] == v;
+        }
+      }
+      // A neighbour differs somewhere: whether within the kernel's reach needs a look.
+      if (uniform && !neighbours_same) {
+        uniform = constant_over(support, static_cast<unsigned char>(v));
+      }
+      if (uniform) {
+        const float ice = v == kSegIce ? 1.0f : 0.0f;
+        const float valid = v == kSegIce || v == kSegWater ? 1.0f : 0.0f;
+        for (int r = tile.y; r < tile.y + tile.height; ++r) {
+          std::fill_n(ind.ice[r] + tile.x, tile.width, ice);
+          std::fill_n(ind.valid[r] + tile.x, tile.width, valid);
+        }
+        continue;
+      }
+      patch_ice.create(support.size());
+      patch_valid.create(support.size());
+      for (int r = 0; r < support.height; ++r) {
+        const unsigned char* m = mask.ptr(support.y + r) + support.x;
+        float* pi = patch_ice[r];
+        float* pv = patch_valid[r];
+        for (int c = 0; c < support.width; ++c) {
+          pi[c] = m[c] == kSegIce ? 1.0f : 0.0f;
+          pv[c] = (m[c] == kSegWater || m[c] == kSegIce) ? 1.0f : 0.0f;
+        }
+      }
+      cv::GaussianBlur(patch_ice, patch_ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
+      cv::GaussianBlur(patch_valid, patch_valid, cv::Size(), sigma_x, sigma_y,
+                       cv::BORDER_REPLICATE);
+      const int ox = tile.x - support.x, oy = tile.y - support.y;
+      for (int r = 0; r < tile.height; ++r) {
+        const float* pi = patch_ice[oy + r] + ox;
+        const float* pv = patch_valid[oy + r] + ox;
+        float* di = ind.ice[tile.y + r] + tile.x;
+        float* dv = ind.valid[tile.y + r] + tile.x;
+        for (int c = 0; c < tile.width; ++c) {
+          dv[c] = pv[c];
+          di[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+        }
+      }
+    }
   }
   return ind;
 }
