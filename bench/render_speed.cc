@@ -1,6 +1,7 @@
 // Render speed of the scene renderer: ms per 1920x1080 frame, median of N, one thread.
 // usage: render_speed [scenario.json] [N]             speed figures (default: the shared
 //                                                     reservoir-a scenario, N = 15)
+//        render_speed scenario.json --profile N       only N frames (noise + mask), for profilers
 //        render_speed scenario.json --dump DIR        writes a fixed set of frames (PNG) to DIR
 //        render_speed scenario.json --compare DIR     renders the same set and compares it with
 //                                                     DIR: image max/mean abs diff, mask mismatches
@@ -180,9 +181,17 @@ int main(int argc, char** argv) {
   if (argc > 3 && (std::string(argv[2]) == "--dump" || std::string(argv[2]) == "--compare")) {
     return DumpOrCompare(scenario, argv[3], std::string(argv[2]) == "--compare");
   }
-  const int n = argc > 2 ? std::max(1, std::atoi(argv[2])) : 15;
   const auto& cam = scenario.cameras.front();
   const auto t = sim::ParseIsoTime("2026-12-21T10:00:00Z");
+  if (argc > 3 && std::string(argv[2]) == "--profile") {
+    // Only frames as a camera delivers them (noise + mask, no JPEG): for callgrind/perf.
+    const sim::Renderer renderer(scenario);
+    sim::RenderOptions o;
+    o.jpeg = false;
+    MedianMs(renderer, cam, o, t, std::max(1, std::atoi(argv[3])), false);
+    return 0;
+  }
+  const int n = argc > 2 ? std::max(1, std::atoi(argv[2])) : 15;
 
   const auto b0 = std::chrono::steady_clock::now();
   const sim::Renderer renderer(scenario);

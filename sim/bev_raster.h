@@ -54,6 +54,42 @@ inline bool SampleScene(const BevGrid& grid, const cv::Mat& raster, double e, do
   return true;
 }
 
+// SampleScene with the grid constants hoisted (multiplications instead of divisions, the raster
+// row stride in a register), for the renderer's per-pixel loop. The raster must outlive it.
+class SceneSampler {
+ public:
+  SceneSampler(const BevGrid& grid, const cv::Mat& raster)
+      : inv_cell_(1.0 / grid.cell_m),
+        off_x_(grid.origin_en.x()),
+        off_y_(grid.origin_en.y()),
+        max_x_(grid.cols - 1),
+        max_y_(grid.rows - 1),
+        data_(raster.ptr<std::uint8_t>(0)),
+        step_(raster.step[0]) {}
+
+  // As SampleScene, but in raster units (128 + 50 x metres, bilinear); false outside the grid.
+  bool SampleUnits(double e, double n, float* shore, float* ice) const {
+    const double fx = (e - off_x_) * inv_cell_ - 0.5;
+    const double fy = (n - off_y_) * inv_cell_ - 0.5;
+    if (!(fx >= 0.0 && fy >= 0.0 && fx < max_x_ && fy < max_y_)) return false;
+    const int ix = static_cast<int>(fx);
+    const int iy = static_cast<int>(fy);
+    const float wx = static_cast<float>(fx - ix);
+    const float wy = static_cast<float>(fy - iy);
+    const std::uint8_t* r0 = data_ + static_cast<std::size_t>(iy) * step_ + 2 * ix;
+    const std::uint8_t* r1 = r0 + step_;
+    const float w00 = (1 - wx) * (1 - wy), w01 = wx * (1 - wy), w10 = (1 - wx) * wy, w11 = wx * wy;
+    *shore = w00 * r0[0] + w01 * r0[2] + w10 * r1[0] + w11 * r1[2];
+    *ice = w00 * r0[1] + w01 * r0[3] + w10 * r1[1] + w11 * r1[3];
+    return true;
+  }
+
+ private:
+  double inv_cell_, off_x_, off_y_, max_x_, max_y_;
+  const std::uint8_t* data_;
+  std::size_t step_;
+};
+
 // Bilinear signed distance in metres at (e, n); `outside` outside the grid.
 inline double SampleSignedDistance(const BevGrid& grid, const cv::Mat& raster, double e, double n,
                                    double outside) {

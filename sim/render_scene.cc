@@ -89,12 +89,12 @@ Bgr SkyLut(const Shading& s, double sin_el) {
   return s.sky_lut[static_cast<int>(std::clamp(sin_el, 0.0, 1.0) * 256.0)];
 }
 
-std::uint8_t Sat(float v) {
+inline std::uint8_t Sat(float v) {
   const int i = static_cast<int>(v + 0.5f);
-  return static_cast<std::uint8_t>(i < 0 ? 0 : (i > 255 ? 255 : i));
+  return static_cast<std::uint8_t>(i < 0 ? 0 : (i > 255 ? 255 : i));  // cmov, no branches
 }
 
-void Store(const Bgr& c, std::uint8_t* px) {
+inline void Store(const Bgr& c, std::uint8_t* px) {
   px[0] = Sat(c.b);
   px[1] = Sat(c.g);
   px[2] = Sat(c.r);
@@ -105,33 +105,46 @@ struct GroundSample {
   std::uint8_t mask = kMaskLand;
 };
 
-GroundSample ShadeGround(const FrameContext& ctx, const Shading& sh, double e, double n,
-                         double footprint, double grazing, const Eigen::Vector3d& dir_unit) {
-  const StaticScene& sc = *ctx.scene;
+// The per-frame lookups of ShadeGround with their constants hoisted out of the pixel loop.
+struct GroundSamplers {
+  SceneSampler scene;
+  TextureSampler land;
+  TextureSampler land_coarse;
+  TextureSampler ripple;
+};
+
+GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, const Shading& sh,
+                         double e, double n, double footprint, double grazing, float dir_x,
+                         float dir_y, float dir_z) {
   GroundSample out;
   double shore_sd = -10.0, ice_sd = -10.0;
-  SampleScene(sc.grid, *ctx.raster, e, n, &shore_sd, &ice_sd);
+  float shore_units, ice_units;
+  if (smp.scene.SampleUnits(e, n, &shore_units, &ice_units)) {
+    constexpr float kInv = static_cast<float>(1.0 / kBevUnitsPerM);
+    shore_sd = (shore_units - 128.0f) * kInv;
+    ice_sd = (ice_units - 128.0f) * kInv;
+  }
   if (shore_sd <= 0.0) {
-    const float coarse = SampleTexture(sc.land_coarse, e, n, footprint) * (1.0f / 255.0f);
-    const float detail = SampleTexture(sc.land, e, n, footprint) * (1.0f / 128.0f);
+    const float coarse = smp.land_coarse.Sample(e, n, footprint) * (1.0f / 255.0f);
+    const float detail = smp.land.Sample(e, n, footprint) * (1.0f / 128.0f);
     Bgr c = Mix(kSoil, kGrass, std::clamp(coarse * 1.6f - 0.3f, 0.0f, 1.0f));
     if (shore_sd > -2.5) c = Mix(kGravel, c, static_cast<float>(-shore_sd / 2.5));
     out.colour = c * (sh.light * (0.7f + 0.3f * detail));
     out.mask = kMaskLand;
     return out;
   }
-  const float ripple = (SampleTexture(sc.ripple, e + 0.35 * ctx.time_s, n + 0.12 * ctx.time_s,
-                                      footprint) - 128) * (1.0f / 128.0f);
+  const float ripple = (smp.ripple.Sample(e + 0.35 * ctx.time_s, n + 0.12 * ctx.time_s,
+                                          footprint) - 128) * (1.0f / 128.0f);
   // Sky reflection with Schlick's Fresnel term; ripples tilt the facets.
   const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
   const double m = 1.0 - g;
   const double m2 = m * m;
   const float fresnel = static_cast<float>(0.02 + 0.98 * m2 * m2 * m);
-  const Eigen::Vector3d refl(dir_unit.x(), dir_unit.y(), -dir_unit.z());
   const Bgr sky = SkyLut(sh, g);
   if (ice_sd > 0.0) {
     Bgr ice;
-    const float detail = SampleTexture(sc.land, e * 1.3, n * 1.3, footprint) * (1.0f / 128.0f) - 1.0f;
+    const float detail =
+        smp.land.Sample(e * 1.3, n * 1.3, footprint) * (1.0f / 128.0f) - 1.0f;
     switch (ctx.surface) {
       case IceSurface::kClear:
         ice = Mix(kClearIce * sh.light, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
@@ -154,7 +167,10 @@ GroundSample ShadeGround(const FrameContext& ctx, const Shading& sh, double e, d
   }
   Bgr water = Mix(kWater * sh.light, sky, fresnel);
   if (sh.glare) {
-    const double c = refl.dot(sh.sun) + 0.015 * ripple;
+    // The reflected ray (z mirrored) against the sun.
+    const double c = static_cast<double>(dir_x) * sh.sun.x() +
+                     static_cast<double>(dir_y) * sh.sun.y() -
+                     static_cast<double>(dir_z) * sh.sun.z() + 0.015 * ripple;
     if (c > 0.96) {
       const double q = (c - 0.96) / 0.04;
       const float add = static_cast<float>(255.0 * q * q * q);
@@ -238,12 +254,26 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   float* dist = pn + w;
   float* foot = dist + w;
   const bool above = height < 0.0f;
+  const GroundSamplers smp{SceneSampler(ctx.scene->grid, *ctx.raster),
+                           TextureSampler(ctx.scene->land), TextureSampler(ctx.scene->land_coarse),
+                           TextureSampler(ctx.scene->ripple)};
+  const double* lut = rays.undistort_scale.data();
+  const double lut_last = static_cast<double>(rays.undistort_scale.size()) - 1.0;
+  const double lut_scale = rays.lut_scale_;
+  const double* xd = rays.xd.data();
   for (int v = 0; v < rays.height; ++v) {
+    // CameraRays::Undistorted, with the row's y^2 and the table hoisted.
+    const double y = rays.yd[v];
+    const double y2 = y * y;
     for (int u = 0; u < w; ++u) {
-      double x, y;
-      rays.Undistorted(u, v, &x, &y);
-      xu[u] = static_cast<float>(x);
-      yu[u] = static_cast<float>(y);
+      const double x = xd[u];
+      double f = (x * x + y2) * lut_scale;
+      if (f >= lut_last) f = lut_last - 1e-9;
+      const int i = static_cast<int>(f);
+      const double wt = f - i;
+      const double sc = lut[i] + wt * (lut[i + 1] - lut[i]);
+      xu[u] = static_cast<float>(x * sc);
+      yu[u] = static_cast<float>(y * sc);
     }
     RowGeometry(g, w, xu, yu, ux, uy, uz, pe, pn, dist, foot);
     std::uint8_t* px = image->ptr<std::uint8_t>(v);
@@ -255,8 +285,8 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
         c = SkyColour(sh, uz[u], Eigen::Vector3d(ux[u], uy[u], uz[u]));
         cls = kMaskSky;
       } else {
-        const GroundSample gs = ShadeGround(ctx, sh, pe[u], pn[u], foot[u], -uz[u],
-                                            Eigen::Vector3d(ux[u], uy[u], uz[u]));
+        const GroundSample gs =
+            ShadeGround(ctx, smp, sh, pe[u], pn[u], foot[u], -uz[u], ux[u], uy[u], uz[u]);
         c = ApplyFog(sh, gs.colour, dist[u]);
         cls = gs.mask;
       }

@@ -1,6 +1,8 @@
 #include "sim/textures.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include <opencv2/imgproc.hpp>
 
@@ -37,6 +39,24 @@ NoiseTexture MakeNoiseTexture(int size, double cell_m, std::uint64_t seed,
     tex.levels.push_back(half);
   }
   return tex;
+}
+
+TextureSampler::TextureSampler(const NoiseTexture& tex) : cell_m_(tex.cell_m) {
+  if (tex.levels.empty() || tex.levels.size() > levels_.size()) {
+    throw std::invalid_argument("TextureSampler: texture has " +
+                                std::to_string(tex.levels.size()) + " levels");
+  }
+  last_ = static_cast<int>(tex.levels.size()) - 1;
+  for (int k = 0; k <= last_; ++k) {
+    const cv::Mat& m = tex.levels[k];
+    int shift = 0;
+    while ((1 << shift) < m.cols) ++shift;
+    if (m.type() != CV_8U || !m.isContinuous() || m.rows != m.cols || (1 << shift) != m.cols) {
+      throw std::invalid_argument("TextureSampler: level " + std::to_string(k) +
+                                  " is not a continuous power-of-two square CV_8U image");
+    }
+    levels_[k] = {m.ptr<std::uint8_t>(0), m.cols - 1, shift, 1.0 / (tex.cell_m * (1 << k))};
+  }
 }
 
 }  // namespace icewatch::sim
