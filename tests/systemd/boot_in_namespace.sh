@@ -17,6 +17,9 @@ for d in etc var; do
     -o "lowerdir=/$d,upperdir=$work/ovl/$d-upper,workdir=$work/ovl/$d-work" "/$d"
 done
 mount -t tmpfs -o mode=1777 tmpfs /var/tmp
+# The host's persistent journal (same boot id) must not answer this boot's journalctl queries.
+mkdir -p /var/log/journal
+mount -t tmpfs -o mode=2755 tmpfs /var/log/journal
 mount -t tmpfs -o mode=0755 tmpfs /run
 mkdir -p /run/systemd/system /run/icewatch-test
 mount --bind "$work" /run/icewatch-test

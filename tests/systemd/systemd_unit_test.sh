@@ -94,15 +94,16 @@ port=$(free_port) || die "no free loopback port found"
 token="systemd-test-token-$RANDOM$RANDOM"
 mkdir -p "$work/units/icewatchd.service.d" "$work/etc"
 cp "$unit" "$work/units/icewatchd.service"
-# Only what the test must change: the binary's path, a short watchdog. Hardening stays as shipped.
-cat >"$work/units/icewatchd.service.d/test.conf" <<EOF
-[Service]
-ExecStartPre=
-ExecStartPre=$bin --check-config \${CONFIGURATION_DIRECTORY}/icewatch.json
-ExecStart=
-ExecStart=$bin --config \${CONFIGURATION_DIRECTORY}/icewatch.json
-WatchdogSec=5s
-EOF
+# Only what the test must change: the binary's path in every Exec*= line that names the installed
+# /usr/local/bin/icewatchd, and a short watchdog. Hardening stays as shipped.
+{
+  echo "[Service]"
+  grep -E '^Exec[A-Za-z]*=/usr/local/bin/icewatchd' "$unit" | cut -d= -f1 | sort -u | sed 's/$/=/'
+  grep -E '^Exec[A-Za-z]*=/usr/local/bin/icewatchd' "$unit" | sed "s|=/usr/local/bin/icewatchd|=$bin|"
+  echo "WatchdogSec=5s"
+} >"$work/units/icewatchd.service.d/test.conf"
+grep -q "^ExecStart=$bin " "$work/units/icewatchd.service.d/test.conf" ||
+  die "$unit: no ExecStart=/usr/local/bin/icewatchd line to point at the built binary"
 # Boot only journald (and what icewatchd.service itself pulls in); mask whatever would write to
 # the host's kernel, /dev or clock, or start unrelated services.
 cat >"$work/units/icewatch-test.target" <<EOF
@@ -226,6 +227,21 @@ check "write endpoint with a wrong token: 403" eq "$(http_code -d '' \
 code=$(http_code -d '' -H "Authorization: Bearer $token" "http://127.0.0.1:$port/api/v1/patrols/sweep/run")
 check "write endpoint with the LoadCredential api-token: 202 (or 409 busy)" \
   grep -qE '^(202|409)$' <<<"$code"
+# The hardening is in force, not silently dropped: no capabilities, no_new_privs, a seccomp
+# filter, and its own mount and user namespaces (ProtectSystem=/PrivateTmp=/PrivateUsers=).
+status=$(in_ns cat "/proc/$main_pid/status")
+check "CapabilityBoundingSet= empty (CapBnd 0)" eq "$(awk '/^CapBnd:/ { print $2 }' <<<"$status")" \
+  0000000000000000
+check "CapEff 0" eq "$(awk '/^CapEff:/ { print $2 }' <<<"$status")" 0000000000000000
+check "NoNewPrivileges=yes" eq "$(awk '/^NoNewPrivs:/ { print $2 }' <<<"$status")" 1
+check "SystemCallFilter= (seccomp mode 2)" eq "$(awk '/^Seccomp:/ { print $2 }' <<<"$status")" 2
+for ns in mnt user uts; do
+  check "own $ns namespace" test "$(in_ns readlink "/proc/$main_pid/ns/$ns")" != \
+    "$(in_ns readlink /proc/1/ns/$ns)"
+done
+check "ProtectSystem=strict: /usr is read-only for the service" bash -c \
+  "nsenter -t $sd_pid -p -m -- awk '\$5 == \"/usr\" || \$5 == \"/\" { print \$6 }' /proc/$main_pid/mountinfo |
+   grep -q '^ro'"
 wd_pid=$main_pid
 wd_start=$(date +%s)
 wd_first=$(prop WatchdogTimestampMonotonic)
@@ -287,6 +303,21 @@ check "ExecMainCode=1 (exited)" eq "$(prop ExecMainCode)" 1
 check "ActiveState=inactive" eq "$(prop ActiveState)" inactive
 check "journal shows a clean stop" bash -c \
   "nsenter -t $sd_pid -m -p -- journalctl --no-pager -u icewatchd.service | grep -q 'stopped cleanly'"
+
+# --- 7. an invalid config never starts it, and is not restarted (RestartPreventExitStatus=2) ---
+in_ns bash -c 'printf "{\"site\": [1, 2" > /etc/icewatch/icewatch.json'
+if timeout 30 nsenter -t "$sd_pid" -m -p -- systemctl start icewatchd.service 2>/dev/null; then
+  check "systemctl start fails with an invalid config" false
+fi
+log "start with an invalid config: $(prop ActiveState)/$(prop SubState), exit $(prop ExecMainStatus), NRestarts $(prop NRestarts)"
+check "invalid config: ActiveState=failed" eq "$(prop ActiveState)" failed
+check "invalid config: SubState=failed (no auto-restart scheduled)" eq "$(prop SubState)" failed
+check "invalid config: ExecMainStatus=2" eq "$(prop ExecMainStatus)" 2
+check "invalid config: the API does not answer" eq "$(http_code "http://127.0.0.1:$port/healthz")" 000
+
+echo "--- journal: warnings and errors about icewatchd.service ---"
+in_ns journalctl --no-pager -p warning -u icewatchd.service | grep -v "Failed to parse system call"
+[[ -n ${ICEWATCH_SYSTEMD_JOURNAL:-} ]] && in_ns journalctl --no-pager -b >"$ICEWATCH_SYSTEMD_JOURNAL"
 
 if ((failures > 0)); then
   dump
