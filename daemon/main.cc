@@ -7,6 +7,7 @@
 #include <cstring>
 #include <string>
 
+#include <spdlog/pattern_formatter.h>
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
@@ -15,6 +16,22 @@
 #include "daemon/signals.h"
 
 namespace {
+
+// "<N>" syslog priority prefix for journald's stdout stream (SyslogLevelPrefix=yes): without it
+// every line lands at priority info and `journalctl -p err` misses the daemon's errors.
+class JournalPriority final : public spdlog::custom_flag_formatter {
+ public:
+  void format(const spdlog::details::log_msg& msg, const std::tm& /*time*/,
+              spdlog::memory_buf_t& dest) override {
+    // trace, debug, info, warn, err, critical, off -> debug, debug, info, warning, err, crit, info
+    static constexpr char kPriority[] = {'7', '7', '6', '4', '3', '2', '6'};
+    const char prefix[] = {'<', kPriority[static_cast<int>(msg.level)], '>'};
+    dest.append(prefix, prefix + sizeof prefix);
+  }
+  std::unique_ptr<custom_flag_formatter> clone() const override {
+    return std::make_unique<JournalPriority>();
+  }
+};
 
 int Usage() {
   std::fprintf(stderr,
@@ -58,7 +75,11 @@ int main(int argc, char** argv) {
 
   // stderr only: journald takes it from there; no colours, no timestamps of our own under systemd.
   auto logger = spdlog::stderr_logger_mt("icewatchd");
-  if (std::getenv("JOURNAL_STREAM") != nullptr) logger->set_pattern("[%l] %v");
+  if (std::getenv("JOURNAL_STREAM") != nullptr) {
+    auto formatter = std::make_unique<spdlog::pattern_formatter>();
+    formatter->add_flag<JournalPriority>('*').set_pattern("%*[%l] %v");
+    logger->set_formatter(std::move(formatter));
+  }
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(config.log_level));
   spdlog::flush_on(spdlog::level::info);

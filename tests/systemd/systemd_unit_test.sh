@@ -249,8 +249,14 @@ wd_first=$(prop WatchdogTimestampMonotonic)
 # --- 2. reload with a broken config: rejected, still active and serving ---
 in_ns bash -c 'printf "{\"site\": [1, 2" > /etc/icewatch/icewatch.json'
 in_ns systemctl reload icewatchd.service || die "systemctl reload returned $?"
-rejected() { in_ns journalctl --no-pager -u icewatchd.service | grep -q "rejected, keeping the running config"; }
-check "journal shows the rejected reload" wait_for 5 rejected
+# At priority err: icewatchd prefixes its lines with "<N>" for journald under JOURNAL_STREAM.
+rejected() {
+  in_ns journalctl --no-pager -p err -u icewatchd.service |
+    grep -q "icewatchd\[$main_pid\]: \[error\] reload: .* rejected, keeping the running config"
+}
+check "journal shows the rejected reload (priority err)" wait_for 5 rejected
+check "info lines stay at priority info" bash -c "! nsenter -t $sd_pid -m -p -- \
+  journalctl --no-pager -p warning -u icewatchd.service | grep -q 'api listening'"
 check "still active after the broken reload" eq "$(prop ActiveState)" active
 check "same MainPID after the broken reload" eq "$(prop MainPID)" "$main_pid"
 check "/readyz 200 after the broken reload" eq "$(http_code "http://127.0.0.1:$port/readyz")" 200
