@@ -106,7 +106,7 @@ grep -q "^ExecStart=$bin " "$work/units/icewatchd.service.d/test.conf" ||
   die "$unit: no ExecStart=/usr/local/bin/icewatchd line to point at the built binary"
 # Boot only journald (and what icewatchd.service itself pulls in); mask whatever would write to
 # the host's kernel, /dev or clock, or start unrelated services.
-cat >"$work/units/icewatch-test.target" <<EOF
+cat >"$work/units/icewatch-test.target" <<'EOF'
 [Unit]
 Description=icewatch systemd test
 DefaultDependencies=no
