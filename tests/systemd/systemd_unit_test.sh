@@ -5,6 +5,7 @@
 # Restart=on-failure after kill -9, the watchdog, a clean stop, `systemd-analyze security`.
 #   systemd_unit_test.sh ICEWATCHD_BINARY UNIT_FILE
 # Needs root with all capabilities (CI has them). If systemd cannot boot, the test fails.
+# shellcheck disable=SC2016  # awk programs and remote commands are single-quoted on purpose
 set -uo pipefail
 bin=$(realpath -e "${1:?usage: systemd_unit_test.sh ICEWATCHD_BINARY UNIT_FILE}") || exit 1
 unit=${2:?usage: systemd_unit_test.sh ICEWATCHD_BINARY UNIT_FILE}
@@ -62,7 +63,10 @@ work=$(mktemp -d /tmp/icewatch_systemd.XXXXXX)
 cgroups_before=$(find /sys/fs/cgroup -mindepth 1 -type d 2>/dev/null | sort)
 cleanup() {
   if [[ -n $sd_pid ]]; then kill -KILL "$sd_pid" 2>/dev/null; fi
-  if [[ -n $unshare_pid ]]; then wait "$unshare_pid" 2>/dev/null; fi
+  if [[ -n $unshare_pid ]]; then
+    kill -KILL "$unshare_pid" 2>/dev/null  # its child, the namespace's PID 1, gets SIGKILL too
+    wait "$unshare_pid" 2>/dev/null
+  fi
   # systemd made cgroups in the host's hierarchies (there is no cgroup namespace): remove the ones
   # it created, deepest first, once the killed processes have left them.
   local new
@@ -79,7 +83,7 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
-trap 'exit 1' INT TERM HUP
+trap 'exit 1' INT TERM HUP PIPE
 
 # --- the test site: unit, drop-in, config, credentials ---
 free_port() {
