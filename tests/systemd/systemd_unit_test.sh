@@ -96,17 +96,22 @@ free_port() {
 }
 port=$(free_port) || die "no free loopback port found"
 token="systemd-test-token-$RANDOM$RANDOM"
-mkdir -p "$work/units/icewatchd.service.d" "$work/etc"
+mkdir -p "$work/units/icewatchd.service.d" "$work/etc" "$work/bin"
+chmod 0755 "$work"  # the service's dynamic user runs the binary from here
 cp "$unit" "$work/units/icewatchd.service"
+# A copy the service can reach: the build tree may be under /tmp (a fresh tmpfs in the
+# namespace) or under /home or /root (ProtectHome=yes). $work is /run/icewatch-test inside.
+cp "$bin" "$work/bin/icewatchd"
+ns_bin=/run/icewatch-test/bin/icewatchd
 # Only what the test must change: the binary's path in every Exec*= line that names the installed
 # /usr/local/bin/icewatchd, and a short watchdog. Hardening stays as shipped.
 {
   echo "[Service]"
   grep -E '^Exec[A-Za-z]*=/usr/local/bin/icewatchd' "$unit" | cut -d= -f1 | sort -u | sed 's/$/=/'
-  grep -E '^Exec[A-Za-z]*=/usr/local/bin/icewatchd' "$unit" | sed "s|=/usr/local/bin/icewatchd|=$bin|"
+  grep -E '^Exec[A-Za-z]*=/usr/local/bin/icewatchd' "$unit" | sed "s|=/usr/local/bin/icewatchd|=$ns_bin|"
   echo "WatchdogSec=5s"
 } >"$work/units/icewatchd.service.d/test.conf"
-grep -q "^ExecStart=$bin " "$work/units/icewatchd.service.d/test.conf" ||
+grep -q "^ExecStart=$ns_bin " "$work/units/icewatchd.service.d/test.conf" ||
   die "$unit: no ExecStart=/usr/local/bin/icewatchd line to point at the built binary"
 # Boot only journald (and what icewatchd.service itself pulls in); mask whatever would write to
 # the host's kernel, /dev or clock, or start unrelated services.
