@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "measure/ice_edge.h"
+#include "measure/mask_edge_refine.h"
 #include "measure/registration.h"
 #include "measure/segmentation.h"
 #include "sim/renderer.h"
@@ -67,17 +68,25 @@ std::vector<Eigen::Vector2d> Targets(const sim::Scenario& s) {
 int main(int argc, char** argv) {
   std::string path = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
   std::string json_out, dump_dir;
+  bool refine = true;
+  measure::MaskEdgeRefineOptions refine_options;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json" && i + 1 < argc) {
       json_out = argv[++i];
+    } else if (a == "--refine-share" && i + 1 < argc) {
+      refine_options.ice_share = std::stod(argv[++i]);
+    } else if (a == "--refine-band" && i + 1 < argc) {
+      refine_options.band_px = std::stoi(argv[++i]);
+    } else if (a == "--no-refine") {
+      refine = false;
     } else if (a == "--dump" && i + 1 < argc) {
       dump_dir = argv[++i];
     } else if (!a.empty() && a[0] != '-') {
       path = a;
     } else {
       std::fprintf(stderr,
-                   "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]\n");
+                   "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] [--no-refine]\n");
       return 2;
     }
   }
@@ -88,7 +97,7 @@ int main(int argc, char** argv) {
   const auto targets = Targets(scenario);
 
   struct Acc {
-    std::vector<double> iou, edge, ms, fp_water;
+    std::vector<double> iou, edge, ms, fp_water, bias;
     int frames = 0;
   };
   std::map<std::string, Acc> by_cond;
@@ -113,10 +122,11 @@ int main(int argc, char** argv) {
           const long roi_px = cv::countNonZero(roi);
           if (roi_px < 0.05 * roi.total()) continue;
           const double c0 = ThreadCpuMs();
-          const auto seg = measure::SegmentIce(f.image, roi);
-          const double c1 = ThreadCpuMs();
+          auto seg = measure::SegmentIce(f.image, roi);
           cv::Mat gray;
           cv::cvtColor(f.image, gray, cv::COLOR_BGR2GRAY);
+          if (refine) seg.mask = measure::RefineMaskEdge(f.image, seg.mask, refine_options);
+          const double c1 = ThreadCpuMs();
           const auto edges = measure::ExtractIceEdge(seg.mask, gray);
           const double c2 = ThreadCpuMs();
           const cv::Mat1b truth = f.truth_mask;
@@ -125,7 +135,18 @@ int main(int argc, char** argv) {
           const auto dist =
               measure::EdgeDistancesToMask(edges, truth, sim::kMaskIce, sim::kMaskWater);
           const long truth_ice = cv::countNonZero(truth == sim::kMaskIce);
+          // Signed edge offset in pixels (+: the mask's ice reaches past the true edge): net
+          // false ice over the length of the true ice/water boundary inside the ROI.
+          cv::Mat1b ice_t = truth == sim::kMaskIce, water_t = truth == sim::kMaskWater, grown;
+          cv::dilate(water_t, grown, cv::Mat());
+          const long boundary_px = cv::countNonZero(ice_t & grown & roi);
+          const long false_ice = cv::countNonZero((seg.mask == measure::kSegIce) & water_t);
+          const long missed_ice = cv::countNonZero((seg.mask == measure::kSegWater) & ice_t);
+          const double bias_px = boundary_px > 50 ? static_cast<double>(false_ice - missed_ice) /
+                                                        static_cast<double>(boundary_px)
+                                                  : NAN;
           Acc& acc = by_cond[cond];
+          if (std::isfinite(bias_px)) acc.bias.push_back(bias_px);
           acc.iou.push_back(iou);
           for (double x : dist) acc.edge.push_back(x);
           acc.ms.push_back(c1 - c0);
@@ -141,6 +162,7 @@ int main(int argc, char** argv) {
           j["ice_iou"] = iou;
           j["decision"] = seg.stats.decision;
           j["edge_points"] = dist.size();
+          j["edge_bias_px"] = std::isfinite(bias_px) ? bias_px : 0.0;
           j["edge_median_px"] = dist.empty() ? -1.0 : Percentile(dist, 0.5);
           j["edge_p95_px"] = dist.empty() ? -1.0 : Percentile(dist, 0.95);
           j["segment_cpu_ms"] = c1 - c0;
@@ -171,8 +193,8 @@ int main(int argc, char** argv) {
   }
   std::printf("segmentation_quality: %s (%s), ROI = truth reservoir surface, 1 thread\n",
               scenario.name.c_str(), path.c_str());
-  std::printf("%-26s %6s %9s %9s %11s %10s %9s\n", "condition", "frames", "IoU mean", "IoU min",
-              "edge med px", "edge p95 px", "seg ms");
+  std::printf("%-26s %6s %9s %9s %11s %10s %8s %9s\n", "condition", "frames", "IoU mean",
+              "IoU min", "edge med px", "edge p95 px", "bias px", "seg ms");
   nlohmann::json summary = nlohmann::json::array();
   for (const auto& cond : order) {
     const Acc& a = by_cond[cond];
@@ -181,14 +203,16 @@ int main(int argc, char** argv) {
     for (double x : a.iou) mean += x;
     mean /= a.frames;
     const double mn = *std::min_element(a.iou.begin(), a.iou.end());
-    std::printf("%-26s %6d %9.3f %9.3f %11.2f %10.2f %9.1f\n", cond.c_str(), a.frames, mean, mn,
-                Percentile(a.edge, 0.5), Percentile(a.edge, 0.95), Percentile(a.ms, 0.5));
+    std::printf("%-26s %6d %9.3f %9.3f %11.2f %10.2f %8.2f %9.1f\n", cond.c_str(), a.frames,
+                mean, mn, Percentile(a.edge, 0.5), Percentile(a.edge, 0.95),
+                Percentile(a.bias, 0.5), Percentile(a.ms, 0.5));
     summary.push_back({{"condition", cond},
                        {"frames", a.frames},
                        {"iou_mean", mean},
                        {"iou_min", mn},
                        {"edge_median_px", Percentile(a.edge, 0.5)},
                        {"edge_p95_px", Percentile(a.edge, 0.95)},
+                       {"edge_bias_px_median", Percentile(a.bias, 0.5)},
                        {"segment_cpu_ms_median", Percentile(a.ms, 0.5)}});
   }
   // Registration cost for one 1080p frame pair on the land (ECC, the default options).

@@ -21,6 +21,10 @@ void IceMapOptions::Check() const {
   positive(cell_m, "cell_m");
   positive(mask_sigma_px, "mask_sigma_px");
   positive(max_range_m, "max_range_m");
+  if (!(area_ramp > 0.0 && area_ramp <= 1.0)) {
+    throw std::invalid_argument("IceMapOptions.area_ramp: must be in (0, 1], got " +
+                                std::to_string(area_ramp));
+  }
   if (shoreline_supersample < 1 || shoreline_supersample > 16) {
     throw std::invalid_argument("IceMapOptions.shoreline_supersample: must be in 1..16, got " +
                                 std::to_string(shoreline_supersample));
@@ -410,7 +414,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
       map.ice_probability(r, col) = static_cast<float>(p);
       map.raster(r, col) = p >= 0.5 ? kCellIce : kCellWater;
       observed += f * cell_area;
-      ice += f * p * cell_area;
+      ice += f * std::clamp((p - 0.5) / options.area_ramp + 0.5, 0.0, 1.0) * cell_area;
     }
   }
   // The supersampled fill and the shoelace differ by the fill's edge rule; scale to the

@@ -23,6 +23,12 @@ struct IceMapOptions {
   double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
   double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons
   double max_range_m = 2000.0;       // cells farther than this from a camera get no vote from it
+  // A cell's share of ice area is its fused probability p stretched around 0.5: p in
+  // 0.5 -/+ area_ramp / 2 maps linearly onto 0..1, beyond it the cell is all ice or all water.
+  // The soft fusion (area_ramp 1) counts a far camera's minority vote inside a sheet of ice as
+  // lost area everywhere (2026-12-05: -1213 m2 against -216 m2 from the hard decision); the ramp
+  // keeps the sub-cell interpolation only across the edge, where p is the smoothed masks' mix.
+  double area_ramp = 0.5;
   void Check() const;
 };
 

@@ -65,6 +65,7 @@ std::optional<PipelineMethod> ParsePipelineMethod(const std::string& name) {
 void StationPipelineOptions::Check() const {
   segmentation.Check();
   edge.Check();
+  mask_edge.Check();
   registration.Check();
   triangulation.Check();
   if (roi_step_px < 1 || roi_step_px > 32) {
@@ -152,6 +153,11 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
 
     t0 = std::chrono::steady_clock::now();
     SegmentationResult seg = SegmentIce(f.image, res.roi, options.segmentation);
+    if (options.refine_mask_edge && seg.stats.split) {
+      seg.mask = RefineMaskEdge(f.image, seg.mask, options.mask_edge);
+      seg.stats.ice_pixels = cv::countNonZero(seg.mask == kSegIce);
+      seg.stats.water_pixels = cv::countNonZero(seg.mask == kSegWater);
+    }
     res.mask = seg.mask;
     res.segmentation = seg.stats;
     out.timings.segmentation_s += Seconds(t0);

@@ -17,6 +17,7 @@
 #include "measure/ice_edge.h"
 #include "measure/ice_map.h"
 #include "measure/registration.h"
+#include "measure/mask_edge_refine.h"
 #include "measure/segmentation.h"
 
 namespace icewatch::measure {
@@ -47,6 +48,16 @@ struct StationPipelineOptions {
     SegmentationOptions o;
     o.min_cluster_fraction = 0.002;
     o.min_component_fraction = 0.0005;
+    return o;
+  }();
+  // The clustering's boundary is moved onto the colour step at full resolution (about a pixel:
+  // a metre at the far shore). ice_share 0.55: `segmentation_quality --refine-share S` puts the
+  // median signed edge offset of grey / snow / grey-glare frames at +0.43 / +0.14 / +0.29 px for
+  // 0.5 and +0.08 / -0.24 / -0.05 px for 0.6 (unrefined: +0.99 / -0.29 / +0.53 px).
+  bool refine_mask_edge = true;
+  MaskEdgeRefineOptions mask_edge = [] {
+    MaskEdgeRefineOptions o;
+    o.ice_share = 0.55;
     return o;
   }();
   IceEdgeOptions edge;
