@@ -110,14 +110,18 @@ void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, in
   cv::compare(labels, label, bin, cv::CMP_EQ);
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(bin, cc, stats, centroids, 8, CV_32S);
-  std::vector<bool> small(static_cast<size_t>(n), false);
-  for (int i = 1; i < n; ++i)
-    small[static_cast<size_t>(i)] = stats.at<int>(i, cv::CC_STAT_AREA) < min_area;
-  for (int r = 0; r < labels.rows; ++r) {
-    const int* p = cc[r];
-    unsigned char* o = labels[r];
-    for (int c = 0; c < labels.cols; ++c) {
-      if (p[c] > 0 && small[static_cast<size_t>(p[c])]) o[c] = other;
+  // Relabel inside each small component's bounding box only (most of the frame is in none).
+  for (int i = 1; i < n; ++i) {
+    if (stats.at<int>(i, cv::CC_STAT_AREA) >= min_area) continue;
+    const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int x1 = x0 + stats.at<int>(i, cv::CC_STAT_WIDTH);
+    const int y1 = y0 + stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    for (int r = y0; r < y1; ++r) {
+      const int* p = cc[r];
+      unsigned char* o = labels[r];
+      for (int c = x0; c < x1; ++c) {
+        if (p[c] == i) o[c] = other;
+      }
     }
   }
 }
@@ -390,19 +394,23 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     cv::dilate(ice8, sc.grown, cv::Mat());
     sc.grown.copyTo(ice8, roi == 0);
     // One pass at full resolution (fresh full-size temporaries are costly: page faults).
+    // At exactly half resolution the bilinear value at a full-resolution pixel is >= 128 iff
+    // its nearest work pixel (weight 9/16 of the four) is ice: the other three weigh 7/16
+    // together. So the resize is skipped there and the work pixel read directly.
+    const bool half = ice8.cols * 2 == frame_bgr.cols && ice8.rows * 2 == frame_bgr.rows;
     cv::Mat1b& ice_full = sc.ice_full;
-    cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
+    if (!half) cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
     result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
     const bool any = n_roi >= 50;
     for (int r = 0; r < result.mask.rows; ++r) {
       const unsigned char* m = roi_full[r];
-      const unsigned char* ic = ice_full[r];
+      const unsigned char* ic = half ? ice8[r / 2] : ice_full[r];
       unsigned char* o = result.mask[r];
       for (int c = 0; c < result.mask.cols; ++c) {
         if (!m[c]) continue;
         ++st.roi_pixels;
         if (!any) continue;
-        const bool ice = ic[c] >= 128;
+        const bool ice = (half ? ic[c / 2] : ic[c]) >= 128;
         o[c] = ice ? kSegIce : kSegWater;
         ++(ice ? st.ice_pixels : st.water_pixels);
       }
