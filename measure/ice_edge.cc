@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
@@ -86,28 +87,43 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
     throw std::invalid_argument("ExtractIceEdge: gray image must be CV_8U of the mask's size");
   }
   std::vector<EdgePolyline> out;
-  const cv::Mat1b ice = mask == kSegIce;
-  if (cv::countNonZero(ice) == 0 || cv::countNonZero(mask == kSegWater) == 0) return out;
-
-  // Work on the bounding box of the transition (plus a margin): cheap on large frames.
-  cv::Mat1b trans(mask.size(), static_cast<unsigned char>(0));
-  {
-    cv::Mat1b water_d;
-    cv::dilate(mask == kSegWater, water_d, cv::Mat());
-    trans = ice & water_d;
+  // Bounding box of the transition (ice pixels with a water pixel among their 8 neighbours), in
+  // one pass over the mask: full-frame compare / dilate / and temporaries cost more than the
+  // rest of the extraction.
+  int bx0 = mask.cols, by0 = mask.rows, bx1 = -1, by1 = -1;
+  for (int r = 0; r < mask.rows; ++r) {
+    const unsigned char* up = mask.ptr(std::max(r - 1, 0));
+    const unsigned char* mid = mask.ptr(r);
+    const unsigned char* dn = mask.ptr(std::min(r + 1, mask.rows - 1));
+    // Rows without ice skip quickly.
+    if (std::memchr(mid, kSegIce, static_cast<size_t>(mask.cols)) == nullptr) continue;
+    for (int c = 0; c < mask.cols; ++c) {
+      if (mid[c] != kSegIce) continue;
+      const int c0 = std::max(c - 1, 0), c1 = std::min(c + 1, mask.cols - 1);
+      bool water = false;
+      for (int k = c0; k <= c1 && !water; ++k) {
+        water = up[k] == kSegWater || mid[k] == kSegWater || dn[k] == kSegWater;
+      }
+      if (!water) continue;
+      bx0 = std::min(bx0, c);
+      bx1 = std::max(bx1, c);
+      by0 = std::min(by0, r);
+      by1 = std::max(by1, r);
+    }
   }
-  cv::Rect box = cv::boundingRect(trans);
-  if (box.area() == 0) return out;
+  if (bx1 < 0) return out;
+  cv::Rect box(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
   const int margin = static_cast<int>(std::ceil(3 * options.mask_sigma_px + options.search_px)) + 3;
   box.x -= margin;
   box.y -= margin;
   box.width += 2 * margin;
   box.height += 2 * margin;
   box &= cv::Rect(0, 0, mask.cols, mask.rows);
+  const cv::Mat1b ice = mask(box) == kSegIce;
 
   // Smooth ice indicator normalised over decided pixels, so the ROI border adds no edge.
   cv::Mat1f ice_f, valid_f;
-  ice(box).convertTo(ice_f, CV_32F, 1.0 / 255.0);
+  ice.convertTo(ice_f, CV_32F, 1.0 / 255.0);
   cv::Mat1b valid8 = mask(box) != kSegOutside;
   valid8.convertTo(valid_f, CV_32F, 1.0 / 255.0);
   cv::GaussianBlur(ice_f, ice_f, cv::Size(), options.mask_sigma_px);
@@ -120,8 +136,7 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
   }
 
   std::vector<std::vector<cv::Point>> contours;
-  cv::Mat1b ice_box = ice(box).clone();
-  cv::findContours(ice_box, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+  cv::findContours(ice, contours, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
   const cv::Mat1b mask_box = mask(box);
   for (const auto& contour : contours) {
     const size_t n = contour.size();
