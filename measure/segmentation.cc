@@ -32,7 +32,6 @@ struct Scratch {
   cv::Mat work, lab;
   cv::Mat1b roi, labels, ice8, grown, ice_full, bin;
   cv::Mat1i cc;
-  std::vector<cv::Mat> ch;
   cv::Mat1f weight, vw, v2w, sw, s1, s2;
   Features f;
   std::vector<cv::Point> pts;
@@ -44,22 +43,20 @@ Scratch& ThreadScratch() {
 }
 
 // Masked local mean and std: land outside the ROI must not leak texture into the border.
-void MaskedLocalStd(const cv::Mat1f& value, const cv::Mat1f& weight, int radius, Scratch& sc,
-                    cv::Mat1f& std_out) {
+// sc.weight, sc.vw = value * weight and sc.v2w = value * vw are filled by the caller.
+void MaskedLocalStd(const cv::Size& size, int radius, Scratch& sc, cv::Mat1f& std_out) {
   const cv::Size k(2 * radius + 1, 2 * radius + 1);
-  cv::multiply(value, weight, sc.vw);
-  cv::multiply(value, sc.vw, sc.v2w);
   cv::Mat1f &sw = sc.sw, &s1 = sc.s1, &s2 = sc.s2;
-  cv::boxFilter(weight, sw, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+  cv::boxFilter(sc.weight, sw, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
   cv::boxFilter(sc.vw, s1, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
   cv::boxFilter(sc.v2w, s2, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
-  std_out.create(value.size());
-  for (int r = 0; r < value.rows; ++r) {
+  std_out.create(size);
+  for (int r = 0; r < size.height; ++r) {
     const float* w = sw[r];
     const float* m1 = s1[r];
     const float* m2 = s2[r];
     float* o = std_out[r];
-    for (int c = 0; c < value.cols; ++c) {
+    for (int c = 0; c < size.width; ++c) {
       if (w[c] < 1e-3f) {
         o[c] = 0.f;
         continue;
@@ -74,13 +71,36 @@ const Features& ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int ra
                                 Scratch& sc) {
   // 8-bit Lab is several times faster than float; L is rescaled to 0..100, a/b centred on 0.
   cv::cvtColor(bgr, sc.lab, cv::COLOR_BGR2Lab);
-  cv::split(sc.lab, sc.ch);
+  // One pass from Lab to the float planes and the texture products (split, four convertTo and
+  // two multiplies were as many full passes). The 8-bit -> float maps are tables made by
+  // convertTo itself, so every value is the one it gives.
+  cv::Mat1b ramp(1, 256);
+  for (int i = 0; i < 256; ++i) ramp(0, i) = static_cast<unsigned char>(i);
+  cv::Mat1f lut_l, lut_ab, lut_w;
+  ramp.convertTo(lut_l, CV_32F, 100.0 / 255.0);
+  ramp.convertTo(lut_ab, CV_32F, 1.0, -128.0);
+  ramp.convertTo(lut_w, CV_32F, 1.0 / 255.0);
+  const float* tl = lut_l[0];
+  const float* tab = lut_ab[0];
+  const float* tw = lut_w[0];
   Features& f = sc.f;
-  sc.ch[0].convertTo(f.l, CV_32F, 100.0 / 255.0);
-  sc.ch[1].convertTo(f.a, CV_32F, 1.0, -128.0);
-  sc.ch[2].convertTo(f.b, CV_32F, 1.0, -128.0);
-  roi.convertTo(sc.weight, CV_32F, 1.0 / 255.0);
-  MaskedLocalStd(f.l, sc.weight, radius, sc, f.texture);
+  const cv::Size size = bgr.size();
+  for (cv::Mat1f* m : {&f.l, &f.a, &f.b, &sc.weight, &sc.vw, &sc.v2w}) m->create(size);
+  for (int r = 0; r < size.height; ++r) {
+    const unsigned char* lab = sc.lab.ptr<unsigned char>(r);
+    const unsigned char* m = roi[r];
+    float *l = f.l[r], *a = f.a[r], *b = f.b[r];
+    float *w = sc.weight[r], *vw = sc.vw[r], *v2w = sc.v2w[r];
+    for (int c = 0; c < size.width; ++c) {
+      l[c] = tl[lab[3 * c]];
+      a[c] = tab[lab[3 * c + 1]];
+      b[c] = tab[lab[3 * c + 2]];
+      w[c] = tw[m[c]];
+      vw[c] = l[c] * w[c];
+      v2w[c] = l[c] * vw[c];
+    }
+  }
+  MaskedLocalStd(size, radius, sc, f.texture);
   return f;
 }
 
@@ -315,6 +335,12 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     if (!trial.split) {
       SplitTrial t3 = TrySplit(f, pts, step, samples, 3, options);
       if (t3.split) trial = std::move(t3);
+    }
+    // A thin band of ice seen from afar (a few tenths of a percent of the ROI): 3-means still
+    // spends its clusters on the water's range of brightness; a fourth isolates the band.
+    if (!trial.split) {
+      SplitTrial t4 = TrySplit(f, pts, step, samples, 4, options);
+      if (t4.split) trial = std::move(t4);
     }
     st.fisher = trial.fisher;
     if (trial.split) {
