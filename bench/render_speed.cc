@@ -35,6 +35,7 @@ double ThreadCpuMs() {
 struct Timing {
   double wall_ms;
   double cpu_ms;
+  double min_cpu_ms;  // least disturbed by other processes on a shared machine
 };
 
 double Median(std::vector<double> v) {
@@ -42,27 +43,39 @@ double Median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
+// Each of n poses is rendered kRepeats times: `cpu_ms` is the median over all renders,
+// `min_cpu_ms` the median over poses of each pose's fastest repeat (the least disturbed by other
+// processes on a shared machine; the figure to compare before/after).
+constexpr int kRepeats = 3;
+
 Timing MedianMs(const sim::Renderer& renderer, const sim::ScenarioCamera& cam,
-                const sim::RenderOptions& options, Clock::time_point t, int n, bool reuse) {
-  std::vector<double> ms, cpu;
+                const sim::RenderOptions& options, Clock::time_point t, int n, bool reuse,
+                int repeats = kRepeats) {
+  std::vector<double> ms, cpu, best;
   sim::RenderedFrame frame;
   for (int i = 0; i < n; ++i) {
     // Vary the pose: pan across the reservoir, two zoom levels.
     sim::PtzPose pose{10.0 + 7.0 * (i % 8), 4.0 + 0.5 * (i % 3), (i % 2) ? 0.0 : 0.3};
     const auto pointing = sim::TruePointingFor(cam, pose);
-    const double c0 = ThreadCpuMs();
-    const auto t0 = std::chrono::steady_clock::now();
-    if (reuse) {
-      renderer.RenderInto(cam, pointing, t + std::chrono::milliseconds(200 * i), options, &frame);
-    } else {
-      frame = renderer.Render(cam, pointing, t + std::chrono::milliseconds(200 * i), options);
+    double pose_best = 1e300;
+    for (int k = 0; k < repeats; ++k) {
+      const double c0 = ThreadCpuMs();
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto when = t + std::chrono::milliseconds(200 * i);
+      if (reuse) {
+        renderer.RenderInto(cam, pointing, when, options, &frame);
+      } else {
+        frame = renderer.Render(cam, pointing, when, options);
+      }
+      const auto t1 = std::chrono::steady_clock::now();
+      cpu.push_back(ThreadCpuMs() - c0);
+      pose_best = std::min(pose_best, cpu.back());
+      if (frame.image.empty()) std::fprintf(stderr, "empty frame\n");
+      ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     }
-    const auto t1 = std::chrono::steady_clock::now();
-    cpu.push_back(ThreadCpuMs() - c0);
-    if (frame.image.empty()) std::fprintf(stderr, "empty frame\n");
-    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    best.push_back(pose_best);
   }
-  return {Median(ms), Median(cpu)};
+  return {Median(ms), Median(cpu), Median(best)};
 }
 
 // OpenCV's JPEG encode (and decode) of rendered frames, timed alone.
@@ -72,7 +85,7 @@ Timing JpegMs(const sim::Renderer& renderer, const sim::ScenarioCamera& cam, Clo
   o.jpeg = false;
   o.truth_mask = false;
   std::vector<double> ms, cpu;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n * kRepeats; ++i) {
     sim::PtzPose pose{10.0 + 7.0 * (i % 8), 4.0 + 0.5 * (i % 3), (i % 2) ? 0.0 : 0.3};
     sim::RenderedFrame frame = renderer.Render(cam, sim::TruePointingFor(cam, pose), t, o);
     std::vector<std::uint8_t> jpeg;
@@ -84,7 +97,7 @@ Timing JpegMs(const sim::Renderer& renderer, const sim::ScenarioCamera& cam, Clo
     cpu.push_back(ThreadCpuMs() - c0);
     ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
-  return {Median(ms), Median(cpu)};
+  return {Median(ms), Median(cpu), Median(cpu)};
 }
 
 struct DumpFrame {
@@ -188,7 +201,8 @@ int main(int argc, char** argv) {
     const sim::Renderer renderer(scenario);
     sim::RenderOptions o;
     o.jpeg = false;
-    MedianMs(renderer, cam, o, t, std::max(1, std::atoi(argv[3])), false);
+    const Timing tm = MedianMs(renderer, cam, o, t, std::max(1, std::atoi(argv[3])), false, 1);
+    std::printf("profile: %.2f ms/frame thread CPU (median)\n", tm.cpu_ms);
     return 0;
   }
   const int n = argc > 2 ? std::max(1, std::atoi(argv[2])) : 15;
@@ -217,7 +231,8 @@ int main(int argc, char** argv) {
   std::printf("  setup (static scene + first epoch raster + 1 frame): %.1f ms\n", setup_ms);
   // Thread CPU time is the figure: on a shared machine the wall time includes waiting for a core.
   const auto report = [](const char* what, const Timing& tm) {
-    std::printf("  %-48s %6.1f ms thread CPU  (%6.1f ms wall)\n", what, tm.cpu_ms, tm.wall_ms);
+    std::printf("  %-50s %6.1f ms thread CPU (best-of-%d %6.1f), %6.1f ms wall\n", what, tm.cpu_ms, kRepeats,
+                tm.min_cpu_ms, tm.wall_ms);
   };
   const auto print = [&](const char* what, const sim::RenderOptions& options, bool reuse) {
     report(what, MedianMs(renderer, cam, options, t, n, reuse));
@@ -228,7 +243,8 @@ int main(int argc, char** argv) {
   const Timing with_noise = MedianMs(renderer, cam, noisy, t, n, false);
   report("frame + sensor noise (as a camera delivers it):", with_noise);
   report("  sensor noise alone (difference of medians):",
-         {with_noise.wall_ms - bare.wall_ms, with_noise.cpu_ms - bare.cpu_ms});
+         {with_noise.wall_ms - bare.wall_ms, with_noise.cpu_ms - bare.cpu_ms,
+          with_noise.min_cpu_ms - bare.min_cpu_ms});
   print("frame + sensor noise + truth mask:", noisy_mask, false);
   print("frame + sensor noise, buffers reused (RenderInto):", noisy, true);
   print("frame + noise + mask, buffers reused:", noisy_mask, true);

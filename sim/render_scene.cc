@@ -39,6 +39,7 @@ struct Shading {
   double fog_lut_scale = 0.0;  // entries per unit of fog_k * distance
   float sun_glow = 0.0f;
   std::array<Bgr, 257> sky_lut{};  // sky colour by elevation sine 0..1
+  Bgr water_lit, slush_lit, clear_lit;  // the base colours times light, once per frame
 };
 
 Shading MakeShading(const Appearance& a) {
@@ -56,6 +57,9 @@ Shading MakeShading(const Appearance& a) {
   for (int i = 0; i <= 256; ++i) {
     s.sky_lut[i] = Mix(kHorizon, kZenith, static_cast<float>(std::sqrt(i / 256.0)));
   }
+  s.water_lit = kWater * s.light;
+  s.slush_lit = kSlush * s.light;
+  s.clear_lit = kClearIce * s.light;
   return s;
 }
 
@@ -147,7 +151,7 @@ GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, con
         smp.land.Sample(e * 1.3, n * 1.3, footprint) * (1.0f / 128.0f) - 1.0f;
     switch (ctx.surface) {
       case IceSurface::kClear:
-        ice = Mix(kClearIce * sh.light, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
+        ice = Mix(sh.clear_lit, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
         break;
       case IceSurface::kGrey:
         ice = kGreyIce * (sh.light * (1.0f + 0.07f * detail));
@@ -159,13 +163,13 @@ GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, con
     // The slush band: wet grey at the edge, fading into the ice over 1.5 m.
     if (ice_sd < 1.5) {
       const float w = static_cast<float>(ice_sd / 1.5);
-      ice = Mix(kSlush * sh.light, ice, w * w * (3.0f - 2.0f * w));
+      ice = Mix(sh.slush_lit, ice, w * w * (3.0f - 2.0f * w));
     }
     out.colour = ice;
     out.mask = kMaskIce;
     return out;
   }
-  Bgr water = Mix(kWater * sh.light, sky, fresnel);
+  Bgr water = Mix(sh.water_lit, sky, fresnel);
   if (sh.glare) {
     // The reflected ray (z mirrored) against the sun.
     const double c = static_cast<double>(dir_x) * sh.sun.x() +
@@ -177,7 +181,7 @@ GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, con
       water = water + Bgr{add, add, add};
     }
   }
-  if (ice_sd > -0.3) water = Mix(water, kSlush * sh.light, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
+  if (ice_sd > -0.3) water = Mix(water, sh.slush_lit, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
   out.colour = water;
   out.mask = kMaskWater;
   return out;
@@ -243,7 +247,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   const int w = rays.width;
   // Structure of arrays per row: the geometry pass below has no branches or lookups, so the
   // compiler vectorises it (sqrt and divisions dominate otherwise).
-  std::vector<float> buf(static_cast<std::size_t>(w) * 9);
+  std::vector<float> buf(static_cast<std::size_t>(w) * 12);
   float* xu = buf.data();
   float* yu = xu + w;
   float* ux = yu + w;
@@ -253,6 +257,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   float* pn = pe + w;
   float* dist = pn + w;
   float* foot = dist + w;
+  float* colour = foot + w;  // interleaved BGR of the row, before rounding
   const bool above = height < 0.0f;
   const GroundSamplers smp{SceneSampler(ctx.scene->grid, *ctx.raster),
                            TextureSampler(ctx.scene->land), TextureSampler(ctx.scene->land_coarse),
@@ -276,8 +281,8 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
       yu[u] = static_cast<float>(y * sc);
     }
     RowGeometry(g, w, xu, yu, ux, uy, uz, pe, pn, dist, foot);
-    std::uint8_t* px = image->ptr<std::uint8_t>(v);
     std::uint8_t* mk = mask ? mask->ptr<std::uint8_t>(v) : nullptr;
+    float* px = colour;
     for (int u = 0; u < w; ++u, px += 3) {
       Bgr c;
       std::uint8_t cls;
@@ -290,9 +295,12 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
         c = ApplyFog(sh, gs.colour, dist[u]);
         cls = gs.mask;
       }
-      Store(c, px);
+      px[0] = c.b;
+      px[1] = c.g;
+      px[2] = c.r;
       if (mk) mk[u] = cls;
     }
+    RoundToBytes(colour, 3 * w, image->ptr<std::uint8_t>(v));
   }
 }
 

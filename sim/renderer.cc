@@ -110,16 +110,17 @@ void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t
   const int n = image->cols * 3;
   const std::size_t span = gauss.size() - static_cast<std::size_t>(n);  // >= 1 (see MakeStaticScene)
   const float s = static_cast<float>(sigma);
+  std::vector<float> row_buf(static_cast<std::size_t>(n));
+  float* __restrict row = row_buf.data();
   for (int v = 0; v < image->rows; ++v) {
-    std::uint8_t* px = image->ptr<std::uint8_t>(v);
+    std::uint8_t* __restrict px = image->ptr<std::uint8_t>(v);
     // A random start per row into a long table: rows are decorrelated at no per-sample RNG
     // cost, and the inner loop is a plain contiguous add.
     const std::uint64_t h = Mix64(seed + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(v + 1));
-    const float* g = gauss.data() + (h % span);
-    for (int i = 0; i < n; ++i) {
-      const float value = px[i] + s * g[i] + 0.5f;
-      px[i] = static_cast<std::uint8_t>(value < 0.0f ? 0.0f : (value > 255.0f ? 255.0f : value));
-    }
+    const float* __restrict g = gauss.data() + (h % span);
+    // Two plain passes (the sum, then RoundToBytes) vectorise well; fused, the clamps did not.
+    for (int i = 0; i < n; ++i) row[i] = px[i] + s * g[i];
+    RoundToBytes(row, n, px);
   }
 }
 
