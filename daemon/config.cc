@@ -370,7 +370,8 @@ ConfigError::ConfigError(const std::string& source, std::vector<ConfigIssue> iss
       issues_(std::move(issues)) {}
 
 Config ParseConfig(const std::string& json_text, const std::string& source,
-                   const std::string& base_dir, std::vector<ConfigIssue>* issues) {
+                   const std::string& base_dir, std::vector<ConfigIssue>* issues,
+                   std::set<std::string>* known_keys) {
   Config cfg;
   cfg.source = source;
   Json root;
@@ -381,6 +382,7 @@ Config ParseConfig(const std::string& json_text, const std::string& source,
     return cfg;
   }
   JsonChecker c(issues);
+  c.RecordKnownKeys(known_keys);
   if (!root.is_object()) {
     c.Add("$", root, "a JSON object");
     return cfg;

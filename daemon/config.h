@@ -4,6 +4,7 @@
 
 #include <map>
 #include <optional>
+#include <set>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -154,8 +155,11 @@ class ConfigError : public std::runtime_error {
 };
 
 // Parses and validates; relative paths are resolved against base_dir. Issues are appended.
+// known_keys (optional): every key the parser would accept at the objects present in the text
+// (JsonChecker::RecordKnownKeys).
 Config ParseConfig(const std::string& json_text, const std::string& source,
-                   const std::string& base_dir, std::vector<ConfigIssue>* issues);
+                   const std::string& base_dir, std::vector<ConfigIssue>* issues,
+                   std::set<std::string>* known_keys = nullptr);
 // Reads the file; throws ConfigError with every issue found.
 Config LoadConfig(const std::string& path);
 

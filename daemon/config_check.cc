@@ -47,7 +47,9 @@ std::optional<double> JsonChecker::Number(const Json& obj, const std::string& pa
                                           double max) {
   const Json* v = Member(obj, path, key, required);
   if (v == nullptr) return std::nullopt;
-  const std::string range = "[" + Compact(Json(min)) + ", " + Compact(Json(max)) + "]";
+  // Appended, not "[" + ...: GCC 12 warns -Wrestrict on a literal + std::string temporary.
+  std::string range = "[";
+  range += Compact(Json(min)) + ", " + Compact(Json(max)) + "]";
   if (!v->is_number()) {
     Add(Join(path, key), *v, std::string("a number in ") + range + " (not a " + TypeName(*v) + ")");
     return std::nullopt;
@@ -65,7 +67,8 @@ std::optional<long> JsonChecker::Integer(const Json& obj, const std::string& pat
                                          long max) {
   const Json* v = Member(obj, path, key, required);
   if (v == nullptr) return std::nullopt;
-  const std::string range = "[" + std::to_string(min) + ", " + std::to_string(max) + "]";
+  std::string range = "[";
+  range += std::to_string(min) + ", " + std::to_string(max) + "]";
   if (!v->is_number_integer()) {
     Add(Join(path, key), *v, "an integer in " + range);
     return std::nullopt;
@@ -163,8 +166,28 @@ std::optional<std::vector<double>> JsonChecker::NumberArray(const Json& value,
   return out;
 }
 
+std::string WithoutIndices(const std::string& path) {
+  std::string out;
+  bool in_index = false;
+  for (char ch : path) {
+    if (ch == '[') {
+      in_index = true;
+      out += ch;
+    } else if (ch == ']') {
+      in_index = false;
+      out += ch;
+    } else if (!in_index) {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 void JsonChecker::RejectUnknown(const Json& obj, const std::string& path,
                                 const std::set<std::string>& known) {
+  if (known_keys_ != nullptr) {
+    for (const auto& k : known) known_keys_->insert(WithoutIndices(Join(path, k)));
+  }
   if (!obj.is_object()) return;
   for (auto it = obj.begin(); it != obj.end(); ++it) {
     if (!it.key().empty() && it.key()[0] == '_') continue;

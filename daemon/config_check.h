@@ -54,14 +54,21 @@ class JsonChecker {
 
   // Unknown keys are errors (typos must not pass silently); keys starting with '_' are comments.
   void RejectUnknown(const Json& obj, const std::string& path, const std::set<std::string>& known);
+  // From now on RejectUnknown also records every key it would accept, as a path with array
+  // indices written "[]" ("$.cameras[].timeouts.frozen_s"): what the parser accepts, for the
+  // test that the example config documents every key.
+  void RecordKnownKeys(std::set<std::string>* known_keys) { known_keys_ = known_keys; }
 
   bool ok() const { return issues_->empty(); }
 
  private:
   std::vector<ConfigIssue>* issues_;
+  std::set<std::string>* known_keys_ = nullptr;
 };
 
 std::string Join(const std::string& path, const std::string& key);
 std::string Join(const std::string& path, size_t index);
+// "$.cameras[1].lens" -> "$.cameras[].lens".
+std::string WithoutIndices(const std::string& path);
 
 }  // namespace icewatch::daemon

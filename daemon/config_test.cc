@@ -1,5 +1,10 @@
 #include "daemon/config.h"
 
+#include <cstdlib>
+#include <fstream>
+#include <set>
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 namespace icewatch::daemon {
@@ -109,6 +114,56 @@ TEST(DaemonConfigTest, ShippedConfigsAreValid) {
   EXPECT_NEAR(ex.cameras[0].position_enu.x(), -90, 1.0);
   EXPECT_NEAR(ex.cameras[0].position_enu.y(), -125, 1.0);
   EXPECT_NEAR(ex.cameras[0].position_enu.z(), 8.24, 0.1);
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+// The object keys present in j, as paths with array indices written "[]" ('_' comments skipped).
+void CollectKeys(const nlohmann::json& j, const std::string& path, std::set<std::string>* out) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      if (!it.key().empty() && it.key()[0] == '_') continue;
+      out->insert(path + "." + it.key());
+      CollectKeys(it.value(), path + "." + it.key(), out);
+    }
+  } else if (j.is_array()) {
+    for (const auto& e : j) CollectKeys(e, path + "[]", out);
+  }
+}
+
+// config/icewatch.example.json documents every key: it parses cleanly, every key the parser
+// accepts (at every object the example has) appears in it, and every key's name appears in
+// config/README.md's table.
+TEST(DaemonConfigTest, ExampleConfigHasEveryKeyTheParserAccepts) {
+  setenv("STATE_DIRECTORY", "/var/lib/icewatch", 1);
+  setenv("CREDENTIALS_DIRECTORY", "/run/credentials/icewatchd.service", 1);
+  const std::string path = std::string(ICEWATCH_SOURCE_DIR) + "/config/icewatch.example.json";
+  const std::string text = ReadText(path);
+  ASSERT_FALSE(text.empty()) << path;
+  std::vector<ConfigIssue> issues;
+  std::set<std::string> known;
+  ParseConfig(text, path, "/etc/icewatch", &issues, &known);
+  for (const auto& i : issues) ADD_FAILURE() << path << ": " << i.ToString();
+  std::set<std::string> present;
+  CollectKeys(nlohmann::json::parse(text), "$", &present);
+  // A sanity floor: the recording must see the nested objects, not just the top level.
+  EXPECT_GT(known.size(), 80u);
+  EXPECT_TRUE(known.count("$.cameras[].timeouts.frozen_s"));
+  const std::string readme = ReadText(std::string(ICEWATCH_SOURCE_DIR) + "/config/README.md");
+  ASSERT_FALSE(readme.empty());
+  // Accepted only to be refused with "no inline password" (and never echoed).
+  known.erase("$.cameras[].password");
+  for (const auto& k : known) {
+    EXPECT_TRUE(present.count(k)) << k << " is accepted by the parser but missing from " << path;
+    const std::string leaf = k.substr(k.rfind('.') + 1);
+    EXPECT_NE(readme.find(leaf), std::string::npos) << k << ": " << leaf
+                                                    << " not documented in config/README.md";
+  }
 }
 
 }  // namespace

@@ -111,6 +111,8 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
     observed.push_back(std::move(light));
     previous = std::async(std::launch::async, [&, k, obs, prev = std::move(previous)]() mutable {
       if (prev.valid()) prev.get();
+      // Stopping: a station still queued is not measured (SIGTERM must exit in seconds).
+      if (abort && abort->load()) return;
       measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
     });
   }
