@@ -1,145 +1,39 @@
 // The main job end to end: icewatch-camsim serves both reservoir-a cameras (ONVIF + RTSP on free
 // loopback ports), icewatchd runs config/demo.json against it (ports, state dir and a small patrol
 // substituted), and the measurement is read over REST. Scene time 2026-12-20T12:00Z: the "snow"
-// epoch, truth 35,282 m2 of a 61,976 m2 reservoir.
+// epoch, truth 35,282 m2 of a 61,976 m2 reservoir. One camsim serves every test of the binary
+// (camsim_site.h); the signal tests are in e2e_camsim_signals_test.cc.
 #include <signal.h>
-#include <sys/wait.h>
 
 #include <chrono>
-#include <cstdlib>
-#include <fstream>
 #include <string>
 #include <thread>
 
 #include <gtest/gtest.h>
 #include <httplib.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/camsim_http.h"
-#include "tests/camsim_process.h"
-#include "tests/e2e/daemon_process.h"
+#include "tests/e2e_camsim/camsim_site.h"
 
-namespace icewatch {
+namespace icewatch::e2e_camsim {
 namespace {
 
-using Json = nlohmann::json;
 using std::chrono::seconds;
 using SteadyClock = std::chrono::steady_clock;
-
-constexpr const char* kSceneTime = "2026-12-20T12:00:00Z";
-constexpr const char* kToken = "e2e-camsim-token-0123456789";
-
-std::string ScenarioPath() { return std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json"; }
-
-// The truth of the epoch in force at scene time t (the last one starting at or before it).
-double TruthAreaAt(const std::string& t) {
-  std::ifstream in(ScenarioPath());
-  Json s = Json::parse(in);
-  double truth = -1;
-  for (const auto& e : s.at("ice")) {
-    if (e.at("from").get<std::string>() <= t) truth = e.at("truth_area_m2").get<double>();
-  }
-  return truth;
-}
-
-// icewatch calibrate --out: the mounts the daemon aims and measures with.
-void Calibrate(const std::string& out) {
-  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch calibrate --scenario '" +
-                          ScenarioPath() + "' --out '" + out + "' >/dev/null 2>&1";
-  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-}
-
-// config/demo.json with this run's cameras, state, token and a patrol of max_stations.
-Json DemoConfig(const std::string& dir, const testing::CamsimProcess& camsim, int max_stations) {
-  std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
-  Json c = Json::parse(in);
-  { std::ofstream(dir + "/camera.pass") << testing::kCamsimPassword << "\n"; }
-  { std::ofstream(dir + "/token") << kToken << "\n"; }
-  c["site"]["calibration_file"] = dir + "/calibration.json";
-  for (auto& cam : c["cameras"]) {
-    bool found = false;
-    for (const auto& sc : camsim.cameras()) {
-      if (sc.id != cam["id"].get<std::string>()) continue;
-      cam["url"] = sc.onvif;
-      found = true;
-    }
-    EXPECT_TRUE(found) << cam["id"];
-    cam["password_file"] = dir + "/camera.pass";
-  }
-  Json& patrol = c["patrols"][0];
-  patrol["generate"]["max_stations"] = max_stations;
-  patrol["schedule"] = {{"interval_s", 86400}};  // the first run is due at once; then by POST
-  c["storage"]["database"] = dir + "/state/icewatch.db";
-  c["storage"]["image_dir"] = dir + "/state/images";
-  c["api"]["port"] = 0;
-  c["api"]["token_file"] = dir + "/token";
-  c["logging"]["level"] = "info";
-  return c;
-}
-
-struct Site {
-  std::string dir;
-  std::unique_ptr<testing::CamsimProcess> camsim;
-  std::unique_ptr<e2e::DaemonProcess> daemon;
-};
-
-void StartSite(const std::string& name, int max_stations, Site* site) {
-  site->dir = e2e::MakeTempDir(name);
-  ASSERT_NO_FATAL_FAILURE(Calibrate(site->dir + "/calibration.json"));
-  // 2 fps: each 1080p frame costs the simulator ~0.1 s of CPU on a shared 2-core machine.
-  site->camsim = std::make_unique<testing::CamsimProcess>(
-      std::vector<std::string>{"--time", kSceneTime, "--fps", "2"}, 60.0);
-  site->daemon = std::make_unique<e2e::DaemonProcess>(site->dir);
-  const std::string path =
-      site->daemon->WriteConfig(DemoConfig(site->dir, *site->camsim, max_stations));
-  ASSERT_TRUE(site->daemon->Start(path, {}, seconds(30))) << site->daemon->Log();
-}
-
-// GET path; the parsed body, or null when the status is not 200.
-Json GetJson(int port, const std::string& path) {
-  httplib::Client c("127.0.0.1", port);
-  c.set_read_timeout(10, 0);
-  auto r = c.Get(path.c_str());
-  if (!r || r->status != 200) return nullptr;
-  return Json::parse(r->body, nullptr, false);
-}
-
-int PostRun(int port, const std::string& patrol) {
-  httplib::Client c("127.0.0.1", port);
-  httplib::Headers h = {{"Authorization", std::string("Bearer ") + kToken}};
-  auto r = c.Post(("/api/v1/patrols/" + patrol + "/run").c_str(), h, "", "application/json");
-  return r ? r->status : -1;
-}
-
-// Polls /api/v1/ice/latest until a measurement with an id above after_id appears.
-Json WaitForMeasurement(const e2e::DaemonProcess& d, std::int64_t after_id, seconds timeout) {
-  const auto deadline = SteadyClock::now() + timeout;
-  while (SteadyClock::now() < deadline) {
-    Json m = GetJson(d.port(), "/api/v1/ice/latest");
-    if (m.is_object() && m.value("id", std::int64_t{0}) > after_id) return m;
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  }
-  return nullptr;
-}
-
-Json LastRun(int port) {
-  Json p = GetJson(port, "/api/v1/patrols");
-  if (!p.is_object()) return nullptr;
-  return p["patrols"][0]["last_run"];
-}
+using E2eCamsimTest = CamsimSiteTest;
 
 // The scheduled first patrol (fresh database) lands a measurement over REST near the truth.
-TEST(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
-  Site site;
-  ASSERT_NO_FATAL_FAILURE(StartSite("measure", 4, &site));
-  e2e::DaemonProcess& d = *site.daemon;
+TEST_F(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
+  dir_ = e2e::MakeTempDir("measure");
+  ASSERT_NO_FATAL_FAILURE(StartDaemon("measure", DemoConfig(dir_, 4)));
+  e2e::DaemonProcess& d = *daemon_;
   const double truth = TruthAreaAt(kSceneTime);
   ASSERT_NEAR(truth, 35281.8, 1.0);
   EXPECT_TRUE(d.WaitForLog("aiming with pan-zero azimuth 3.", std::chrono::milliseconds(100)))
       << "calibrated mount not applied to aiming:\n" << d.Log();
 
   Json m = WaitForMeasurement(d, 0, seconds(240));
-  ASSERT_TRUE(m.is_object()) << d.Log() << "\ncamsim:\n" << site.camsim->Log().substr(0, 4000);
+  ASSERT_TRUE(m.is_object()) << d.Log() << "\ncamsim:\n" << camsim().Log().substr(0, 4000);
   std::cout << "measurement: " << m.dump() << "\n";
   EXPECT_EQ(m["method"], "stereo");
   EXPECT_EQ(m["quality"], "ok") << d.Log();
@@ -168,14 +62,11 @@ TEST(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
 // A camera that answers HTTP 500 in the middle of a patrol: the station fails and is recorded,
 // the patrol goes on and stores a partial measurement, the daemon keeps serving; once the fault
 // is cleared the next patrol is complete again.
-TEST(E2eCamsimTest, CameraFaultMidPatrolIsSurvivedAndReported) {
-  Site site;
-  ASSERT_NO_FATAL_FAILURE(StartSite("fault", 3, &site));
-  e2e::DaemonProcess& d = *site.daemon;
-  std::string control;
-  for (const auto& c : site.camsim->cameras()) {
-    if (c.id == "cam-east") control = c.control;
-  }
+TEST_F(E2eCamsimTest, CameraFaultMidPatrolIsSurvivedAndReported) {
+  dir_ = e2e::MakeTempDir("fault");
+  ASSERT_NO_FATAL_FAILURE(StartDaemon("fault", DemoConfig(dir_, 3)));
+  e2e::DaemonProcess& d = *daemon_;
+  const std::string control = CameraControl("cam-east");
   ASSERT_FALSE(control.empty());
   const std::string faults_url = control + "/faults";  // control = http://host:port/control
 
@@ -237,4 +128,4 @@ TEST(E2eCamsimTest, CameraFaultMidPatrolIsSurvivedAndReported) {
 }
 
 }  // namespace
-}  // namespace icewatch
+}  // namespace icewatch::e2e_camsim
