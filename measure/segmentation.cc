@@ -336,6 +336,12 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       SplitTrial t3 = TrySplit(f, pts, step, samples, 3, options);
       if (t3.split) trial = std::move(t3);
     }
+    // A thin band of ice seen from afar (a few tenths of a percent of the ROI): 3-means still
+    // spends its clusters on the water's range of brightness; a fourth isolates the band.
+    if (!trial.split) {
+      SplitTrial t4 = TrySplit(f, pts, step, samples, 4, options);
+      if (t4.split) trial = std::move(t4);
+    }
     st.fisher = trial.fisher;
     if (trial.split) {
       st.split = true;

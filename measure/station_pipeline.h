@@ -73,7 +73,7 @@ struct StationPipelineOptions {
   }();
   EdgeTriangulationOptions triangulation;
   int roi_step_px = 4;          // the ROI is ray-cast on this pixel grid, then upsampled
-  double roi_erode_px = 4.0;    // keeps the shoreline's own pixels out of the segmentation
+  double roi_erode_px = 2.0;    // keeps the shoreline's own pixels out of the segmentation
   double land_margin_m = 3.0;   // land for registration: this far outside the shoreline
   double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
