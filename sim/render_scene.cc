@@ -104,11 +104,6 @@ inline void Store(const Bgr& c, std::uint8_t* px) {
   px[2] = Sat(c.r);
 }
 
-struct GroundSample {
-  Bgr colour;
-  std::uint8_t mask = kMaskLand;
-};
-
 // The per-frame lookups of ShadeGround with their constants hoisted out of the pixel loop.
 struct GroundSamplers {
   SceneSampler scene;
@@ -117,39 +112,67 @@ struct GroundSamplers {
   TextureSampler ripple;
 };
 
-GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, const Shading& sh,
-                         double e, double n, double footprint, double grazing, float dir_x,
-                         float dir_y, float dir_z) {
-  GroundSample out;
-  double shore_sd = -10.0, ice_sd = -10.0;
+// Classification of one ground pixel from the scene raster: land (shore_sd <= 0), ice
+// (ice_sd > 0) or water; outside the raster land, both distances -10 m.
+inline std::uint8_t Classify(const SceneSampler& scene, double e, double n, float* shore_sd,
+                             float* ice_sd) {
   float shore_units, ice_units;
-  if (smp.scene.SampleUnits(e, n, &shore_units, &ice_units)) {
+  *shore_sd = -10.0f;
+  *ice_sd = -10.0f;
+  if (scene.SampleUnits(e, n, &shore_units, &ice_units)) {
     constexpr float kInv = static_cast<float>(1.0 / kBevUnitsPerM);
-    shore_sd = (shore_units - 128.0f) * kInv;
-    ice_sd = (ice_units - 128.0f) * kInv;
+    *shore_sd = (shore_units - 128.0f) * kInv;
+    *ice_sd = (ice_units - 128.0f) * kInv;
   }
-  if (shore_sd <= 0.0) {
-    const float coarse = smp.land_coarse.Sample(e, n, footprint) * (1.0f / 255.0f);
-    const float detail = smp.land.Sample(e, n, footprint) * (1.0f / 128.0f);
+  if (*shore_sd <= 0.0f) return kMaskLand;
+  return *ice_sd > 0.0f ? kMaskIce : kMaskWater;
+}
+
+// The texels a ground pixel of class cls needs: land: coarse (a) and detail (b); water: the
+// ripple (a); ice: the ripple (a, clear ice only) and the detail at 1.3x (b).
+inline void SampleGroundTextures(const GroundSamplers& smp, double time_s, IceSurface surface,
+                                 std::uint8_t cls, double e, double n, double footprint,
+                                 int* tex_a, int* tex_b) {
+  switch (cls) {
+    case kMaskLand:
+      *tex_a = smp.land_coarse.Sample(e, n, footprint);
+      *tex_b = smp.land.Sample(e, n, footprint);
+      break;
+    case kMaskIce:
+      *tex_a = surface == IceSurface::kClear
+                   ? smp.ripple.Sample(e + 0.35 * time_s, n + 0.12 * time_s, footprint)
+                   : 128;
+      *tex_b = smp.land.Sample(e * 1.3, n * 1.3, footprint);
+      break;
+    default:
+      *tex_a = smp.ripple.Sample(e + 0.35 * time_s, n + 0.12 * time_s, footprint);
+      *tex_b = 0;
+      break;
+  }
+}
+
+// The colour of a ground pixel (before fog) from its class, distances and texels.
+Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double shore_sd,
+                double ice_sd, int tex_a, int tex_b, double grazing, float dir_x, float dir_y,
+                float dir_z) {
+  if (cls == kMaskLand) {
+    const float coarse = tex_a * (1.0f / 255.0f);
+    const float detail = tex_b * (1.0f / 128.0f);
     Bgr c = Mix(kSoil, kGrass, std::clamp(coarse * 1.6f - 0.3f, 0.0f, 1.0f));
     if (shore_sd > -2.5) c = Mix(kGravel, c, static_cast<float>(-shore_sd / 2.5));
-    out.colour = c * (sh.light * (0.7f + 0.3f * detail));
-    out.mask = kMaskLand;
-    return out;
+    return c * (sh.light * (0.7f + 0.3f * detail));
   }
-  const float ripple = (smp.ripple.Sample(e + 0.35 * ctx.time_s, n + 0.12 * ctx.time_s,
-                                          footprint) - 128) * (1.0f / 128.0f);
+  const float ripple = (tex_a - 128) * (1.0f / 128.0f);
   // Sky reflection with Schlick's Fresnel term; ripples tilt the facets.
   const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
   const double m = 1.0 - g;
   const double m2 = m * m;
   const float fresnel = static_cast<float>(0.02 + 0.98 * m2 * m2 * m);
   const Bgr sky = SkyLut(sh, g);
-  if (ice_sd > 0.0) {
+  if (cls == kMaskIce) {
     Bgr ice;
-    const float detail =
-        smp.land.Sample(e * 1.3, n * 1.3, footprint) * (1.0f / 128.0f) - 1.0f;
-    switch (ctx.surface) {
+    const float detail = tex_b * (1.0f / 128.0f) - 1.0f;
+    switch (surface) {
       case IceSurface::kClear:
         ice = Mix(sh.clear_lit, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
         break;
@@ -165,9 +188,7 @@ GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, con
       const float w = static_cast<float>(ice_sd / 1.5);
       ice = Mix(sh.slush_lit, ice, w * w * (3.0f - 2.0f * w));
     }
-    out.colour = ice;
-    out.mask = kMaskIce;
-    return out;
+    return ice;
   }
   Bgr water = Mix(sh.water_lit, sky, fresnel);
   if (sh.glare) {
@@ -182,9 +203,7 @@ GroundSample ShadeGround(const FrameContext& ctx, const GroundSamplers& smp, con
     }
   }
   if (ice_sd > -0.3) water = Mix(water, sh.slush_lit, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
-  out.colour = water;
-  out.mask = kMaskWater;
-  return out;
+  return water;
 }
 
 Bgr ApplyFog(const Shading& sh, const Bgr& c, double distance) {
@@ -247,7 +266,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   const int w = rays.width;
   // Structure of arrays per row: the geometry pass below has no branches or lookups, so the
   // compiler vectorises it (sqrt and divisions dominate otherwise).
-  std::vector<float> buf(static_cast<std::size_t>(w) * 12);
+  std::vector<float> buf(static_cast<std::size_t>(w) * 14);
   float* xu = buf.data();
   float* yu = xu + w;
   float* ux = yu + w;
@@ -258,6 +277,13 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   float* dist = pn + w;
   float* foot = dist + w;
   float* colour = foot + w;  // interleaved BGR of the row, before rounding
+  float* shore_sd = colour + 3 * w;
+  float* ice_sd = shore_sd + w;
+  std::vector<int> tex_buf(2 * static_cast<std::size_t>(w));
+  int* tex_a = tex_buf.data();
+  int* tex_b = tex_a + w;
+  std::vector<std::uint8_t> cls_buf(static_cast<std::size_t>(w));
+  std::uint8_t* cls = cls_buf.data();
   const bool above = height < 0.0f;
   const GroundSamplers smp{SceneSampler(ctx.scene->grid, *ctx.raster),
                            TextureSampler(ctx.scene->land), TextureSampler(ctx.scene->land_coarse),
@@ -281,25 +307,36 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
       yu[u] = static_cast<float>(y * sc);
     }
     RowGeometry(g, w, xu, yu, ux, uy, uz, pe, pn, dist, foot);
-    std::uint8_t* mk = mask ? mask->ptr<std::uint8_t>(v) : nullptr;
+    // Short passes over the row instead of one long body per pixel: the texel loads of many
+    // pixels are then in flight at once (the fused loop was bound by one pixel's latency chain).
+    for (int u = 0; u < w; ++u) {
+      if (uz[u] >= 0.0f || !above) {
+        cls[u] = kMaskSky;
+      } else {
+        cls[u] = Classify(smp.scene, pe[u], pn[u], &shore_sd[u], &ice_sd[u]);
+      }
+    }
+    for (int u = 0; u < w; ++u) {
+      if (cls[u] == kMaskSky) continue;
+      SampleGroundTextures(smp, ctx.time_s, ctx.surface, cls[u], pe[u], pn[u], foot[u], &tex_a[u],
+                           &tex_b[u]);
+    }
     float* px = colour;
     for (int u = 0; u < w; ++u, px += 3) {
       Bgr c;
-      std::uint8_t cls;
-      if (uz[u] >= 0.0f || !above) {
+      if (cls[u] == kMaskSky) {
         c = SkyColour(sh, uz[u], Eigen::Vector3d(ux[u], uy[u], uz[u]));
-        cls = kMaskSky;
       } else {
-        const GroundSample gs =
-            ShadeGround(ctx, smp, sh, pe[u], pn[u], foot[u], -uz[u], ux[u], uy[u], uz[u]);
-        c = ApplyFog(sh, gs.colour, dist[u]);
-        cls = gs.mask;
+        c = ApplyFog(sh,
+                     ShadeGround(sh, ctx.surface, cls[u], shore_sd[u], ice_sd[u], tex_a[u],
+                                 tex_b[u], -uz[u], ux[u], uy[u], uz[u]),
+                     dist[u]);
       }
       px[0] = c.b;
       px[1] = c.g;
       px[2] = c.r;
-      if (mk) mk[u] = cls;
     }
+    if (mask) std::copy(cls, cls + w, mask->ptr<std::uint8_t>(v));
     RoundToBytes(colour, 3 * w, image->ptr<std::uint8_t>(v));
   }
 }
