@@ -6,6 +6,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 namespace icewatch::measure {
@@ -28,14 +29,31 @@ struct Features {
 // returned to the kernel on free, and on the target VMs re-faulting their pages cost 50-65 ms per
 // call, several times the arithmetic (measured with bench/refine_speed). Contents are only valid
 // during one SegmentIce call on this thread.
+// The *_buf members back the per-call window views (WindowOf).
 struct Scratch {
-  cv::Mat work, lab;
-  cv::Mat1b roi, labels, ice8, grown, ice_full, bin;
-  cv::Mat1i cc;
+  cv::Mat work, lab, lab_buf;
+  cv::Mat1b roi, labels, ice8, grown, ice_full, bin, ice_w, grown_w, bin_buf, ice_w_buf,
+      grown_w_buf;
+  cv::Mat1i cc, cc_buf;
   cv::Mat1f weight, vw, v2w, sw, s1, s2;
+  std::array<cv::Mat1f, 10> float_buf;
   Features f;
   std::vector<cv::Point> pts;
 };
+
+// A view of `win` in a work-sized buffer: reused across calls whatever the window (a window-sized
+// allocation would fault fresh pages whenever the window changes). Filters on these views use
+// BORDER_ISOLATED so that they never read the buffer outside the window.
+template <typename M>
+M WindowOf(M& buf, const cv::Size& work, const cv::Rect& win, int type) {
+  if constexpr (std::is_same_v<M, cv::Mat>) {
+    buf.create(work.height, work.width, type);
+  } else {
+    CV_Assert(type == buf.type());
+    buf.create(work.height, work.width);
+  }
+  return buf(win);
+}
 
 Scratch& ThreadScratch() {
   thread_local Scratch s;
@@ -47,9 +65,10 @@ Scratch& ThreadScratch() {
 void MaskedLocalStd(const cv::Size& size, int radius, Scratch& sc, cv::Mat1f& std_out) {
   const cv::Size k(2 * radius + 1, 2 * radius + 1);
   cv::Mat1f &sw = sc.sw, &s1 = sc.s1, &s2 = sc.s2;
-  cv::boxFilter(sc.weight, sw, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
-  cv::boxFilter(sc.vw, s1, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
-  cv::boxFilter(sc.v2w, s2, CV_32F, k, cv::Point(-1, -1), true, cv::BORDER_REFLECT);
+  const int border = cv::BORDER_REFLECT | cv::BORDER_ISOLATED;
+  cv::boxFilter(sc.weight, sw, CV_32F, k, cv::Point(-1, -1), true, border);
+  cv::boxFilter(sc.vw, s1, CV_32F, k, cv::Point(-1, -1), true, border);
+  cv::boxFilter(sc.v2w, s2, CV_32F, k, cv::Point(-1, -1), true, border);
   std_out.create(size);
   for (int r = 0; r < size.height; ++r) {
     const float* w = sw[r];
@@ -125,8 +144,8 @@ double Median(std::vector<float> v) {
 
 // Removes connected components of `label` smaller than min_area by giving them `other`.
 // bin, cc: work buffers.
-void RemoveSmall(cv::Mat1b& labels, unsigned char label, unsigned char other, int min_area,
-                 cv::Mat1b& bin, cv::Mat1i& cc) {
+void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int min_area,
+                 cv::Mat1b bin, cv::Mat1i cc) {
   cv::compare(labels, label, bin, cv::CMP_EQ);
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(bin, cc, stats, centroids, 8, CV_32S);
@@ -194,12 +213,14 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   cv::Vec<float, kDims> water_centre(0, 0, 0, 0), axis;
   long n_water = 0;
   double min_db = 1e9;
+  double min_dl = 1e9;  // ice L minus the brightest other cluster's
   for (size_t c = 0; c < raw.size(); ++c) {
     if (c == ice) continue;
     for (int d = 0; d < kDims; ++d)
       water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
     n_water += cnt[c];
     min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
+    min_dl = std::min(min_dl, raw[ice][0] - raw[c][0]);
   }
   if (n_water > 0) water_centre *= 1.f / static_cast<float>(n_water);
   for (int d = 0; d < kDims; ++d) axis[d] = t.centres(static_cast<int>(ice), d) - water_centre[d];
@@ -232,7 +253,9 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
     t.why = "one class (clusters overlap)";
   } else if (!neutral) {
     t.why = "no neutral cluster";
-  } else if (min_db < o.min_split_db) {
+  } else if (min_db < o.min_split_db &&
+             !(min_db >= o.fog_min_split_db && min_dl >= o.fog_min_split_dl &&
+               t.fisher >= o.fog_min_split_fisher)) {
     t.why = "no colour contrast";
   } else {
     t.split = true;
@@ -247,6 +270,10 @@ void SegmentationOptions::Check() const {
   Require(texture_radius >= 1 && texture_radius <= 15, "texture_radius", texture_radius,
           "must be in [1, 15]");
   Require(min_split_db > 0, "min_split_db", min_split_db, "must be > 0");
+  Require(fog_min_split_db > 0 && fog_min_split_db <= min_split_db, "fog_min_split_db",
+          fog_min_split_db, "must be in (0, min_split_db]");
+  Require(fog_min_split_dl >= 0, "fog_min_split_dl", fog_min_split_dl, "must be >= 0");
+  Require(fog_min_split_fisher > 0, "fog_min_split_fisher", fog_min_split_fisher, "must be > 0");
   Require(ice_max_chroma > 0, "ice_max_chroma", ice_max_chroma, "must be > 0");
   Require(weight_l >= 0 && weight_texture >= 0 && weight_a >= 0 && weight_b > 0, "weight_b",
           weight_b, "feature weights must be >= 0 and weight_b > 0");
@@ -303,20 +330,43 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     work = frame_bgr;
     cv::compare(roi_full, 0, roi, cv::CMP_NE);
   }
-  const Features& f = ComputeFeatures(work, roi, options.texture_radius, sc);
+  // Everything up to the labels runs in a window: the ROI's bounding box (about half of a
+  // station's frame) plus a margin that holds the texture window and the morphology's reach, so
+  // no value read on an ROI pixel changes. Outside it features are never read and labels stay
+  // kSegOutside. Points (pts) are window coordinates.
+  cv::Rect win = cv::boundingRect(roi);
+  const cv::Rect frame_rect(0, 0, work.cols, work.rows);
+  if (win.area() == 0) {
+    win = frame_rect;
+  } else {
+    const int margin = std::max(options.texture_radius, 4 * options.morph_radius) + 2;
+    win = cv::Rect(win.x - margin, win.y - margin, win.width + 2 * margin,
+                   win.height + 2 * margin) &
+          frame_rect;
+  }
+  const cv::Size ws = work.size();
+  sc.lab = WindowOf(sc.lab_buf, ws, win, CV_8UC3);
+  {
+    cv::Mat1f* planes[10] = {&sc.f.l, &sc.f.a, &sc.f.b, &sc.f.texture, &sc.weight,
+                             &sc.vw,  &sc.v2w, &sc.sw,  &sc.s1,        &sc.s2};
+    for (size_t i = 0; i < 10; ++i) *planes[i] = WindowOf(sc.float_buf[i], ws, win, CV_32F);
+  }
+  const cv::Mat1b roi_w = roi(win);
+  const Features& f = ComputeFeatures(work(win), roi_w, options.texture_radius, sc);
 
   SegmentationResult result;
   SegmentationStats& st = result.stats;
   cv::Mat1b& labels = sc.labels;
   labels.create(work.size());
   labels.setTo(static_cast<unsigned char>(kSegOutside));
+  cv::Mat1b lab_w = labels(win);
 
   // Samples inside the ROI (a regular subsample keeps k-means cheap and deterministic).
   std::vector<cv::Point>& pts = sc.pts;
   pts.clear();
-  for (int r = 0; r < roi.rows; ++r) {
-    const unsigned char* m = roi[r];
-    for (int c = 0; c < roi.cols; ++c) {
+  for (int r = 0; r < roi_w.rows; ++r) {
+    const unsigned char* m = roi_w[r];
+    for (int c = 0; c < roi_w.cols; ++c) {
       if (m[c]) pts.emplace_back(c, r);
     }
   }
@@ -366,7 +416,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
         bool ice = nearest == trial.ice_c;
         // Sun glint on water: much brighter than the ice and sparkling.
         if (ice && f.l(p) > glare_l && f.texture(p) > glare_t) ice = false;
-        labels(p) = ice ? kSegIce : kSegWater;
+        lab_w(p) = ice ? kSegIce : kSegWater;
       }
     } else {
       std::vector<float> all_l, all_b;
@@ -378,31 +428,37 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       const bool ice = median_l >= options.single_class_ice_min_l &&
                        std::abs(median_b) <= options.ice_max_chroma;
       st.decision = trial.why + (ice ? "; bright and neutral: ice" : "; water");
-      for (const cv::Point& p : pts) labels(p) = ice ? kSegIce : kSegWater;
+      for (const cv::Point& p : pts) lab_w(p) = ice ? kSegIce : kSegWater;
     }
 
     // Morphology on the ice layer (inside the ROI only), then small islands of either class.
     if (options.morph_radius > 0 && st.split) {
       const cv::Mat k = cv::getStructuringElement(
           cv::MORPH_ELLIPSE, cv::Size(2 * options.morph_radius + 1, 2 * options.morph_radius + 1));
-      cv::Mat1b& ice = sc.ice8;
-      cv::compare(labels, kSegIce, ice, cv::CMP_EQ);
-      cv::morphologyEx(ice, sc.grown, cv::MORPH_OPEN, k);
-      cv::morphologyEx(sc.grown, ice, cv::MORPH_CLOSE, k);
-      cv::bitwise_and(ice, roi, ice);
-      labels.setTo(kSegWater, roi);
-      labels.setTo(kSegIce, ice);
+      cv::Mat1b ice = WindowOf(sc.ice_w_buf, ws, win, CV_8U);
+      cv::Mat1b grown = WindowOf(sc.grown_w_buf, ws, win, CV_8U);
+      cv::compare(lab_w, kSegIce, ice, cv::CMP_EQ);
+      // Isolated constant border with the default morphology value: pixels beyond the window
+      // neither grow nor shrink the ice, as beyond the frame.
+      const int border = cv::BORDER_CONSTANT | cv::BORDER_ISOLATED;
+      cv::morphologyEx(ice, grown, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
+      cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
+      cv::bitwise_and(ice, roi_w, ice);
+      lab_w.setTo(kSegWater, roi_w);
+      lab_w.setTo(kSegIce, ice);
     }
     const int min_area = static_cast<int>(options.min_component_fraction * n_roi);
     if (min_area > 1 && st.split) {
-      RemoveSmall(labels, kSegIce, kSegWater, min_area, sc.bin, sc.cc);
-      RemoveSmall(labels, kSegWater, kSegIce, min_area, sc.bin, sc.cc);
+      const cv::Mat1b bin = WindowOf(sc.bin_buf, ws, win, CV_8U);
+      const cv::Mat1i cc = WindowOf(sc.cc_buf, ws, win, CV_32S);
+      RemoveSmall(lab_w, kSegIce, kSegWater, min_area, bin, cc);
+      RemoveSmall(lab_w, kSegWater, kSegIce, min_area, bin, cc);
     }
     // Class brightness for the stats.
     double sl[3] = {0, 0, 0};
     long nl[3] = {0, 0, 0};
     for (const cv::Point& p : pts) {
-      const unsigned char k = labels(p);
+      const unsigned char k = lab_w(p);
       sl[k] += f.l(p);
       ++nl[k];
     }
