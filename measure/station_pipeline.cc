@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 
 #include <opencv2/imgproc.hpp>
@@ -87,24 +88,110 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
                     int step_px, double land_margin_m, cv::Mat1b* roi, cv::Mat1b* land) {
   const int w = view.intrinsics.width, h = view.intrinsics.height;
   const int gw = (w + step_px - 1) / step_px, gh = (h + step_px - 1) / step_px;
-  cv::Mat1b small_roi(gh, gw, static_cast<unsigned char>(0));
-  cv::Mat1b small_land(gh, gw, static_cast<unsigned char>(0));
-  for (int r = 0; r < gh; ++r) {
-    for (int c = 0; c < gw; ++c) {
-      const Eigen::Vector2d px(std::min(c * step_px + 0.5 * (step_px - 1), w - 1.0),
-                               std::min(r * step_px + 0.5 * (step_px - 1), h - 1.0));
-      const GroundHit hit = GroundPointFromPixel(view, px, surface_up_m);
-      if (!hit.ok()) continue;
-      const Eigen::Vector2d en = hit.point_in_enu.head<2>();
-      if (PointInRing(shoreline, en)) {
-        small_roi(r, c) = 255;
-      } else if (land != nullptr && DistanceToRing(shoreline, en) > land_margin_m) {
-        small_land(r, c) = 255;
+  // Grid codes: 0 neither, 1 reservoir, 2 land.
+  cv::Mat1b grid(gh, gw, static_cast<unsigned char>(0));
+  const Eigen::Matrix3d enu_from_cam = view.EnuFromCamRotation();  // once, not per ray
+  // Ground point of grid node (r, c); false above the horizon.
+  auto ground = [&](int r, int c, Eigen::Vector2d* en) {
+    const Eigen::Vector2d px(std::min(c * step_px + 0.5 * (step_px - 1), w - 1.0),
+                             std::min(r * step_px + 0.5 * (step_px - 1), h - 1.0));
+    const Eigen::Vector3d ray = (enu_from_cam * CamRayFromPixel(view.intrinsics, px)).normalized();
+    const GroundHit hit = IntersectSurface(view.center_in_enu, ray, surface_up_m);
+    if (!hit.ok()) return false;
+    *en = hit.point_in_enu.head<2>();
+    return true;
+  };
+  // Code of a ground point and its distance (m) to the nearest class boundary (the shoreline,
+  // or for land also the margin line).
+  auto classify = [&](const Eigen::Vector2d& en, double* clearance) -> unsigned char {
+    const bool inside = PointInRing(shoreline, en);
+    if (inside && clearance == nullptr) return 1;
+    const double d = (land != nullptr || clearance != nullptr) ? DistanceToRing(shoreline, en) : 0;
+    if (clearance != nullptr)
+      *clearance = inside || land == nullptr ? d : std::min(d, std::abs(d - land_margin_m));
+    if (inside) return 1;
+    return land != nullptr && d > land_margin_m ? 2 : 0;
+  };
+  // Why blocks: ray-casting and testing every node cost ~15 ms per 1080p frame. A block of
+  // nodes whose corners share a code and lie farther from any class boundary than 1.5x the
+  // block's ground diameter is that code throughout (its ground image lies within that
+  // diameter of each corner; the 1.5 covers lens distortion bowing the block's sides), so only
+  // blocks near the shoreline are cast node by node. Blocks with a corner above the horizon
+  // too.
+  constexpr int kBlock = 8;
+  const int bw = (gw - 1 + kBlock - 1) / kBlock, bh = (gh - 1 + kBlock - 1) / kBlock;
+  struct Corner {
+    bool hit = false;
+    Eigen::Vector2d en = Eigen::Vector2d::Zero();
+    unsigned char code = 0;
+    double clearance = 0;
+  };
+  std::vector<Corner> corners(static_cast<std::size_t>(bw + 1) * (bh + 1));
+  for (int j = 0; j <= bh; ++j) {
+    for (int i = 0; i <= bw; ++i) {
+      Corner& k = corners[static_cast<std::size_t>(j) * (bw + 1) + i];
+      k.hit = ground(std::min(j * kBlock, gh - 1), std::min(i * kBlock, gw - 1), &k.en);
+      if (k.hit) k.code = classify(k.en, &k.clearance);
+    }
+  }
+  for (int j = 0; j < std::max(bh, 1); ++j) {
+    for (int i = 0; i < std::max(bw, 1); ++i) {
+      const int r0 = j * kBlock, r1 = std::min((j + 1) * kBlock, gh - 1);
+      const int c0 = i * kBlock, c1 = std::min((i + 1) * kBlock, gw - 1);
+      bool uniform = bw > 0 && bh > 0;  // else there are no four corners
+      const Corner* q[4] = {nullptr, nullptr, nullptr, nullptr};
+      if (uniform) {
+        const std::size_t k0 = static_cast<std::size_t>(j) * (bw + 1) + i;
+        q[0] = &corners[k0];
+        q[1] = &corners[k0 + 1];
+        q[2] = &corners[k0 + bw + 1];
+        q[3] = &corners[k0 + bw + 2];
+      }
+      double diameter = 0, clearance = 1e300;
+      for (int a = 0; a < 4 && uniform; ++a) {
+        uniform = q[a]->hit && q[a]->code == q[0]->code;
+        clearance = std::min(clearance, q[a]->clearance);
+        for (int b = 0; b < a && uniform; ++b) {
+          diameter = std::max(diameter, (q[a]->en - q[b]->en).norm());
+        }
+      }
+      if (uniform && clearance > 1.5 * diameter) {
+        for (int r = r0; r <= r1; ++r) {
+          std::memset(grid.ptr(r) + c0, q[0]->code, static_cast<std::size_t>(c1 - c0 + 1));
+        }
+        continue;
+      }
+      for (int r = r0; r <= r1; ++r) {
+        for (int c = c0; c <= c1; ++c) {
+          Eigen::Vector2d en;
+          grid(r, c) = ground(r, c, &en) ? classify(en, nullptr) : 0;
+        }
       }
     }
   }
-  if (roi != nullptr) cv::resize(small_roi, *roi, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
-  if (land != nullptr) cv::resize(small_land, *land, cv::Size(w, h), 0, 0, cv::INTER_NEAREST);
+  // Nearest-neighbour upsampling with cv::resize's source index (floor(x * gw / w)), row by row:
+  // each output row is a copy of one expanded grid row.
+  auto upsample = [&](unsigned char code, cv::Mat1b* out) {
+    out->create(h, w);
+    const double ifx = 1.0 / (static_cast<double>(w) / gw);
+    const double ify = 1.0 / (static_cast<double>(h) / gh);
+    std::vector<int> src_col(static_cast<std::size_t>(w));
+    for (int x = 0; x < w; ++x) src_col[x] = std::min(cvFloor(x * ifx), gw - 1);
+    int expanded = -1;
+    for (int y = 0; y < h; ++y) {
+      const int sy = std::min(cvFloor(y * ify), gh - 1);
+      unsigned char* o = out->ptr(y);
+      if (sy == expanded) {
+        std::memcpy(o, out->ptr(y - 1), static_cast<std::size_t>(w));
+        continue;
+      }
+      const unsigned char* g = grid.ptr(sy);
+      for (int x = 0; x < w; ++x) o[x] = g[src_col[x]] == code ? 255 : 0;
+      expanded = sy;
+    }
+  };
+  if (roi != nullptr) upsample(1, roi);
+  if (land != nullptr) upsample(2, land);
 }
 
 StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
