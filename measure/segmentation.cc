@@ -213,14 +213,12 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   cv::Vec<float, kDims> water_centre(0, 0, 0, 0), axis;
   long n_water = 0;
   double min_db = 1e9;
-  double min_dl = 1e9;  // ice L minus the brightest other cluster's
   for (size_t c = 0; c < raw.size(); ++c) {
     if (c == ice) continue;
     for (int d = 0; d < kDims; ++d)
       water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
     n_water += cnt[c];
     min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
-    min_dl = std::min(min_dl, raw[ice][0] - raw[c][0]);
   }
   if (n_water > 0) water_centre *= 1.f / static_cast<float>(n_water);
   for (int d = 0; d < kDims; ++d) axis[d] = t.centres(static_cast<int>(ice), d) - water_centre[d];
@@ -253,9 +251,7 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
     t.why = "one class (clusters overlap)";
   } else if (!neutral) {
     t.why = "no neutral cluster";
-  } else if (min_db < o.min_split_db &&
-             !(min_db >= o.fog_min_split_db && min_dl >= o.fog_min_split_dl &&
-               t.fisher >= o.fog_min_split_fisher)) {
+  } else if (min_db < o.min_split_db) {
     t.why = "no colour contrast";
   } else {
     t.split = true;
@@ -270,10 +266,6 @@ void SegmentationOptions::Check() const {
   Require(texture_radius >= 1 && texture_radius <= 15, "texture_radius", texture_radius,
           "must be in [1, 15]");
   Require(min_split_db > 0, "min_split_db", min_split_db, "must be > 0");
-  Require(fog_min_split_db > 0 && fog_min_split_db <= min_split_db, "fog_min_split_db",
-          fog_min_split_db, "must be in (0, min_split_db]");
-  Require(fog_min_split_dl >= 0, "fog_min_split_dl", fog_min_split_dl, "must be >= 0");
-  Require(fog_min_split_fisher > 0, "fog_min_split_fisher", fog_min_split_fisher, "must be > 0");
   Require(ice_max_chroma > 0, "ice_max_chroma", ice_max_chroma, "must be > 0");
   Require(weight_l >= 0 && weight_texture >= 0 && weight_a >= 0 && weight_b > 0, "weight_b",
           weight_b, "feature weights must be >= 0 and weight_b > 0");
