@@ -10,7 +10,6 @@
 #include <string>
 #include <vector>
 
-#include "measure/scratch.h"
 #include "measure/segmentation.h"
 #include "measure/stereo.h"
 
@@ -115,9 +114,28 @@ Eigen::Matrix2d InfoFromA(const CameraView& view_a, const ViewErrorModel& error_
 
 // B's ice indicator, smoothed and normalised by the smoothed validity: its 0.5 level is the
 // sub-pixel ice/water transition, and ice next to undecided pixels does not look like an edge.
+// Stored by tiles: a tile where the mask is constant over the blur's support keeps only that
+// mask code (the blur leaves it unchanged); the others keep their blurred values. Why: filling
+// two full float frames cost as much as the blur itself, and most of a frame is constant.
+constexpr int kTileW = 128, kTileH = 32;
 struct Indicator {
-  cv::Mat1f ice;    // blur(ice) / blur(valid)
-  cv::Mat1f valid;  // blur(valid)
+  int cols = 0, rows = 0, tiles_x = 0;
+  std::vector<int> slot;  // per tile: >= 0 index of its patch, else -1 - mask code
+  // Per-thread stores reused across calls (fresh megabytes fault their pages on every call).
+  std::vector<float>* ice = nullptr;    // blur(ice) / blur(valid), kTileW x kTileH per patch
+  std::vector<float>* valid = nullptr;  // blur(valid)
+
+  // Value at pixel (x, y), inside the frame.
+  float At(const std::vector<float>& plane, bool ice_plane, int x, int y) const {
+    const int s = slot[static_cast<size_t>(y / kTileH) * tiles_x + x / kTileW];
+    if (s < 0) {
+      const int code = -1 - s;
+      return ice_plane ? (code == kSegIce ? 1.0f : 0.0f)
+                       : (code == kSegIce || code == kSegWater ? 1.0f : 0.0f);
+    }
+    return plane[static_cast<size_t>(s) * kTileW * kTileH +
+                 static_cast<size_t>(y % kTileH) * kTileW + x % kTileW];
+  }
 };
 
 // Gaussian kernel half-width OpenCV uses for a float image (ksize = round(8 sigma + 1) | 1), plus
@@ -128,16 +146,22 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
   // Per-thread reused buffers: fresh full-frame buffers cost a page fault per 4 KiB on every
   // call.
   Indicator ind;
-  ind.ice = internal::ScratchMat(internal::kScratchFrameA, mask.rows, mask.cols, CV_32F);
-  ind.valid = internal::ScratchMat(internal::kScratchFrameB, mask.rows, mask.cols, CV_32F);
+  ind.cols = mask.cols;
+  ind.rows = mask.rows;
+  thread_local std::vector<float> store_ice, store_valid;
+  ind.ice = &store_ice;
+  ind.valid = &store_valid;
+  store_ice.clear();
+  store_valid.clear();
   // Why tiles: the blur changes nothing where the mask is constant over the kernel's support,
   // and transitions cover a few percent of a frame; blurring only the tiles near one (each
   // from a patch with the kernel's full support, replicated only at the frame border) gives the
   // full-frame blur's values at a fraction of its cost (the 33-tap row kernel dominated).
-  constexpr int kTileW = 128, kTileH = 32;
   const int rx = KernelRadius(sigma_x), ry = KernelRadius(sigma_y);
   const int tw = (mask.cols + kTileW - 1) / kTileW, th = (mask.rows + kTileH - 1) / kTileH;
   // Per tile: the constant code of the mask over it, or -1 if it is not constant.
+  ind.tiles_x = tw;
+  ind.slot.assign(static_cast<size_t>(tw) * th, 0);
   std::vector<int> code(static_cast<size_t>(tw) * th);
   for (int ty = 0; ty < th; ++ty) {
     const int y0 = ty * kTileH, y1 = std::min(mask.rows, y0 + kTileH);
@@ -189,14 +213,13 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
         uniform = constant_over(support, static_cast<unsigned char>(v));
       }
       if (uniform) {
-        const float ice = v == kSegIce ? 1.0f : 0.0f;
-        const float valid = v == kSegIce || v == kSegWater ? 1.0f : 0.0f;
-        for (int r = tile.y; r < tile.y + tile.height; ++r) {
-          std::fill_n(ind.ice[r] + tile.x, tile.width, ice);
-          std::fill_n(ind.valid[r] + tile.x, tile.width, valid);
-        }
+        ind.slot[static_cast<size_t>(ty) * tw + tx] = -1 - v;
         continue;
       }
+      const size_t patch = store_ice.size() / (kTileW * kTileH);
+      ind.slot[static_cast<size_t>(ty) * tw + tx] = static_cast<int>(patch);
+      store_ice.resize((patch + 1) * kTileW * kTileH, 0.0f);
+      store_valid.resize((patch + 1) * kTileW * kTileH, 0.0f);
       patch_ice.create(support.size());
       patch_valid.create(support.size());
       for (int r = 0; r < support.height; ++r) {
@@ -215,8 +238,8 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
       for (int r = 0; r < tile.height; ++r) {
         const float* pi = patch_ice[oy + r] + ox;
         const float* pv = patch_valid[oy + r] + ox;
-        float* di = ind.ice[tile.y + r] + tile.x;
-        float* dv = ind.valid[tile.y + r] + tile.x;
+        float* di = &store_ice[(patch * kTileH + r) * kTileW];
+        float* dv = &store_valid[(patch * kTileH + r) * kTileW];
         for (int c = 0; c < tile.width; ++c) {
           dv[c] = pv[c];
           di[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
@@ -227,21 +250,24 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
   return ind;
 }
 
-float Bilinear(const cv::Mat1f& m, const Eigen::Vector2d& p) {
+float Bilinear(const Indicator& m, bool ice_plane, const Eigen::Vector2d& p) {
   const double x = std::clamp(p.x(), 0.0, m.cols - 1.0), y = std::clamp(p.y(), 0.0, m.rows - 1.0);
   const int x0 = std::min(static_cast<int>(x), m.cols - 2 < 0 ? 0 : m.cols - 2);
   const int y0 = std::min(static_cast<int>(y), m.rows - 2 < 0 ? 0 : m.rows - 2);
   const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
   const double fx = x - x0, fy = y - y0;
-  return static_cast<float>((1 - fy) * ((1 - fx) * m(y0, x0) + fx * m(y0, x1)) +
-                            fy * ((1 - fx) * m(y1, x0) + fx * m(y1, x1)));
+  const std::vector<float>& plane = ice_plane ? *m.ice : *m.valid;
+  return static_cast<float>(
+      (1 - fy) * ((1 - fx) * m.At(plane, ice_plane, x0, y0) +
+                  fx * m.At(plane, ice_plane, x1, y0)) +
+      fy * ((1 - fx) * m.At(plane, ice_plane, x0, y1) + fx * m.At(plane, ice_plane, x1, y1)));
 }
 
 // Unit normal of the edge in B's image at p (gradient of the smoothed indicator).
-Eigen::Vector2d EdgeNormalAt(const cv::Mat1f& ice, const Eigen::Vector2d& p) {
+Eigen::Vector2d EdgeNormalAt(const Indicator& ind, const Eigen::Vector2d& p) {
   const Eigen::Vector2d dx(1, 0), dy(0, 1);
-  const Eigen::Vector2d grad(Bilinear(ice, p + dx) - Bilinear(ice, p - dx),
-                             Bilinear(ice, p + dy) - Bilinear(ice, p - dy));
+  const Eigen::Vector2d grad(Bilinear(ind, true, p + dx) - Bilinear(ind, true, p - dx),
+                             Bilinear(ind, true, p + dy) - Bilinear(ind, true, p - dy));
   return grad.norm() > 1e-9 ? Eigen::Vector2d(grad.normalized()) : Eigen::Vector2d(0, 1);
 }
 
@@ -278,9 +304,9 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
     const auto px = project(t);
     bool ok = false;
     double f = 0.0;
-    if (px && Bilinear(ind.valid, *px) > 0.98f) {
+    if (px && Bilinear(ind, false, *px) > 0.98f) {
       ok = true;
-      f = Bilinear(ind.ice, *px) - 0.5;
+      f = Bilinear(ind, true, *px) - 0.5;
     }
     if (ok && prev_ok && (f > 0) != (prev_f > 0)) {
       const double s = prev_f / (prev_f - f);
@@ -421,7 +447,7 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const
               p.stereo_range_m = r_stereo;
               p.gamma_deg = RadToDeg(gamma);
               const BConstraint cb = ConstraintFromB(view_b, error_b, fix, surface_up_m,
-                                                     EdgeNormalAt(ind.ice, crossing->pixel_b));
+                                                     EdgeNormalAt(ind, crossing->pixel_b));
               const Eigen::Vector2d dir = (fix - foot_a) / std::max(r_stereo, 1e-9);
               // Sigma of the stereo range along A's ray (B's constraint projected on it).
               const double sigma_stereo = cb.sigma_px / std::max(std::abs(cb.g.dot(dir)), 1e-12);
