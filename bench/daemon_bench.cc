@@ -1,9 +1,13 @@
-// icewatchd benchmark (prints figures; not a test). Starts the real daemon with two "fake"
-// cameras (1920x1080 frames) and reports:
+// icewatchd benchmark (prints figures; not a test). Starts the real daemon with two cameras and
+// reports:
 //   - patrol duration vs the mechanical lower bound (sum of move + settle times the route needs),
 //   - RSS after patrols, CPU share between patrols (10 s idle window),
 //   - REST latency of GET /api/v1/ice/latest at a fixed request rate (p50/p99/max).
-// Usage: daemon_bench [--rate 1000] [--seconds 5] [--move-ms 400] [--timeline]
+// Cameras: "fake" (in-process, 1920x1080 frames, every move move_ms, "fixed" measurement) or
+// "camsim" (icewatch-camsim on the shared reservoir-a scenario: ONVIF moves, two 1080p RTSP
+// streams at --fps, config/demo.json with its stereo measurement and PlanPatrol stations).
+// Usage: daemon_bench [--cameras fake|camsim] [--rate 1000] [--seconds 5] [--move-ms 400]
+//                     [--fps 2] [--stations 4] [--timeline]
 //   --timeline: the daemon logs at debug level; prints each station's and patrol's timeline.
 #include <signal.h>
 #include <unistd.h>
@@ -13,13 +17,21 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <map>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
+// Eigen before httplib: <resolv.h> (via httplib) defines _res, an Eigen parameter name.
+#include <Eigen/Core>
 #include <httplib.h>
 
+#include "daemon/store.h"
+#include "sim/ptz_mechanics.h"
+#include "sim/scenario.h"
+#include "tests/camsim_process.h"
 #include "tests/e2e/daemon_process.h"
 
 namespace {
@@ -57,10 +69,48 @@ Json Get(int port, const char* path) {
   return r && r->status == 200 ? Json::parse(r->body) : Json();
 }
 
+std::string ScenarioPath() {
+  return std::string(ICEWATCH_SOURCE_DIR) + "/../shared/scenarios/reservoir-a.json";
+}
+
+// The camsim route's floor: per station, the slower camera's move (the scenario's PTZ speeds,
+// from where the head was) plus its settle time (the head reports MOVING that long). The
+// stations and their order are the daemon's, read back from the observations it stored.
+std::vector<double> CamsimBounds(const std::string& db_path, const std::vector<std::int64_t>& ids,
+                                 double speed) {
+  const icewatch::sim::Scenario scenario = icewatch::sim::LoadScenario(ScenarioPath());
+  std::map<std::string, std::unique_ptr<icewatch::sim::PtzMechanics>> heads;
+  std::map<std::string, icewatch::sim::PtzPose> at;  // camsim heads start at home
+  for (const auto& c : scenario.cameras) {
+    heads[c.id] = std::make_unique<icewatch::sim::PtzMechanics>(c, c.seed);
+    at[c.id] = icewatch::sim::PtzPose{};
+  }
+  icewatch::daemon::Store store(db_path);
+  std::vector<double> bounds;
+  for (std::int64_t id : ids) {
+    std::map<std::string, double> station_s;  // station -> slowest camera's move + settle
+    std::vector<std::string> order;
+    for (const auto& o : store.Observations(id)) {  // in capture order
+      if (!o.reported || !heads.count(o.camera_id)) continue;
+      const auto& head = *heads.at(o.camera_id);
+      const icewatch::sim::PtzPose to{o.reported->pan_deg, o.reported->tilt_deg, o.reported->zoom};
+      const double s = head.MoveDurationS(at[o.camera_id], to, speed) + head.camera().ptz.settle_s;
+      at[o.camera_id] = to;
+      if (!station_s.count(o.station)) order.push_back(o.station);
+      station_s[o.station] = std::max(station_s[o.station], s);
+    }
+    double total = 0;
+    for (const auto& st : order) total += station_s[st];
+    bounds.push_back(total);
+  }
+  return bounds;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  int rate = 1000, seconds = 5, move_ms = 400;
+  int rate = 1000, seconds = 5, move_ms = 400, fps = 2, max_stations = 4;
+  std::string cameras = "fake";
   bool timeline = false;
   for (int i = 1; i < argc; i += 2) {
     if (!std::strcmp(argv[i], "--timeline")) {
@@ -75,47 +125,105 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--rate")) rate = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--move-ms")) move_ms = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--fps")) fps = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--stations")) max_stations = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--cameras")) cameras = argv[i + 1];
     else {
       std::fprintf(stderr, "daemon_bench: unknown argument %s\n", argv[i]);
       return 2;
     }
   }
-  const std::string dir = icewatch::e2e::MakeTempDir("bench");
+  if (cameras != "fake" && cameras != "camsim") {
+    std::fprintf(stderr, "daemon_bench: --cameras %s: expected fake or camsim\n", cameras.c_str());
+    return 2;
+  }
+  if (rate <= 0 || seconds <= 0 || move_ms < 0 || fps <= 0 || max_stations <= 0) {
+    std::fprintf(stderr, "daemon_bench: --rate, --seconds, --fps, --stations must be > 0, "
+                         "--move-ms >= 0\n");
+    return 2;
+  }
+  const std::string dir = icewatch::e2e::MakeTempDir("bench_" + cameras);
   DaemonProcess d(dir);
-  const std::string url = "fake://?width=1920&height=1080&move_ms=" + std::to_string(move_ms);
-  Json cfg = icewatch::e2e::FakeSiteConfig(dir, url, url, 86400);
+  Json cfg;
+  std::string patrol = "sweep", token = "e2e-token-0123456789abcdef";
+  std::unique_ptr<icewatch::testing::CamsimProcess> camsim;
+  if (cameras == "fake") {
+    const std::string url = "fake://?width=1920&height=1080&move_ms=" + std::to_string(move_ms);
+    cfg = icewatch::e2e::FakeSiteConfig(dir, url, url, 86400);
+  } else {
+    const std::string calibration = dir + "/calibration.json";
+    const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch calibrate --scenario '" +
+                            ScenarioPath() + "' --out '" + calibration + "' >/dev/null 2>&1";
+    if (std::system(cmd.c_str()) != 0) {
+      std::fprintf(stderr, "daemon_bench: failed: %s\n", cmd.c_str());
+      return 1;
+    }
+    try {
+      camsim = std::make_unique<icewatch::testing::CamsimProcess>(
+          std::vector<std::string>{"--time", "2026-12-20T12:00:00Z", "--fps", std::to_string(fps)},
+          60.0);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "daemon_bench: icewatch-camsim did not start: %s\n", e.what());
+      return 1;
+    }
+    std::map<std::string, std::string> urls;
+    for (const auto& c : camsim->cameras()) urls[c.id] = c.onvif;
+    patrol = "demo";
+    token = "bench-camsim-token-0123456789";
+    cfg = icewatch::e2e::DemoSiteConfig(dir, urls, calibration, max_stations, token,
+                                        icewatch::testing::kCamsimPassword);
+    std::printf("cameras: icewatch-camsim, 2 x 1920x1080 RTSP at %d fps, up to %d stations, "
+                "stereo measurement\n", fps, max_stations);
+  }
   cfg["logging"]["level"] = timeline ? "debug" : "info";  // the ready line is an info line
   const double steady_s = cfg["cameras"][0]["timeouts"]["steady_s"].get<double>();
-  const int stations = static_cast<int>(cfg["patrols"][0]["stations"].size());
-  if (!d.Start(d.WriteConfig(cfg))) {
+  const double speed = cfg["patrols"][0].value("speed", 1.0);
+  if (!d.Start(d.WriteConfig(cfg), {}, std::chrono::seconds(60))) {
     std::fprintf(stderr, "daemon did not start:\n%s", d.Log().c_str());
     return 1;
   }
   // Patrols: the startup run plus two on request.
-  const char* auth = "Bearer e2e-token-0123456789abcdef";
+  const std::string auth = "Bearer " + token;
+  const std::string run_path = "/api/v1/patrols/" + patrol + "/run";
   std::vector<double> durations;
+  std::vector<std::int64_t> measurement_ids;
+  std::vector<int> station_counts;
   for (int run = 0; run < 3; ++run) {
     if (run > 0) {
       httplib::Client c("127.0.0.1", d.port());
-      c.Post("/api/v1/patrols/sweep/run", {{"Authorization", auth}}, "", "application/json");
+      c.Post(run_path.c_str(), {{"Authorization", auth}}, "", "application/json");
     }
-    for (int i = 0; i < 600; ++i) {
+    for (int i = 0; i < 6000; ++i) {  // 5 min
       Json p = Get(d.port(), "/api/v1/patrols");
       if (!p.is_null() && !p["patrols"][0]["running"].get<bool>() &&
           p["patrols"][0]["last_run"].is_object() &&
           p["patrols"][0]["last_run"]["id"].get<int>() == run + 1 &&
           !p["patrols"][0]["last_run"]["duration_s"].is_null()) {
         durations.push_back(p["patrols"][0]["last_run"]["duration_s"].get<double>());
+        Json m = Get(d.port(), "/api/v1/ice/latest");
+        measurement_ids.push_back(m.is_null() ? 0 : m["id"].get<std::int64_t>());
+        station_counts.push_back(m.is_null() ? 0 : m["stations_total"].get<int>());
+        if (!m.is_null() && cameras == "camsim") {
+          std::printf("patrol %d measured %.0f m2 (%s, %d/%d stations)\n", run + 1,
+                      m["area_m2"].is_number() ? m["area_m2"].get<double>() : -1.0,
+                      m["quality"].get<std::string>().c_str(), m["stations_ok"].get<int>(),
+                      m["stations_total"].get<int>());
+        }
         break;
       }
       std::this_thread::sleep_for(50ms);
     }
   }
-  // The fake heads move every station in move_ms and settle in steady_s: that is the floor.
-  const double bound_s = stations * (move_ms / 1000.0 + steady_s);
-  for (size_t i = 0; i < durations.size(); ++i) {
+  std::vector<double> bounds;
+  if (cameras == "fake") {
+    // The fake heads move every station in move_ms and settle in steady_s: that is the floor.
+    for (int n : station_counts) bounds.push_back(n * (move_ms / 1000.0 + steady_s));
+  } else {
+    bounds = CamsimBounds(dir + "/state/icewatch.db", measurement_ids, speed);
+  }
+  for (size_t i = 0; i < durations.size() && i < bounds.size(); ++i) {
     std::printf("patrol %zu: %.3f s, mechanical lower bound %.3f s, ratio %.2f (target <= 1.3)\n",
-                i + 1, durations[i], bound_s, durations[i] / bound_s);
+                i + 1, durations[i], bounds[i], durations[i] / bounds[i]);
   }
   if (timeline) {
     std::istringstream log(d.Log());

@@ -1,5 +1,7 @@
 #include "daemon/runtime.h"
 
+#include <malloc.h>
+
 #include <filesystem>
 #include <fstream>
 
@@ -188,6 +190,9 @@ void Runtime::StartNextPatrol() {
     } catch (const std::exception& e) {
       spdlog::error("patrol {}: {}", patrol->name, e.what());
     }
+    // The measurement's frames, rasters and per-thread buffers are freed by now; hand the heap
+    // back to the system, which glibc keeps otherwise (an edge box idles between patrols).
+    malloc_trim(0);
     patrol_done_ = true;
   });
 }

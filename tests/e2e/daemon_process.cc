@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <stdexcept>
 
 namespace icewatch::e2e {
 
@@ -51,6 +52,34 @@ nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_ur
           {"api", {{"bind", "127.0.0.1"}, {"port", 0}, {"token_file", dir + "/token"}}},
           {"measurement", {{"method", "fixed"}, {"fixed_area_m2", 21000}}},
           {"logging", {{"level", "info"}}}};
+}
+
+nlohmann::json DemoSiteConfig(const std::string& dir,
+                              const std::map<std::string, std::string>& onvif_urls,
+                              const std::string& calibration_file, int max_stations,
+                              const std::string& token, const std::string& camera_password) {
+  std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
+  nlohmann::json c = nlohmann::json::parse(in);
+  { std::ofstream(dir + "/camera.pass") << camera_password << "\n"; }
+  { std::ofstream(dir + "/token") << token << "\n"; }
+  c["site"]["calibration_file"] = calibration_file;
+  for (auto& cam : c["cameras"]) {
+    auto url = onvif_urls.find(cam["id"].get<std::string>());
+    if (url == onvif_urls.end()) {
+      throw std::runtime_error("DemoSiteConfig: no simulated camera " + cam["id"].dump());
+    }
+    cam["url"] = url->second;
+    cam["password_file"] = dir + "/camera.pass";
+  }
+  nlohmann::json& patrol = c["patrols"][0];
+  patrol["generate"]["max_stations"] = max_stations;
+  patrol["schedule"] = {{"interval_s", 86400}};
+  c["storage"]["database"] = dir + "/state/icewatch.db";
+  c["storage"]["image_dir"] = dir + "/state/images";
+  c["api"]["port"] = 0;
+  c["api"]["token_file"] = dir + "/token";
+  c["logging"]["level"] = "info";
+  return c;
 }
 
 DaemonProcess::~DaemonProcess() {

@@ -19,6 +19,14 @@ namespace icewatch::e2e {
 nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_url,
                               const std::string& east_url, double interval_s);
 
+// config/demo.json pointed at running simulated cameras (id -> ONVIF device service URL), with
+// its state, token and password files in dir, the calibration file given, a patrol of
+// max_stations (due at once, then daily or by POST), any free API port, info logging.
+nlohmann::json DemoSiteConfig(const std::string& dir,
+                              const std::map<std::string, std::string>& onvif_urls,
+                              const std::string& calibration_file, int max_stations,
+                              const std::string& token, const std::string& camera_password);
+
 class DaemonProcess {
  public:
   explicit DaemonProcess(std::string dir) : dir_(std::move(dir)) {}

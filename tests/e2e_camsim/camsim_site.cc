@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <thread>
 
 #include <httplib.h>
@@ -83,30 +84,10 @@ void CamsimSiteTest::SetUp() {
 }
 
 Json CamsimSiteTest::DemoConfig(const std::string& dir, int max_stations) {
-  std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
-  Json c = Json::parse(in);
-  { std::ofstream(dir + "/camera.pass") << testing::kCamsimPassword << "\n"; }
-  { std::ofstream(dir + "/token") << kToken << "\n"; }
-  c["site"]["calibration_file"] = g_env->calibration;
-  for (auto& cam : c["cameras"]) {
-    bool found = false;
-    for (const auto& sc : camsim().cameras()) {
-      if (sc.id != cam["id"].get<std::string>()) continue;
-      cam["url"] = sc.onvif;
-      found = true;
-    }
-    EXPECT_TRUE(found) << cam["id"];
-    cam["password_file"] = dir + "/camera.pass";
-  }
-  Json& patrol = c["patrols"][0];
-  patrol["generate"]["max_stations"] = max_stations;
-  patrol["schedule"] = {{"interval_s", 86400}};
-  c["storage"]["database"] = dir + "/state/icewatch.db";
-  c["storage"]["image_dir"] = dir + "/state/images";
-  c["api"]["port"] = 0;
-  c["api"]["token_file"] = dir + "/token";
-  c["logging"]["level"] = "info";
-  return c;
+  std::map<std::string, std::string> urls;
+  for (const auto& sc : camsim().cameras()) urls[sc.id] = sc.onvif;
+  return e2e::DemoSiteConfig(dir, urls, g_env->calibration, max_stations, kToken,
+                             testing::kCamsimPassword);
 }
 
 void CamsimSiteTest::StartDaemon(const std::string& name, const Json& config) {
