@@ -4,10 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <vector>
-
-#include <opencv2/imgproc.hpp>
 
 #include "bench/sim_calibration.h"
 #include "bench/site_knowledge.h"
@@ -43,7 +42,7 @@ cv::Mat ToGray(const cv::Mat& image) {
 }
 
 struct StageMs {
-  double roi = 0, refinement = 0, segmentation = 0, edge = 0, correspondence = 0;
+  double roi = 0, refinement = 0, segmentation = 0, mask_edge = 0, edge = 0, correspondence = 0;
 };
 
 // Re-runs each stage of ProcessStation on the inputs it saw (its result holds the views, ROI
@@ -75,8 +74,13 @@ StageMs TimeStages(const std::string& station, const std::vector<measure::Statio
     }
     ms.roi += ThreadCpuMs() - t;
     t = ThreadCpuMs();
-    (void)measure::SegmentIce(f.image, cr.roi, o.segmentation);
+    const measure::SegmentationResult seg = measure::SegmentIce(f.image, cr.roi, o.segmentation);
     ms.segmentation += ThreadCpuMs() - t;
+    t = ThreadCpuMs();
+    if (o.refine_mask_edge && seg.stats.split) {
+      (void)measure::RefineMaskEdge(f.image, seg.mask, o.mask_edge);
+    }
+    ms.mask_edge += ThreadCpuMs() - t;
     t = ThreadCpuMs();
     (void)measure::ExtractIceEdge(cr.mask, gray, o.edge);
     ms.edge += ThreadCpuMs() - t;
@@ -177,7 +181,7 @@ SpeedReport RunSpeed(const sim::Scenario& scenario, const SpeedOptions& options)
   // The station timed: the middle one of the patrol.
   const std::size_t s = plan.stations.size() / 2;
   rep.station = plan.stations[s].name;
-  std::vector<double> roi, ref, seg, edge, corr, total, merge;
+  std::vector<double> roi, ref, seg, mask_edge, edge, corr, total, merge;
   std::vector<measure::StationResult> results(plan.stations.size());
   for (std::size_t i = 0; i < plan.stations.size(); ++i) {
     results[i] = measure::ProcessStation(plan.stations[i].name, all_frames[i], pipe,
@@ -193,6 +197,7 @@ SpeedReport RunSpeed(const sim::Scenario& scenario, const SpeedOptions& options)
     roi.push_back(ms.roi);
     ref.push_back(ms.refinement);
     seg.push_back(ms.segmentation);
+    mask_edge.push_back(ms.mask_edge);
     edge.push_back(ms.edge);
     corr.push_back(ms.correspondence);
     const double c1 = ThreadCpuMs();
@@ -202,6 +207,7 @@ SpeedReport RunSpeed(const sim::Scenario& scenario, const SpeedOptions& options)
   rep.roi_ms = Median(roi);
   rep.refinement_ms = Median(ref);
   rep.segmentation_ms = Median(seg);
+  rep.mask_edge_ms = Median(mask_edge);
   rep.edge_ms = Median(edge);
   rep.correspondence_ms = Median(corr);
   rep.station_ms = Median(total);
@@ -217,13 +223,14 @@ std::string SpeedTable(const SpeedReport& r) {
                 "roi (shoreline projection) %8.1f\n"
                 "refinement (registration)  %8.1f\n"
                 "segmentation               %8.1f\n"
+                "mask edge refinement       %8.1f\n"
                 "ice edge (sub-pixel)       %8.1f\n"
                 "correspondence+triangulate %8.1f\n"
                 "station total              %8.1f\n"
                 "patrol merge (%2d stations) %8.1f\n",
                 r.scenario.c_str(), r.epoch.c_str(), r.station.c_str(), r.stations, r.repeats,
-                r.roi_ms, r.refinement_ms, r.segmentation_ms, r.edge_ms, r.correspondence_ms,
-                r.station_ms, r.stations, r.merge_ms);
+                r.roi_ms, r.refinement_ms, r.segmentation_ms, r.mask_edge_ms, r.edge_ms,
+                r.correspondence_ms, r.station_ms, r.stations, r.merge_ms);
   return buf;
 }
 
@@ -232,6 +239,7 @@ nlohmann::json SpeedJson(const SpeedReport& r) {
           {"station", r.station},           {"stations", r.stations},
           {"repeats", r.repeats},           {"roi_ms", r.roi_ms},
           {"refinement_ms", r.refinement_ms}, {"segmentation_ms", r.segmentation_ms},
+          {"mask_edge_ms", r.mask_edge_ms},
           {"edge_ms", r.edge_ms},           {"correspondence_ms", r.correspondence_ms},
           {"station_ms", r.station_ms},     {"merge_ms", r.merge_ms}};
 }

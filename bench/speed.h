@@ -1,12 +1,12 @@
 // The speed benchmark (issue 5): per-stage thread CPU time of one station (two 1080p frames:
-// ROI, refinement, segmentation, edge, correspondence + triangulation) and of one patrol's merge;
-// medians of repeated runs on one thread (the caller sets cv::setNumThreads(1)). The station
-// total is ProcessStation's; each stage is re-run alone on the inputs it saw there.
+// ROI, refinement, segmentation, mask edge refinement, edge, correspondence + triangulation) and of
+// one patrol's merge; medians of repeated runs on one thread (the caller sets
+// cv::setNumThreads(1)). The station total is ProcessStation's; each stage is re-run alone on the
+// inputs it saw there.
 #pragma once
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "sim/scenario.h"
 
@@ -25,8 +25,8 @@ struct SpeedReport {
   int stations = 0;
   int repeats = 0;
   // Medians, milliseconds, for the whole station (both cameras).
-  double roi_ms = 0, refinement_ms = 0, segmentation_ms = 0, edge_ms = 0, correspondence_ms = 0,
-         station_ms = 0, merge_ms = 0;
+  double roi_ms = 0, refinement_ms = 0, segmentation_ms = 0, mask_edge_ms = 0, edge_ms = 0,
+         correspondence_ms = 0, station_ms = 0, merge_ms = 0;
 };
 
 SpeedReport RunSpeed(const sim::Scenario& scenario, const SpeedOptions& options);
