@@ -2,6 +2,13 @@
 // the ice edge, sampled per pixel by the renderer instead of testing polygons per pixel.
 #pragma once
 
+#include <cstdint>
+#include <cstring>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
@@ -79,8 +86,27 @@ class SceneSampler {
     const std::uint8_t* r0 = data_ + static_cast<std::size_t>(iy) * step_ + 2 * ix;
     const std::uint8_t* r1 = r0 + step_;
     const float w00 = (1 - wx) * (1 - wy), w01 = wx * (1 - wy), w10 = (1 - wx) * wy, w11 = wx * wy;
+#if defined(__SSE2__)
+    // Both channels at once, summed in the scalar order below (same floats, no FMA on SSE2).
+    std::uint32_t top, bottom;
+    std::memcpy(&top, r0, 4);
+    std::memcpy(&bottom, r1, 4);
+    const __m128i zero = _mm_setzero_si128();
+    const auto lanes = [&](std::uint32_t bytes) {  // [shore0, ice0, shore1, ice1]
+      const __m128i b8 = _mm_cvtsi32_si128(static_cast<int>(bytes));
+      return _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(b8, zero), zero));
+    };
+    const __m128 pa = _mm_mul_ps(lanes(top), _mm_set_ps(w01, w01, w00, w00));
+    const __m128 pb = _mm_mul_ps(lanes(bottom), _mm_set_ps(w11, w11, w10, w10));
+    __m128 sum = _mm_add_ps(pa, _mm_movehl_ps(pa, pa));
+    sum = _mm_add_ps(sum, pb);
+    sum = _mm_add_ps(sum, _mm_movehl_ps(pb, pb));
+    *shore = _mm_cvtss_f32(sum);
+    *ice = _mm_cvtss_f32(_mm_shuffle_ps(sum, sum, 1));
+#else
     *shore = w00 * r0[0] + w01 * r0[2] + w10 * r1[0] + w11 * r1[2];
     *ice = w00 * r0[1] + w01 * r0[3] + w10 * r1[1] + w11 * r1[3];
+#endif
     return true;
   }
 

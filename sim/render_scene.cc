@@ -88,11 +88,6 @@ Bgr SkyColour(const Shading& s, double sin_el, const Eigen::Vector3d& dir_unit) 
   return c;
 }
 
-// Sky colour without the sun glow (reflections).
-Bgr SkyLut(const Shading& s, double sin_el) {
-  return s.sky_lut[static_cast<int>(std::clamp(sin_el, 0.0, 1.0) * 256.0)];
-}
-
 inline std::uint8_t Sat(float v) {
   const int i = static_cast<int>(v + 0.5f);
   return static_cast<std::uint8_t>(i < 0 ? 0 : (i > 255 ? 255 : i));  // cmov, no branches
@@ -124,8 +119,10 @@ inline std::uint8_t Classify(const SceneSampler& scene, double e, double n, floa
     *shore_sd = (shore_units - 128.0f) * kInv;
     *ice_sd = (ice_units - 128.0f) * kInv;
   }
-  if (*shore_sd <= 0.0f) return kMaskLand;
-  return *ice_sd > 0.0f ? kMaskIce : kMaskWater;
+  // Without branches (the raster values decide, and they mispredicted at every edge).
+  const int water_side = *shore_sd > 0.0f ? 1 : 0;
+  const int ice = *ice_sd > 0.0f ? 1 : 0;
+  return static_cast<std::uint8_t>(kMaskLand + water_side * (1 + ice));
 }
 
 // The texels a ground pixel of class cls needs: land: coarse (a) and detail (b); water: the
@@ -151,10 +148,49 @@ inline void SampleGroundTextures(const GroundSamplers& smp, double time_s, IceSu
   }
 }
 
+// The sky reflection terms of water (and clear ice) for a run of pixels: Schlick's Fresnel term
+// with the ripples tilting the facets, and the sky LUT index of the reflected elevation. Two
+// pixels at a time in SSE2 doubles, the same operations in the same order as the scalar tail.
+void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n,
+                float* __restrict fresnel, int* __restrict sky_index) {
+  int u = 0;
+#if defined(__SSE2__)
+  const __m128d lo = _mm_set1_pd(0.005), hi = _mm_set1_pd(1.0), one = _mm_set1_pd(1.0);
+  const __m128d k06 = _mm_set1_pd(0.6), k098 = _mm_set1_pd(0.98), k002 = _mm_set1_pd(0.02);
+  const __m128d k256 = _mm_set1_pd(256.0);
+  for (; u + 2 <= n; u += 2) {
+    // ripple = (tex - 128) / 128 is exact in float and in double.
+    const __m128i t = _mm_set_epi32(0, 0, tex_a[u + 1] - 128, tex_a[u] - 128);
+    const __m128d ripple = _mm_mul_pd(_mm_cvtepi32_pd(t), _mm_set1_pd(1.0 / 128.0));
+    const __m128d grazing = _mm_set_pd(-static_cast<double>(uz[u + 1]), -static_cast<double>(uz[u]));
+    __m128d g = _mm_mul_pd(grazing, _mm_add_pd(one, _mm_mul_pd(k06, ripple)));
+    g = _mm_min_pd(_mm_max_pd(g, lo), hi);
+    const __m128d m = _mm_sub_pd(one, g);
+    const __m128d m2 = _mm_mul_pd(m, m);
+    const __m128d f = _mm_add_pd(k002, _mm_mul_pd(_mm_mul_pd(_mm_mul_pd(k098, m2), m2), m));
+    const __m128 f32 = _mm_cvtpd_ps(f);
+    fresnel[u] = _mm_cvtss_f32(f32);
+    fresnel[u + 1] = _mm_cvtss_f32(_mm_shuffle_ps(f32, f32, 1));
+    const __m128i idx = _mm_cvttpd_epi32(_mm_mul_pd(g, k256));
+    sky_index[u] = _mm_cvtsi128_si32(idx);
+    sky_index[u + 1] = _mm_cvtsi128_si32(_mm_shuffle_epi32(idx, 1));
+  }
+#endif
+  for (; u < n; ++u) {
+    const float ripple = (tex_a[u] - 128) * (1.0f / 128.0f);
+    const double grazing = -uz[u];
+    const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
+    const double m = 1.0 - g;
+    const double m2 = m * m;
+    fresnel[u] = static_cast<float>(0.02 + 0.98 * m2 * m2 * m);
+    sky_index[u] = static_cast<int>(g * 256.0);  // g in [0.005, 1]: no clamp needed
+  }
+}
+
 // The colour of a ground pixel (before fog) from its class, distances and texels.
 Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double shore_sd,
-                double ice_sd, int tex_a, int tex_b, double grazing, float dir_x, float dir_y,
-                float dir_z) {
+                double ice_sd, int tex_a, int tex_b, float fresnel, const Bgr& sky, float dir_x,
+                float dir_y, float dir_z) {
   if (cls == kMaskLand) {
     const float coarse = tex_a * (1.0f / 255.0f);
     const float detail = tex_b * (1.0f / 128.0f);
@@ -163,12 +199,6 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
     return c * (sh.light * (0.7f + 0.3f * detail));
   }
   const float ripple = (tex_a - 128) * (1.0f / 128.0f);
-  // Sky reflection with Schlick's Fresnel term; ripples tilt the facets.
-  const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
-  const double m = 1.0 - g;
-  const double m2 = m * m;
-  const float fresnel = static_cast<float>(0.02 + 0.98 * m2 * m2 * m);
-  const Bgr sky = SkyLut(sh, g);
   if (cls == kMaskIce) {
     Bgr ice;
     const float detail = tex_b * (1.0f / 128.0f) - 1.0f;
@@ -266,7 +296,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   const int w = rays.width;
   // Structure of arrays per row: the geometry pass below has no branches or lookups, so the
   // compiler vectorises it (sqrt and divisions dominate otherwise).
-  std::vector<float> buf(static_cast<std::size_t>(w) * 14);
+  std::vector<float> buf(static_cast<std::size_t>(w) * 16);
   float* xu = buf.data();
   float* yu = xu + w;
   float* ux = yu + w;
@@ -279,9 +309,12 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   float* colour = foot + w;  // interleaved BGR of the row, before rounding
   float* shore_sd = colour + 3 * w;
   float* ice_sd = shore_sd + w;
-  std::vector<int> tex_buf(2 * static_cast<std::size_t>(w));
+  float* fresnel = ice_sd + w;
+  float* fog = fresnel + w;
+  std::vector<int> tex_buf(3 * static_cast<std::size_t>(w));
   int* tex_a = tex_buf.data();
   int* tex_b = tex_a + w;
+  int* sky_index = tex_b + w;
   std::vector<std::uint8_t> cls_buf(static_cast<std::size_t>(w));
   std::uint8_t* cls = cls_buf.data();
   const bool above = height < 0.0f;
@@ -321,16 +354,18 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
       SampleGroundTextures(smp, ctx.time_s, ctx.surface, cls[u], pe[u], pn[u], foot[u], &tex_a[u],
                            &tex_b[u]);
     }
+    WaterTerms(tex_a, uz, w, fresnel, sky_index);
+    for (int u = 0; u < w; ++u) fog[u] = FogTransmission(sh, dist[u]);
     float* px = colour;
     for (int u = 0; u < w; ++u, px += 3) {
       Bgr c;
       if (cls[u] == kMaskSky) {
         c = SkyColour(sh, uz[u], Eigen::Vector3d(ux[u], uy[u], uz[u]));
       } else {
-        c = ApplyFog(sh,
-                     ShadeGround(sh, ctx.surface, cls[u], shore_sd[u], ice_sd[u], tex_a[u],
-                                 tex_b[u], -uz[u], ux[u], uy[u], uz[u]),
-                     dist[u]);
+        const Bgr ground =
+            ShadeGround(sh, ctx.surface, cls[u], shore_sd[u], ice_sd[u], tex_a[u], tex_b[u],
+                        fresnel[u], sh.sky_lut[sky_index[u]], ux[u], uy[u], uz[u]);
+        c = Mix(kHorizon, ground, fog[u]);
       }
       px[0] = c.b;
       px[1] = c.g;
