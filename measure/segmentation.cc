@@ -165,8 +165,9 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
   }
 }
 
-// One clustering attempt with k clusters: the least blue cluster is the ice candidate, all the
-// others water. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
+// One clustering attempt with k clusters: the least blue cluster is the ice candidate; any other
+// neutral cluster within min_split_db of its blue-yellow value is ice too (a wet, darker margin
+// or the shaded part of a sheet: with k >= 3 it takes a cluster of its own), the rest water. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
 // scatter neutrally; brightness is no guide on its own (at grazing angles far water reflects the
 // bright sky and outshines grey ice).
 struct SplitTrial {
@@ -176,6 +177,7 @@ struct SplitTrial {
   int k = 2;
   cv::Mat1f centres;
   int ice_c = 0;
+  std::vector<bool> is_ice;  // per cluster
   double ice_l = 0.0, ice_texture = 0.0;
 };
 
@@ -207,21 +209,40 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
     if (raw[c][3] > raw[ice][3]) ice = c;
   }
   t.ice_c = static_cast<int>(ice);
-  t.ice_l = raw[ice][0];
-  t.ice_texture = raw[ice][1];
-  // Separation of the ice cluster from the rest along the line to the water's mean centre.
-  cv::Vec<float, kDims> water_centre(0, 0, 0, 0), axis;
-  long n_water = 0;
-  double min_db = 1e9;
+  auto neutral_cluster = [&](size_t c) {
+    return std::abs(raw[c][3]) <= o.ice_max_chroma && std::abs(raw[c][2]) <= o.ice_max_chroma;
+  };
+  t.is_ice.assign(raw.size(), false);
+  t.is_ice[ice] = true;
   for (size_t c = 0; c < raw.size(); ++c) {
-    if (c == ice) continue;
+    if (c != ice && neutral_cluster(c) && raw[ice][3] - raw[c][3] < o.min_split_db) {
+      t.is_ice[c] = true;
+    }
+  }
+  long n_ice_set = 0;
+  for (size_t c = 0; c < raw.size(); ++c) {
+    if (!t.is_ice[c]) continue;
+    t.ice_l += raw[c][0] * static_cast<double>(cnt[c]);
+    t.ice_texture += raw[c][1] * static_cast<double>(cnt[c]);
+    n_ice_set += cnt[c];
+  }
+  t.ice_l /= static_cast<double>(std::max<long>(1, n_ice_set));
+  t.ice_texture /= static_cast<double>(std::max<long>(1, n_ice_set));
+  // Separation of the ice cluster from the rest along the line to the water's mean centre.
+  cv::Vec<float, kDims> water_centre(0, 0, 0, 0), ice_centre(0, 0, 0, 0), axis;
+  long n_water = 0;
+  double min_db = 1e9;  // over the water clusters; 1e9 when every cluster is ice
+  for (size_t c = 0; c < raw.size(); ++c) {
+    cv::Vec<float, kDims>& centre = t.is_ice[c] ? ice_centre : water_centre;
     for (int d = 0; d < kDims; ++d)
-      water_centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
+      centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
+    if (t.is_ice[c]) continue;
     n_water += cnt[c];
     min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
   }
   if (n_water > 0) water_centre *= 1.f / static_cast<float>(n_water);
-  for (int d = 0; d < kDims; ++d) axis[d] = t.centres(static_cast<int>(ice), d) - water_centre[d];
+  ice_centre *= 1.f / static_cast<float>(std::max<long>(1, n_ice_set));
+  for (int d = 0; d < kDims; ++d) axis[d] = ice_centre[d] - water_centre[d];
   const double len = cv::norm(axis);
   if (len > 1e-6) axis *= static_cast<float>(1.0 / len);
   double sum[2] = {0, 0}, sum2[2] = {0, 0};
@@ -229,7 +250,7 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   for (int i = 0; i < samples.rows; ++i) {
     double pr = 0;
     for (int d = 0; d < kDims; ++d) pr += axis[d] * samples(i, d);
-    const int side = static_cast<size_t>(best(i)) == ice ? 1 : 0;
+    const int side = t.is_ice[static_cast<size_t>(best(i))] ? 1 : 0;
     sum[side] += pr;
     sum2[side] += pr * pr;
     ++n[side];
@@ -243,9 +264,10 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   }
   t.fisher = std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
   const double ice_frac = static_cast<double>(n[1]) / std::max(1, samples.rows);
-  const bool neutral =
-      std::abs(raw[ice][3]) <= o.ice_max_chroma && std::abs(raw[ice][2]) <= o.ice_max_chroma;
-  if (std::min(ice_frac, 1.0 - ice_frac) < o.min_cluster_fraction) {
+  const bool neutral = neutral_cluster(ice);
+  if (n_water == 0) {
+    t.why = "no colour contrast";
+  } else if (std::min(ice_frac, 1.0 - ice_frac) < o.min_cluster_fraction) {
     t.why = "one class (smaller cluster too small)";
   } else if (t.fisher < o.min_split_fisher) {
     t.why = "one class (clusters overlap)";
@@ -405,7 +427,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
             nearest = c;
           }
         }
-        bool ice = nearest == trial.ice_c;
+        bool ice = trial.is_ice[static_cast<size_t>(nearest)];
         // Sun glint on water: much brighter than the ice and sparkling.
         if (ice && f.l(p) > glare_l && f.texture(p) > glare_t) ice = false;
         lab_w(p) = ice ? kSegIce : kSegWater;
