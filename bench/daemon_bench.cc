@@ -16,6 +16,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -61,6 +62,27 @@ double CpuSeconds(pid_t pid) {
     if (i == 15) stime = std::stol(field);
   }
   return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// CPU seconds per thread ("name/tid"), from /proc/<pid>/task.
+std::map<std::string, double> ThreadCpuSeconds(pid_t pid) {
+  std::map<std::string, double> out;
+  const std::string task = "/proc/" + std::to_string(pid) + "/task";
+  for (const auto& e : std::filesystem::directory_iterator(task)) {
+    std::ifstream in(e.path() / "stat");
+    std::string s((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t open = s.find('('), close = s.rfind(')');
+    if (open == std::string::npos || close == std::string::npos) continue;
+    std::istringstream rest(s.substr(close + 2));
+    std::string field;
+    long ticks = 0;
+    for (int i = 3; i <= 15 && rest >> field; ++i) {
+      if (i >= 14) ticks += std::stol(field);
+    }
+    out[s.substr(open + 1, close - open - 1) + "/" + e.path().filename().string()] +=
+        static_cast<double>(ticks) / static_cast<double>(sysconf(_SC_CLK_TCK));
+  }
+  return out;
 }
 
 Json Get(int port, const char* path) {
@@ -234,10 +256,24 @@ int main(int argc, char** argv) {
   }
   std::printf("rss after patrols: %.1f MB (target <= 200 MB)\n", RssKb(d.pid()) / 1024.0);
   const double cpu0 = CpuSeconds(d.pid());
+  const auto threads0 = ThreadCpuSeconds(d.pid());
   std::this_thread::sleep_for(10s);
   const double cpu1 = CpuSeconds(d.pid());
+  const auto threads1 = ThreadCpuSeconds(d.pid());
   std::printf("cpu between patrols: %.2f %% of one core over 10 s (target <= 5 %%)\n",
               (cpu1 - cpu0) / 10.0 * 100.0);
+  // Where it goes, by thread (a thread that ended in the window is missing).
+  std::vector<std::pair<double, std::string>> busy;
+  for (const auto& [name, s1] : threads1) {
+    auto it = threads0.find(name);
+    const double used = s1 - (it == threads0.end() ? 0.0 : it->second);
+    if (used > 0) busy.emplace_back(used, name);
+  }
+  std::sort(busy.rbegin(), busy.rend());
+  for (size_t i = 0; i < busy.size() && i < 6; ++i) {
+    std::printf("  thread %-22s %.2f %% of one core\n", busy[i].second.c_str(),
+                busy[i].first / 10.0 * 100.0);
+  }
 
   // Open-loop load: `rate` requests/s spread over 8 keep-alive clients.
   const int clients = 8;
