@@ -122,13 +122,35 @@ std::vector<EdgePolyline> ExtractIceEdge(const cv::Mat1b& mask, const cv::Mat& g
   const cv::Mat1b ice = mask(box) == kSegIce;
 
   // Smooth ice indicator normalised over decided pixels, so the ROI border adds no edge.
-  cv::Mat1f ice_f, valid_f;
-  ice.convertTo(ice_f, CV_32F, 1.0 / 255.0);
-  cv::Mat1b valid8 = mask(box) != kSegOutside;
-  valid8.convertTo(valid_f, CV_32F, 1.0 / 255.0);
+  // The float indicators in one pass, with the values convertTo gives 0 and 255 at 1/255 scale;
+  // the ratio likewise (the temporaries of the matrix expressions were a third of the stage).
+  cv::Mat1f ice_f(box.size()), valid_f(box.size());
+  {
+    cv::Mat1b levels(1, 2);
+    levels(0, 0) = 0;
+    levels(0, 1) = 255;
+    cv::Mat1f as_float;
+    levels.convertTo(as_float, CV_32F, 1.0 / 255.0);
+    const float off = as_float(0, 0), on = as_float(0, 1);
+    for (int r = 0; r < box.height; ++r) {
+      const unsigned char* m = mask.ptr(box.y + r) + box.x;
+      float* pi = ice_f[r];
+      float* pv = valid_f[r];
+      for (int c = 0; c < box.width; ++c) {
+        pi[c] = m[c] == kSegIce ? on : off;
+        pv[c] = m[c] != kSegOutside ? on : off;
+      }
+    }
+  }
   cv::GaussianBlur(ice_f, ice_f, cv::Size(), options.mask_sigma_px);
   cv::GaussianBlur(valid_f, valid_f, cv::Size(), options.mask_sigma_px);
-  cv::Mat1f s = ice_f / cv::max(valid_f, 1e-3f);
+  cv::Mat1f s(box.size());
+  for (int r = 0; r < box.height; ++r) {
+    const float* pi = ice_f[r];
+    const float* pv = valid_f[r];
+    float* o = s[r];
+    for (int c = 0; c < box.width; ++c) o[c] = pi[c] / std::max(pv[c], 1e-3f);
+  }
   cv::Mat1f gray;
   if (!gray_in.empty()) {
     gray_in(box).convertTo(gray, CV_32F);
