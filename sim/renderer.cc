@@ -118,9 +118,30 @@ void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t
     // cost, and the inner loop is a plain contiguous add.
     const std::uint64_t h = Mix64(seed + 0x9E3779B97F4A7C15ULL * static_cast<std::uint64_t>(v + 1));
     const float* __restrict g = gauss.data() + (h % span);
-    // Two plain passes (the sum, then RoundToBytes) vectorise well; fused, the clamps did not.
-    for (int i = 0; i < n; ++i) row[i] = px[i] + s * g[i];
-    RoundToBytes(row, n, px);
+    int i = 0;
+#if defined(__SSE2__)
+    // One pass, 16 bytes at a time: (int)clamp(px + s g + 0.5, 0, 255) as RoundToBytes does.
+    const __m128i zero = _mm_setzero_si128();
+    const __m128 scale = _mm_set1_ps(s), half = _mm_set1_ps(0.5f);
+    const __m128 lo = _mm_setzero_ps(), hi = _mm_set1_ps(255.0f);
+    for (; i + 16 <= n; i += 16) {
+      const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(px + i));
+      const __m128i w0 = _mm_unpacklo_epi8(bytes, zero);
+      const __m128i w1 = _mm_unpackhi_epi8(bytes, zero);
+      const __m128i d[4] = {_mm_unpacklo_epi16(w0, zero), _mm_unpackhi_epi16(w0, zero),
+                            _mm_unpacklo_epi16(w1, zero), _mm_unpackhi_epi16(w1, zero)};
+      __m128i q[4];
+      for (int k = 0; k < 4; ++k) {
+        const __m128 sum = _mm_add_ps(_mm_cvtepi32_ps(d[k]),
+                                      _mm_mul_ps(scale, _mm_loadu_ps(g + i + 4 * k)));
+        q[k] = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(_mm_add_ps(sum, half), lo), hi));
+      }
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(px + i),
+                       _mm_packus_epi16(_mm_packs_epi32(q[0], q[1]), _mm_packs_epi32(q[2], q[3])));
+    }
+#endif
+    for (int k = i; k < n; ++k) row[k - i] = px[k] + s * g[k];
+    RoundToBytes(row, n - i, px + i);
   }
 }
 

@@ -41,7 +41,7 @@ NoiseTexture MakeNoiseTexture(int size, double cell_m, std::uint64_t seed,
   return tex;
 }
 
-TextureSampler::TextureSampler(const NoiseTexture& tex) : cell_m_(tex.cell_m) {
+TextureSampler::TextureSampler(const NoiseTexture& tex) : inv_cell_m_(1.0 / tex.cell_m) {
   if (tex.levels.empty() || tex.levels.size() > levels_.size()) {
     throw std::invalid_argument("TextureSampler: texture has " +
                                 std::to_string(tex.levels.size()) + " levels");

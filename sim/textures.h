@@ -58,7 +58,9 @@ class TextureSampler {
   explicit TextureSampler(const NoiseTexture& tex);
 
   int Sample(double e, double n, double footprint_m) const {
-    const double ratio = footprint_m / cell_m_;
+    // A product instead of SampleTexture's quotient: it can differ in the last bit, which
+    // changes the level only for a ratio within 1e-16 of a power of two.
+    const double ratio = footprint_m * inv_cell_m_;
     int level = 0;
     if (ratio > 1.0) {
       // The smallest k with ratio / 2^k <= 1, i.e. ceil(log2(ratio)), from the double's bits.
@@ -95,7 +97,7 @@ class TextureSampler {
   };
   std::array<Level, 24> levels_{};
   int last_ = 0;
-  double cell_m_ = 1.0;
+  double inv_cell_m_ = 1.0;
 };
 
 }  // namespace icewatch::sim
