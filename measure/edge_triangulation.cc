@@ -216,7 +216,7 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
         ind.slot[static_cast<size_t>(ty) * tw + tx] = -1 - v;
         continue;
       }
-      const size_t patch = store_ice.size() / (kTileW * kTileH);
+      const size_t patch = store_ice.size() / (static_cast<size_t>(kTileW) * kTileH);
       ind.slot[static_cast<size_t>(ty) * tw + tx] = static_cast<int>(patch);
       store_ice.resize((patch + 1) * kTileW * kTileH, 0.0f);
       store_valid.resize((patch + 1) * kTileW * kTileH, 0.0f);
@@ -290,7 +290,7 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
     const Eigen::Vector2d g = foot_a + t * dir_a;
     const Eigen::Vector3d pc =
         cam_from_enu * (Eigen::Vector3d(g.x(), g.y(), surface_up_m) - view_b.center_in_enu);
-    const auto pixel = PixelFromCamPoint(view_b.intrinsics, pc);
+    auto pixel = PixelFromCamPoint(view_b.intrinsics, pc);
     if (!pixel || !view_b.intrinsics.Contains(*pixel, 1.0)) return std::nullopt;
     return pixel;
   };

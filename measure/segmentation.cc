@@ -111,9 +111,9 @@ const Features& ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int ra
     float *l = f.l[r], *a = f.a[r], *b = f.b[r];
     float *w = sc.weight[r], *vw = sc.vw[r], *v2w = sc.v2w[r];
     for (int c = 0; c < size.width; ++c) {
-      l[c] = tl[lab[3 * c]];
-      a[c] = tab[lab[3 * c + 1]];
-      b[c] = tab[lab[3 * c + 2]];
+      l[c] = tl[lab[3 * static_cast<size_t>(c)]];
+      a[c] = tab[lab[3 * static_cast<size_t>(c) + 1]];
+      b[c] = tab[lab[3 * static_cast<size_t>(c) + 2]];
       w[c] = tw[m[c]];
       vw[c] = l[c] * w[c];
       v2w[c] = l[c] * vw[c];

@@ -157,7 +157,7 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
       }
       if (uniform && clearance > 1.5 * diameter) {
         for (int r = r0; r <= r1; ++r) {
-          std::memset(grid.ptr(r) + c0, q[0]->code, static_cast<std::size_t>(c1 - c0 + 1));
+          std::memset(grid.ptr(r) + c0, q[0]->code, static_cast<std::size_t>(c1) - c0 + 1);
         }
         continue;
       }
