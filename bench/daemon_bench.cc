@@ -26,8 +26,10 @@
 #include <vector>
 
 // Eigen before httplib: <resolv.h> (via httplib) defines _res, an Eigen parameter name.
+// clang-format off
 #include <Eigen/Core>
 #include <httplib.h>
+// clang-format on
 
 #include "daemon/store.h"
 #include "sim/ptz_mechanics.h"
@@ -128,9 +130,7 @@ std::vector<double> CamsimBounds(const std::string& db_path, const std::vector<s
   return bounds;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Bench(int argc, char** argv) {
   int rate = 1000, seconds = 5, move_ms = 400, fps = 2, max_stations = 4;
   std::string cameras = "fake";
   bool timeline = false;
@@ -144,12 +144,18 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "daemon_bench: %s needs a value\n", argv[i]);
       return 2;
     }
-    if (!std::strcmp(argv[i], "--rate")) rate = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seconds")) seconds = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--move-ms")) move_ms = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--fps")) fps = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--stations")) max_stations = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--cameras")) cameras = argv[i + 1];
+    if (!std::strcmp(argv[i], "--rate"))
+      rate = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seconds"))
+      seconds = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--move-ms"))
+      move_ms = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--fps"))
+      fps = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--stations"))
+      max_stations = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--cameras"))
+      cameras = argv[i + 1];
     else {
       std::fprintf(stderr, "daemon_bench: unknown argument %s\n", argv[i]);
       return 2;
@@ -160,8 +166,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   if (rate <= 0 || seconds <= 0 || move_ms < 0 || fps <= 0 || max_stations <= 0) {
-    std::fprintf(stderr, "daemon_bench: --rate, --seconds, --fps, --stations must be > 0, "
-                         "--move-ms >= 0\n");
+    std::fprintf(stderr,
+                 "daemon_bench: --rate, --seconds, --fps, --stations must be > 0, "
+                 "--move-ms >= 0\n");
     return 2;
   }
   const std::string dir = icewatch::e2e::MakeTempDir("bench_" + cameras);
@@ -194,8 +201,10 @@ int main(int argc, char** argv) {
     token = "bench-camsim-token-0123456789";
     cfg = icewatch::e2e::DemoSiteConfig(dir, urls, calibration, max_stations, token,
                                         icewatch::testing::kCamsimPassword);
-    std::printf("cameras: icewatch-camsim, 2 x 1920x1080 RTSP at %d fps, up to %d stations, "
-                "stereo measurement\n", fps, max_stations);
+    std::printf(
+        "cameras: icewatch-camsim, 2 x 1920x1080 RTSP at %d fps, up to %d stations, "
+        "stereo measurement\n",
+        fps, max_stations);
   }
   cfg["logging"]["level"] = timeline ? "debug" : "info";  // the ready line is an info line
   const double steady_s = cfg["cameras"][0]["timeouts"]["steady_s"].get<double>();
@@ -280,6 +289,7 @@ int main(int argc, char** argv) {
   std::vector<std::vector<double>> lat(clients);
   std::atomic<int> errors{0};
   std::vector<std::thread> threads;
+  threads.reserve(clients);
   const auto start = std::chrono::steady_clock::now() + 100ms;
   for (int t = 0; t < clients; ++t) {
     threads.emplace_back([&, t] {
@@ -295,7 +305,8 @@ int main(int argc, char** argv) {
         auto t1 = std::chrono::steady_clock::now();
         if (!r || r->status != 200) errors++;
         // Latency from the scheduled send time: includes any queueing (no coordinated omission).
-        lat[t].push_back(std::chrono::duration<double, std::milli>(t1 - std::min(t0, next)).count());
+        lat[t].push_back(
+            std::chrono::duration<double, std::milli>(t1 - std::min(t0, next)).count());
         next += period;
       }
     });
@@ -304,11 +315,25 @@ int main(int argc, char** argv) {
   std::vector<double> all;
   for (auto& v : lat) all.insert(all.end(), v.begin(), v.end());
   std::sort(all.begin(), all.end());
-  auto q = [&](double p) { return all.empty() ? 0.0 : all[static_cast<size_t>(p * (all.size() - 1))]; };
-  std::printf("GET /api/v1/ice/latest at %d req/s for %d s: %zu requests, %d errors, p50 %.3f ms, "
-              "p99 %.3f ms, max %.3f ms (target p99 <= 10 ms)\n",
-              rate, seconds, all.size(), errors.load(), q(0.5), q(0.99), all.empty() ? 0.0 : all.back());
+  auto q = [&](double p) {
+    return all.empty() ? 0.0 : all[static_cast<size_t>(p * (all.size() - 1))];
+  };
+  std::printf(
+      "GET /api/v1/ice/latest at %d req/s for %d s: %zu requests, %d errors, p50 %.3f ms, "
+      "p99 %.3f ms, max %.3f ms (target p99 <= 10 ms)\n",
+      rate, seconds, all.size(), errors.load(), q(0.5), q(0.99), all.empty() ? 0.0 : all.back());
   std::printf("rss after load: %.1f MB\n", RssKb(d.pid()) / 1024.0);
   d.StopAndWait(SIGTERM, 10s);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Bench(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "daemon_bench: %s\n", e.what());
+    return 1;
+  }
 }

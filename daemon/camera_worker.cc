@@ -1,8 +1,8 @@
 #include "daemon/camera_worker.h"
 
-#include <cmath>
-
 #include <spdlog/spdlog.h>
+
+#include <cmath>
 
 namespace icewatch::daemon {
 
@@ -126,8 +126,8 @@ void CameraWorker::RecordError(const std::string& operation, const std::exceptio
   metrics_->Add("icewatch_camera_errors_total", {{"camera", config_.id}, {"kind", kind}});
   backoff_s_ = std::min(config_.timeouts.backoff_max_s, backoff_s_ <= 0 ? 1.0 : backoff_s_ * 2);
   next_poll_ = SteadyClock::now() + Ms(backoff_s_);
-  spdlog::warn("[{}] {} failed ({}): {}; retry in {:.0f} s", config_.id, operation, kind,
-               e.what(), backoff_s_);
+  spdlog::warn("[{}] {} failed ({}): {}; retry in {:.0f} s", config_.id, operation, kind, e.what(),
+               backoff_s_);
   if (was_online && events_) {
     events_({Clock::now(), config_.id, "offline", operation + ": " + e.what()});
   }
@@ -217,8 +217,7 @@ bool CameraWorker::Sleep(milliseconds d, const std::atomic<bool>* abort) {
 }
 
 StationCapture CameraWorker::DoVisit(const std::string& station, const StationTarget& target,
-                                     double speed, double dwell_s,
-                                     const std::atomic<bool>* abort) {
+                                     double speed, double dwell_s, const std::atomic<bool>* abort) {
   StationCapture c;
   c.camera_id = config_.id;
   c.station = station;
@@ -253,7 +252,8 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     // when that window closes rather than on the next poll tick.
     op = "GetStatus";
     const auto deadline = t_cmd + Ms(config_.timeouts.move_s);
-    const auto poll = std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(100));
+    const auto poll =
+        std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(100));
     const auto steady_for = Ms(config_.timeouts.steady_s);
     const bool has_status = ptz_->capabilities().move_status;
     std::optional<drivers::PtzPosition> last;
@@ -281,8 +281,8 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
         break;
       }
       if (now > deadline) {
-        return fail("move_timeout", "not idle and steady within " +
-                                        std::to_string(config_.timeouts.move_s) + " s");
+        return fail("move_timeout",
+                    "not idle and steady within " + std::to_string(config_.timeouts.move_s) + " s");
       }
       auto next = now + poll;
       if (same) next = std::min(next, same_since + steady_for);
@@ -315,11 +315,11 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     auto ms = [](SteadyClock::duration d) {
       return std::chrono::duration<double, std::milli>(d).count();
     };
-    spdlog::debug("[{}] station {} timeline: move->idle {:.0f} ms, idle->steady {:.0f} ms, "
-                  "dwell+frame {:.0f} ms, readback {:.0f} ms, total {:.0f} ms",
-                  config_.id, station, ms(idle_at - t_cmd),
-                  ms(t_steady - idle_at), ms(t_frame - t_steady),
-                  ms(SteadyClock::now() - t_frame), ms(SteadyClock::now() - t_cmd));
+    spdlog::debug(
+        "[{}] station {} timeline: move->idle {:.0f} ms, idle->steady {:.0f} ms, "
+        "dwell+frame {:.0f} ms, readback {:.0f} ms, total {:.0f} ms",
+        config_.id, station, ms(idle_at - t_cmd), ms(t_steady - idle_at), ms(t_frame - t_steady),
+        ms(SteadyClock::now() - t_frame), ms(SteadyClock::now() - t_cmd));
     next_poll_ = SteadyClock::now() + kHealthInterval;
     return c;
   } catch (const std::exception& e) {

@@ -2,6 +2,7 @@
 // every key. LoadConfig collects every problem and throws ConfigError listing them all.
 #pragma once
 
+#include <Eigen/Core>
 #include <map>
 #include <optional>
 #include <set>
@@ -9,8 +10,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "daemon/config_check.h"
 #include "drivers/ptz_driver.h"
@@ -41,7 +40,7 @@ struct LensConfig {
   int width_px = 1920;
   int height_px = 1080;
   double pixel_um = 2.9;
-  std::vector<std::pair<double, double>> zoom_curve_mm;  // [[zoom 0..1, focal mm], ...]
+  std::vector<std::pair<double, double>> zoom_curve_mm;      // [[zoom 0..1, focal mm], ...]
   std::vector<std::pair<double, double>> k1 = {{0.0, 0.0}};  // radial distortion by zoom
   std::vector<std::pair<double, double>> k2 = {{0.0, 0.0}};
 };

@@ -133,21 +133,18 @@ const nlohmann::json* JsonChecker::Object(const Json& obj, const std::string& pa
 }
 
 const nlohmann::json* JsonChecker::Array(const Json& obj, const std::string& path,
-                                         const std::string& key, bool required,
-                                         size_t min_size) {
+                                         const std::string& key, bool required, size_t min_size) {
   const Json* v = Member(obj, path, key, required);
   if (v == nullptr) return nullptr;
   if (!v->is_array() || v->size() < min_size) {
-    Add(Join(path, key), *v,
-        "an array with at least " + std::to_string(min_size) + " element(s)");
+    Add(Join(path, key), *v, "an array with at least " + std::to_string(min_size) + " element(s)");
     return nullptr;
   }
   return v;
 }
 
 std::optional<std::vector<double>> JsonChecker::NumberArray(const Json& value,
-                                                            const std::string& path,
-                                                            size_t size) {
+                                                            const std::string& path, size_t size) {
   bool good = value.is_array() && value.size() == size;
   std::vector<double> out;
   if (good) {

@@ -2,12 +2,11 @@
 // all errors at once (each naming the JSON path, the value found and what was expected).
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace icewatch::daemon {
 
@@ -38,16 +37,15 @@ class JsonChecker {
   std::optional<std::string> String(const Json& obj, const std::string& path,
                                     const std::string& key, bool required,
                                     bool allow_empty = false);
-  std::optional<std::string> OneOf(const Json& obj, const std::string& path,
-                                   const std::string& key, bool required,
-                                   const std::set<std::string>& allowed);
+  std::optional<std::string> OneOf(const Json& obj, const std::string& path, const std::string& key,
+                                   bool required, const std::set<std::string>& allowed);
   std::optional<bool> Bool(const Json& obj, const std::string& path, const std::string& key,
                            bool required);
   // An object member (required: issue if absent); nullptr if absent or not an object.
   const Json* Object(const Json& obj, const std::string& path, const std::string& key,
                      bool required);
-  const Json* Array(const Json& obj, const std::string& path, const std::string& key,
-                    bool required, size_t min_size = 0);
+  const Json* Array(const Json& obj, const std::string& path, const std::string& key, bool required,
+                    size_t min_size = 0);
   // Parses [x, y] / [x, y, z] arrays of numbers.
   std::optional<std::vector<double>> NumberArray(const Json& value, const std::string& path,
                                                  size_t size);

@@ -1,11 +1,11 @@
 #include "daemon/config.h"
 
+#include <gtest/gtest.h>
+
 #include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::daemon {
 namespace {
@@ -59,11 +59,16 @@ TEST(DaemonConfigTest, CollectsEveryErrorWithPathValueAndExpectation) {
   std::string all;
   for (const auto& i : issues) all += i.ToString() + "\n";
   EXPECT_EQ(issues.size(), 8u) << all;  // the renamed camera also orphans a station target
-  EXPECT_NE(all.find("$.cameras[0].lens.pixel_um: got \"wide\", expected a number"), std::string::npos) << all;
-  EXPECT_NE(all.find("$.cameras[1].id: got \"a\", expected a unique camera id"), std::string::npos) << all;
-  EXPECT_NE(all.find("$.patrols[0].schedule.times_of_day[0]: got \"25:00\""), std::string::npos) << all;
+  EXPECT_NE(all.find("$.cameras[0].lens.pixel_um: got \"wide\", expected a number"),
+            std::string::npos)
+      << all;
+  EXPECT_NE(all.find("$.cameras[1].id: got \"a\", expected a unique camera id"), std::string::npos)
+      << all;
+  EXPECT_NE(all.find("$.patrols[0].schedule.times_of_day[0]: got \"25:00\""), std::string::npos)
+      << all;
   EXPECT_NE(all.find("$.patrols[0].stations[0].cameras.c"), std::string::npos) << all;
-  EXPECT_NE(all.find("$.api.port: got 70000, expected an integer in [0, 65535]"), std::string::npos) << all;
+  EXPECT_NE(all.find("$.api.port: got 70000, expected an integer in [0, 65535]"), std::string::npos)
+      << all;
   EXPECT_NE(all.find("$.api.bnid"), std::string::npos) << all;
   EXPECT_NE(all.find("$.cameras[1].password"), std::string::npos) << all;
   EXPECT_EQ(all.find("hunter2"), std::string::npos) << "secret leaked: " << all;
@@ -161,8 +166,8 @@ TEST(DaemonConfigTest, ExampleConfigHasEveryKeyTheParserAccepts) {
   for (const auto& k : known) {
     EXPECT_TRUE(present.count(k)) << k << " is accepted by the parser but missing from " << path;
     const std::string leaf = k.substr(k.rfind('.') + 1);
-    EXPECT_NE(readme.find(leaf), std::string::npos) << k << ": " << leaf
-                                                    << " not documented in config/README.md";
+    EXPECT_NE(readme.find(leaf), std::string::npos)
+        << k << ": " << leaf << " not documented in config/README.md";
   }
 }
 

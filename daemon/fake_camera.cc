@@ -14,6 +14,11 @@ FakeCameraOptions ParseFakeUrl(const std::string& url) {
   if (q == std::string::npos) return o;
   std::stringstream in(url.substr(q + 1));
   std::string kv;
+  auto bad = [&url](const std::string& first, const std::string& second) {
+    std::string m = "fake camera url ";
+    m.append(url).append(": ").append(first).append(second);
+    return std::invalid_argument(m);
+  };
   while (std::getline(in, kv, '&')) {
     auto eq = kv.find('=');
     std::string key = kv.substr(0, eq);
@@ -21,13 +26,18 @@ FakeCameraOptions ParseFakeUrl(const std::string& url) {
     try {
       value = std::stoi(eq == std::string::npos ? "" : kv.substr(eq + 1));
     } catch (const std::exception&) {
-      throw std::invalid_argument("fake camera url " + url + ": " + key + " needs an integer");
+      throw bad(key, " needs an integer");
     }
-    if (key == "move_ms") o.move_ms = value;
-    else if (key == "width") o.width = value;
-    else if (key == "height") o.height = value;
-    else if (key == "fail_after_moves") o.fail_after_moves = value;
-    else throw std::invalid_argument("fake camera url " + url + ": unknown option " + key);
+    if (key == "move_ms")
+      o.move_ms = value;
+    else if (key == "width")
+      o.width = value;
+    else if (key == "height")
+      o.height = value;
+    else if (key == "fail_after_moves")
+      o.fail_after_moves = value;
+    else
+      throw bad("unknown option ", key);
   }
   return o;
 }
@@ -68,8 +78,9 @@ class FakeCameraState {
   }
   drivers::PtzPosition Current() const {
     if (!Moving()) return target_;
-    double f = std::chrono::duration<double, std::milli>(drivers::Clock::now() - move_start_).count() /
-               std::max(1, o_.move_ms);
+    double f =
+        std::chrono::duration<double, std::milli>(drivers::Clock::now() - move_start_).count() /
+        std::max(1, o_.move_ms);
     return {from_.pan_deg + f * (target_.pan_deg - from_.pan_deg),
             from_.tilt_deg + f * (target_.tilt_deg - from_.tilt_deg),
             from_.zoom + f * (target_.zoom - from_.zoom)};
@@ -104,7 +115,8 @@ class FakePtz : public drivers::PtzDriver {
                                "fake camera has no preset " + token);
   }
   std::string SetPreset(const std::string&) override {
-    throw drivers::DriverError(drivers::ErrorKind::kUnsupported, s_->id(), "SetPreset", "no presets");
+    throw drivers::DriverError(drivers::ErrorKind::kUnsupported, s_->id(), "SetPreset",
+                               "no presets");
   }
 
  private:

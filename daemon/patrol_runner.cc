@@ -1,8 +1,8 @@
 #include "daemon/patrol_runner.h"
 
-#include <future>
-
 #include <spdlog/spdlog.h>
+
+#include <future>
 
 #include "daemon/geojson.h"
 #include "daemon/image_store.h"
@@ -103,7 +103,8 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       out.stations_failed++;
       spdlog::warn("patrol {}: station {} failed ({}); going on", patrol.name, st.name, why);
     }
-    metrics_->Add("icewatch_stations_total", {{"patrol", patrol.name}, {"result", ok ? "ok" : "failed"}});
+    metrics_->Add("icewatch_stations_total",
+                  {{"patrol", patrol.name}, {"result", ok ? "ok" : "failed"}});
     StationObservations light = *obs;
     for (auto& c : light.captures) {
       if (c.frame) c.frame->image = cv::Mat();
@@ -160,13 +161,15 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
     }
   }
 
-  out.status = aborted ? "aborted"
-               : out.stations_ok == 0 ? "failed"
+  out.status = aborted                   ? "aborted"
+               : out.stations_ok == 0    ? "failed"
                : out.stations_failed > 0 ? "partial"
                                          : "ok";
   out.detail = m.note;
   if (!observed.empty()) {
-    nlohmann::json props = {{"patrol", patrol.name}, {"method", m.method}, {"coverage", m.coverage},
+    nlohmann::json props = {{"patrol", patrol.name},
+                            {"method", m.method},
+                            {"coverage", m.coverage},
                             {"time", FormatIso(rec.time)}};
     if (m.area_m2) props["area_m2"] = *m.area_m2;
     std::string geojson = BoundaryFeatureCollection(m.polygons, config.site, props).dump();
@@ -187,10 +190,11 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   auto ms = [](std::chrono::steady_clock::duration d) {
     return std::chrono::duration<double, std::milli>(d).count();
   };
-  spdlog::debug("patrol {} (run {}) timeline: stations {:.0f} ms, then the last station's "
-                "measurement {:.0f} ms, merge {:.0f} ms, store {:.0f} ms",
-                patrol.name, out.run_id, ms(t_captured - t0), ms(t_stations - t_captured),
-                ms(t_measured - t_stations), ms(t_end - t_measured));
+  spdlog::debug(
+      "patrol {} (run {}) timeline: stations {:.0f} ms, then the last station's "
+      "measurement {:.0f} ms, merge {:.0f} ms, store {:.0f} ms",
+      patrol.name, out.run_id, ms(t_captured - t0), ms(t_stations - t_captured),
+      ms(t_measured - t_stations), ms(t_end - t_measured));
   PatrolRunRecord run;
   run.id = out.run_id;
   run.finished = Clock::now();
@@ -208,10 +212,10 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   metrics_->Add("icewatch_patrol_duration_seconds_sum", {{"patrol", patrol.name}}, out.duration_s);
   metrics_->Add("icewatch_patrol_duration_seconds_count", {{"patrol", patrol.name}});
   metrics_->Set("icewatch_patrol_last_duration_seconds", {{"patrol", patrol.name}}, out.duration_s);
-  spdlog::info("patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.2f}",
-               patrol.name, out.run_id, out.status, out.duration_s, out.stations_ok,
-               out.stations_failed, m.area_m2 ? std::to_string(*m.area_m2) + " m2" : "n/a",
-               m.coverage);
+  spdlog::info(
+      "patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.2f}",
+      patrol.name, out.run_id, out.status, out.duration_s, out.stations_ok, out.stations_failed,
+      m.area_m2 ? std::to_string(*m.area_m2) + " m2" : "n/a", m.coverage);
   return out;
 }
 

@@ -39,8 +39,8 @@ class PatrolRunner {
 
   // abort: set by SIGTERM; the current station's waits are cut short and the patrol stops.
   PatrolOutcome Run(const Config& config, const PatrolConfig& patrol,
-                    const std::map<std::string, CameraWorker*>& workers,
-                    const std::string& trigger, const std::atomic<bool>* abort);
+                    const std::map<std::string, CameraWorker*>& workers, const std::string& trigger,
+                    const std::atomic<bool>* abort);
 
  private:
   Store* store_;

@@ -1,11 +1,10 @@
 #include "daemon/patrol_runner.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <thread>
-
-#include <gtest/gtest.h>
 
 #include "daemon/fake_camera.h"
 #include "daemon/station_planner.h"
@@ -226,6 +225,7 @@ TEST(DaemonStationPlannerTest, OrdersToKeepTravelShort) {
   }
   auto ordered = OrderStations(st, {{"a", drivers::PtzPosition{0, 10, 0}}});
   std::vector<std::string> names;
+  names.reserve(ordered.size());
   for (const auto& s : ordered) names.push_back(s.name);
   EXPECT_EQ(names, (std::vector<std::string>{"p10", "p30", "p60", "p90"}));
 }

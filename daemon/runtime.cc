@@ -1,11 +1,10 @@
 #include "daemon/runtime.h"
 
 #include <malloc.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 #include <fstream>
-
-#include <spdlog/spdlog.h>
 
 #include "daemon/calibration_mounts.h"
 #include "daemon/camera_factory.h"
@@ -49,7 +48,8 @@ Runtime::Runtime(Config config, std::string config_path)
       config_(std::make_shared<const Config>(WithCalibrationMounts(std::move(config)))) {
   const Config& cfg = *config_;
   std::error_code ec;
-  std::filesystem::create_directories(std::filesystem::path(cfg.storage.database).parent_path(), ec);
+  std::filesystem::create_directories(std::filesystem::path(cfg.storage.database).parent_path(),
+                                      ec);
   std::filesystem::create_directories(cfg.storage.image_dir, ec);
   store_ = std::make_unique<Store>(cfg.storage.database);
   spdlog::info("database {} (schema {}, {} measurements)", cfg.storage.database,
@@ -208,7 +208,8 @@ void Runtime::Reload() {
     notifier_.ReloadDone("reload rejected; running the previous config");
     return;
   }
-  for (const auto& k : r.kept) spdlog::warn("reload: {} changed: needs a restart, keeping the running value", k);
+  for (const auto& k : r.kept)
+    spdlog::warn("reload: {} changed: needs a restart, keeping the running value", k);
   spdlog::set_level(spdlog::level::from_str(r.config->log_level));
   LoadToken(*r.config);
   {

@@ -65,7 +65,7 @@ class FixedMeasurer : public StationMeasurer {
 }  // namespace
 
 IceMeasurement StationMeasurer::Measure(const std::vector<StationObservations>& stations,
-                                       const Config& config) {
+                                        const Config& config) {
   std::unique_ptr<PatrolMeasurement> patrol = Begin(config);
   std::vector<CameraObservationStats> stats;
   for (const auto& st : stations) {

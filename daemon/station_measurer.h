@@ -3,14 +3,13 @@
 // station_measurer.cc; the patrol runner knows only this interface.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
 
 #include "daemon/config.h"
 #include "drivers/frame_source.h"
@@ -25,7 +24,7 @@ struct StationCapture {
   std::string detail;
   std::optional<drivers::Frame> frame;
   std::optional<drivers::PtzPosition> reported;  // read back after the frame
-  drivers::Clock::time_point steady_at;                 // when the camera was idle and steady
+  drivers::Clock::time_point steady_at;          // when the camera was idle and steady
   bool ok() const { return status == "ok"; }
 };
 
@@ -37,13 +36,13 @@ struct StationObservations {
 struct CameraObservationStats {
   std::string camera_id;
   std::string station;
-  std::optional<drivers::PtzPosition> refined;  // pose after registration, if done
+  std::optional<drivers::PtzPosition> refined;             // pose after registration, if done
   nlohmann::json segmentation = nlohmann::json::object();  // e.g. ice/water pixel shares
   cv::Mat overlay;                                         // frame with the edge drawn
 };
 
-using EnuRing = std::vector<Eigen::Vector2d>;      // [e, n], not closed
-using EnuPolygon = std::vector<EnuRing>;           // exterior (CCW), then holes
+using EnuRing = std::vector<Eigen::Vector2d>;  // [e, n], not closed
+using EnuPolygon = std::vector<EnuRing>;       // exterior (CCW), then holes
 
 struct IceMeasurement {
   std::optional<double> area_m2;

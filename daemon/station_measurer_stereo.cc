@@ -1,10 +1,10 @@
 // measurement.method "stereo": the measure/ pipeline per station (ROI, segmentation, edge,
 // stereo depression anchors), fused over the patrol on the BEV ice map.
+#include <spdlog/spdlog.h>
+
 #include <fstream>
 #include <map>
-
 #include <opencv2/imgproc.hpp>
-#include <spdlog/spdlog.h>
 
 #include "daemon/station_measurer.h"
 #include "measure/calibration.h"

@@ -16,7 +16,8 @@ namespace icewatch::e2e {
 namespace fs = std::filesystem;
 
 std::string MakeTempDir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("icewatch_e2e_" + name + "_" + std::to_string(getpid()));
+  fs::path dir =
+      fs::temp_directory_path() / ("icewatch_e2e_" + name + "_" + std::to_string(getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir.string();
@@ -26,32 +27,50 @@ nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_ur
                               const std::string& east_url, double interval_s) {
   using Json = nlohmann::json;
   { std::ofstream(dir + "/token") << "e2e-token-0123456789abcdef\n"; }
-  Json lens = {{"width_px", 1920}, {"height_px", 1080}, {"pixel_um", 2.9},
+  Json lens = {{"width_px", 1920},
+               {"height_px", 1080},
+               {"pixel_um", 2.9},
                {"zoom_curve_mm", {{0, 4.8}, {1, 120}}}};
   Json timeouts = {{"steady_s", 0.05}, {"move_s", 3}, {"frame_s", 1}, {"backoff_max_s", 2}};
-  return {{"format", "icewatchd-config/1"},
-          {"site", {{"origin", {{"lat_deg", 41.2}, {"lon_deg", 116.6}, {"h_m", 1450}}},
-                    {"surface", {{"up_m", 0.0}}},
-                    {"shoreline_enu", {{-150, -100}, {150, -100}, {150, 100}, {-150, 100}}}}},
-          {"cameras",
-           {{{"id", "cam-west"}, {"driver", "fake"}, {"url", west_url},
-             {"position", {{"enu", {-90, -125, 8.2}}}}, {"lens", lens}, {"timeouts", timeouts}},
-            {{"id", "cam-east"}, {"driver", "fake"}, {"url", east_url},
-             {"position", {{"enu", {90, -125, 8.2}}}}, {"lens", lens}, {"timeouts", timeouts}}}},
-          {"patrols",
-           {{{"name", "sweep"},
-             {"schedule", {{"interval_s", interval_s}}},
-             {"stations",
-              {{{"name", "s1"}, {"cameras", {{"cam-west", {{"pan_deg", 20}, {"tilt_deg", 5}, {"zoom", 0.1}}},
-                                             {"cam-east", {{"pan_deg", -20}, {"tilt_deg", 5}, {"zoom", 0.1}}}}}},
-               {{"name", "s2"}, {"cameras", {{"cam-west", {{"pan_deg", 40}, {"tilt_deg", 4}, {"zoom", 0.2}}},
-                                             {"cam-east", {{"pan_deg", -40}, {"tilt_deg", 4}, {"zoom", 0.2}}}}}},
-               {{"name", "s3"}, {"cameras", {{"cam-west", {{"pan_deg", 60}, {"tilt_deg", 3}, {"zoom", 0.3}}},
-                                             {"cam-east", {{"pan_deg", -60}, {"tilt_deg", 3}, {"zoom", 0.3}}}}}}}}}}},
-          {"storage", {{"database", dir + "/state/icewatch.db"}, {"image_dir", dir + "/state/images"}}},
-          {"api", {{"bind", "127.0.0.1"}, {"port", 0}, {"token_file", dir + "/token"}}},
-          {"measurement", {{"method", "fixed"}, {"fixed_area_m2", 21000}}},
-          {"logging", {{"level", "info"}}}};
+  return {
+      {"format", "icewatchd-config/1"},
+      {"site",
+       {{"origin", {{"lat_deg", 41.2}, {"lon_deg", 116.6}, {"h_m", 1450}}},
+        {"surface", {{"up_m", 0.0}}},
+        {"shoreline_enu", {{-150, -100}, {150, -100}, {150, 100}, {-150, 100}}}}},
+      {"cameras",
+       {{{"id", "cam-west"},
+         {"driver", "fake"},
+         {"url", west_url},
+         {"position", {{"enu", {-90, -125, 8.2}}}},
+         {"lens", lens},
+         {"timeouts", timeouts}},
+        {{"id", "cam-east"},
+         {"driver", "fake"},
+         {"url", east_url},
+         {"position", {{"enu", {90, -125, 8.2}}}},
+         {"lens", lens},
+         {"timeouts", timeouts}}}},
+      {"patrols",
+       {{{"name", "sweep"},
+         {"schedule", {{"interval_s", interval_s}}},
+         {"stations",
+          {{{"name", "s1"},
+            {"cameras",
+             {{"cam-west", {{"pan_deg", 20}, {"tilt_deg", 5}, {"zoom", 0.1}}},
+              {"cam-east", {{"pan_deg", -20}, {"tilt_deg", 5}, {"zoom", 0.1}}}}}},
+           {{"name", "s2"},
+            {"cameras",
+             {{"cam-west", {{"pan_deg", 40}, {"tilt_deg", 4}, {"zoom", 0.2}}},
+              {"cam-east", {{"pan_deg", -40}, {"tilt_deg", 4}, {"zoom", 0.2}}}}}},
+           {{"name", "s3"},
+            {"cameras",
+             {{"cam-west", {{"pan_deg", 60}, {"tilt_deg", 3}, {"zoom", 0.3}}},
+              {"cam-east", {{"pan_deg", -60}, {"tilt_deg", 3}, {"zoom", 0.3}}}}}}}}}}},
+      {"storage", {{"database", dir + "/state/icewatch.db"}, {"image_dir", dir + "/state/images"}}},
+      {"api", {{"bind", "127.0.0.1"}, {"port", 0}, {"token_file", dir + "/token"}}},
+      {"measurement", {{"method", "fixed"}, {"fixed_area_m2", 21000}}},
+      {"logging", {{"level", "info"}}}};
 }
 
 nlohmann::json DemoSiteConfig(const std::string& dir,
@@ -104,7 +123,8 @@ void DaemonProcess::ReadLoop(int fd) {
   close(fd);
 }
 
-bool DaemonProcess::Start(const std::string& config_path, std::map<std::string, std::string> env,
+bool DaemonProcess::Start(const std::string& config_path,
+                          const std::map<std::string, std::string>& env,
                           std::chrono::seconds timeout) {
   int fds[2];
   if (pipe(fds) != 0) return false;

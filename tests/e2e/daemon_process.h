@@ -7,11 +7,10 @@
 #include <chrono>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace icewatch::e2e {
 
@@ -34,7 +33,7 @@ class DaemonProcess {
 
   std::string WriteConfig(const nlohmann::json& config, const std::string& name = "icewatch.json");
   // Starts icewatchd --config path; true once the ready line appeared (port() is then valid).
-  bool Start(const std::string& config_path, std::map<std::string, std::string> env = {},
+  bool Start(const std::string& config_path, const std::map<std::string, std::string>& env = {},
              std::chrono::seconds timeout = std::chrono::seconds(15));
   // Sends sig; returns the exit status (WEXITSTATUS, or 128+signal), -1 on timeout.
   int Signal(int sig);

@@ -1,5 +1,6 @@
 #include "tests/e2e_camsim/camsim_site.h"
 
+#include <httplib.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -7,8 +8,6 @@
 #include <fstream>
 #include <map>
 #include <thread>
-
-#include <httplib.h>
 
 namespace icewatch::e2e_camsim {
 
@@ -42,8 +41,8 @@ class CamsimEnvironment : public ::testing::Environment {
     std::error_code ec;
     fs::create_directories(dir, ec);
     const auto made = fs::last_write_time(calibration, ec);
-    const bool fresh = !ec && made > fs::last_write_time(ScenarioPath()) &&
-                       made > fs::last_write_time(tool);
+    const bool fresh =
+        !ec && made > fs::last_write_time(ScenarioPath()) && made > fs::last_write_time(tool);
     if (!fresh) {
       // Written aside and renamed: parallel ctest processes never read a half-written file.
       const std::string tmp = calibration + "." + std::to_string(getpid());
@@ -70,8 +69,8 @@ class CamsimEnvironment : public ::testing::Environment {
   std::string error;
 };
 
-CamsimEnvironment* const g_env = static_cast<CamsimEnvironment*>(
-    ::testing::AddGlobalTestEnvironment(new CamsimEnvironment));
+CamsimEnvironment* const g_env =
+    static_cast<CamsimEnvironment*>(::testing::AddGlobalTestEnvironment(new CamsimEnvironment));
 
 }  // namespace
 
@@ -80,7 +79,8 @@ testing::CamsimProcess& CamsimSiteTest::camsim() { return *g_env->camsim; }
 void CamsimSiteTest::SetUp() {
   ASSERT_TRUE(g_env->error.empty()) << g_env->error;
   ASSERT_TRUE(g_env->camsim && g_env->camsim->Running())
-      << "icewatch-camsim died:\n" << (g_env->camsim ? g_env->camsim->Log() : "");
+      << "icewatch-camsim died:\n"
+      << (g_env->camsim ? g_env->camsim->Log() : "");
 }
 
 Json CamsimSiteTest::DemoConfig(const std::string& dir, int max_stations) {
@@ -93,8 +93,8 @@ Json CamsimSiteTest::DemoConfig(const std::string& dir, int max_stations) {
 void CamsimSiteTest::StartDaemon(const std::string& name, const Json& config) {
   daemon_ = std::make_unique<e2e::DaemonProcess>(dir_);
   config_path_ = daemon_->WriteConfig(config);
-  ASSERT_TRUE(daemon_->Start(config_path_, {}, std::chrono::seconds(30)))
-      << name << ":\n" << daemon_->Log();
+  ASSERT_TRUE(daemon_->Start(config_path_, {}, std::chrono::seconds(30))) << name << ":\n"
+                                                                          << daemon_->Log();
 }
 
 std::string CamsimSiteTest::CameraControl(const std::string& id) const {

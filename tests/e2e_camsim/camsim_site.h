@@ -5,13 +5,13 @@
 // icewatch binary is newer).
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <cstdint>
 #include <memory>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "tests/camsim_process.h"
 #include "tests/e2e/daemon_process.h"

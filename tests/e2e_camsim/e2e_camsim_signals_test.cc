@@ -1,5 +1,7 @@
 // SIGHUP, SIGTERM and kill -9 against icewatchd on the shared icewatch-camsim (real ONVIF moves,
 // RTSP frames, stereo measurement); the fake-camera versions are in tests/e2e/daemon_e2e_test.cc.
+#include <gtest/gtest.h>
+#include <httplib.h>
 #include <signal.h>
 
 #include <chrono>
@@ -7,9 +9,6 @@
 #include <set>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <httplib.h>
 
 #include "daemon/store.h"
 #include "tests/e2e_camsim/camsim_site.h"

@@ -3,14 +3,13 @@
 // substituted), and the measurement is read over REST. Scene time 2026-12-20T12:00Z: the "snow"
 // epoch, truth 35,282 m2 of a 61,976 m2 reservoir. One camsim serves every test of the binary
 // (camsim_site.h); the signal tests are in e2e_camsim_signals_test.cc.
+#include <gtest/gtest.h>
+#include <httplib.h>
 #include <signal.h>
 
 #include <chrono>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <httplib.h>
 
 #include "tests/camsim_http.h"
 #include "tests/e2e_camsim/camsim_site.h"
@@ -30,7 +29,8 @@ TEST_F(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
   const double truth = TruthAreaAt(kSceneTime);
   ASSERT_NEAR(truth, 35281.8, 1.0);
   EXPECT_TRUE(d.WaitForLog("aiming with pan-zero azimuth 3.", std::chrono::milliseconds(100)))
-      << "calibrated mount not applied to aiming:\n" << d.Log();
+      << "calibrated mount not applied to aiming:\n"
+      << d.Log();
 
   Json m = WaitForMeasurement(d, 0, seconds(240));
   ASSERT_TRUE(m.is_object()) << d.Log() << "\ncamsim:\n" << camsim().Log().substr(0, 4000);
