@@ -276,7 +276,8 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
       }
       last = s.position;
       const auto now = SteadyClock::now();
-      if (same && now - same_since >= steady_for) {
+      // Two samples steady_for apart (at least) showed the position, none other in between.
+      if (same && sampled - same_since >= steady_for) {
         c.steady_at = Clock::now();
         break;
       }

@@ -62,6 +62,11 @@ void RestServer::Routes() {
   // Headers and body go out in separate writes: without TCP_NODELAY, Nagle + the client's
   // delayed ACK add ~40 ms to every keep-alive response (measured: p50 42 ms on loopback).
   s.set_tcp_nodelay(true);
+  // The default closes a keep-alive connection after 5 requests, so clients reconnect all the
+  // time; a burst of reconnects can overflow the library's fixed listen backlog of 5 and a
+  // dropped SYN is retried after 1 s (the likely cause of the ~1 s p99 daemon_bench saw in some
+  // runs at 1000 req/s; none in 3 runs since).
+  s.set_keep_alive_max_count(100000);
   s.Get("/api/v1/ice/latest", [this](const httplib::Request&, httplib::Response& res) {
     Handle(res, [&] { SendJson(res, service_->Latest()); });
   });
