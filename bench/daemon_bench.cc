@@ -263,7 +263,7 @@ int Bench(int argc, char** argv) {
       if (line.find("timeline") != std::string::npos) std::printf("  %s\n", line.c_str());
     }
   }
-  std::printf("rss after patrols: %.1f MB (target <= 200 MB)\n", RssKb(d.pid()) / 1024.0);
+  std::printf("rss right after the last patrol: %.1f MB\n", RssKb(d.pid()) / 1024.0);
   const double cpu0 = CpuSeconds(d.pid());
   const auto threads0 = ThreadCpuSeconds(d.pid());
   std::this_thread::sleep_for(10s);
@@ -271,6 +271,9 @@ int Bench(int argc, char** argv) {
   const auto threads1 = ThreadCpuSeconds(d.pid());
   std::printf("cpu between patrols: %.2f %% of one core over 10 s (target <= 5 %%)\n",
               (cpu1 - cpu0) / 10.0 * 100.0);
+  // Steady between patrols (the daemon trims its heap once a patrol's thread is done).
+  std::printf("rss between patrols (after the idle window): %.1f MB (target <= 200 MB)\n",
+              static_cast<double>(RssKb(d.pid())) / 1024.0);
   // Where it goes, by thread (a thread that ended in the window is missing).
   std::vector<std::pair<double, std::string>> busy;
   for (const auto& [name, s1] : threads1) {
