@@ -1,6 +1,7 @@
 #include "sim/render_scene.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <array>
 #include <cmath>
 #include <numbers>
@@ -307,7 +308,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   float* dist = pn + w;
   float* foot = dist + w;
   float* colour = foot + w;  // interleaved BGR of the row, before rounding
-  float* shore_sd = colour + 3 * w;
+  float* shore_sd = colour + 3 * static_cast<std::ptrdiff_t>(w);
   float* ice_sd = shore_sd + w;
   float* fresnel = ice_sd + w;
   float* fog = fresnel + w;

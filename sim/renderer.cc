@@ -1,6 +1,7 @@
 #include "sim/renderer.h"
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -133,7 +134,7 @@ void AddSensorNoise(const std::vector<float>& gauss, double sigma, std::uint64_t
       __m128i q[4];
       for (int k = 0; k < 4; ++k) {
         const __m128 sum = _mm_add_ps(_mm_cvtepi32_ps(d[k]),
-                                      _mm_mul_ps(scale, _mm_loadu_ps(g + i + 4 * k)));
+                                      _mm_mul_ps(scale, _mm_loadu_ps(g + i + 4 * static_cast<std::ptrdiff_t>(k))));
         q[k] = _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(_mm_add_ps(sum, half), lo), hi));
       }
       _mm_storeu_si128(reinterpret_cast<__m128i*>(px + i),
