@@ -45,6 +45,64 @@ void MaskEdgeRefineOptions::Check() const {
   Require(min_contrast >= 0.0, "min_contrast", min_contrast, ">= 0");
 }
 
+namespace {
+
+constexpr int kTile = 32;
+
+// Re-decides the band pixels of one tile (`tile`, in frame coordinates) from the region around
+// it that the band and the local-mean windows reach. Writes only inside the tile.
+void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Rect& tile,
+                const MaskEdgeRefineOptions& options, cv::Mat1b* out, MaskEdgeRefineStats* stats) {
+  const int pad = options.band_px + options.window_px + 2;
+  const cv::Rect region = (tile + cv::Point(-pad, -pad) + cv::Size(2 * pad, 2 * pad)) &
+                          cv::Rect(0, 0, mask.cols, mask.rows);
+  const cv::Mat1b m = mask(region);
+  const cv::Mat1b ice = m == kSegIce;
+  const cv::Mat1b water = m == kSegWater;
+  cv::Mat1b ice_near, water_near;
+  cv::dilate(ice, ice_near, Square(options.band_px));
+  cv::dilate(water, water_near, Square(options.band_px));
+  cv::Mat1f feature = OpponentYellowBlue(frame_bgr(region));
+  if (options.smooth_sigma_px > 0.0) {
+    cv::GaussianBlur(feature, feature, cv::Size(), options.smooth_sigma_px,
+                     options.smooth_sigma_px, cv::BORDER_REPLICATE);
+  }
+  // Local class means: box sums of the feature over each class divided by the class counts.
+  cv::Mat1f ice_f, water_f;
+  ice.convertTo(ice_f, CV_32F, 1.0 / 255.0);
+  water.convertTo(water_f, CV_32F, 1.0 / 255.0);
+  const cv::Size box(2 * options.window_px + 1, 2 * options.window_px + 1);
+  cv::Mat1f ice_sum, water_sum, ice_n, water_n;
+  cv::boxFilter(feature.mul(ice_f), ice_sum, CV_32F, box, cv::Point(-1, -1), false);
+  cv::boxFilter(feature.mul(water_f), water_sum, CV_32F, box, cv::Point(-1, -1), false);
+  cv::boxFilter(ice_f, ice_n, CV_32F, box, cv::Point(-1, -1), false);
+  cv::boxFilter(water_f, water_n, CV_32F, box, cv::Point(-1, -1), false);
+
+  const int r0 = tile.y - region.y, c0 = tile.x - region.x;
+  for (int r = r0; r < r0 + tile.height; ++r) {
+    const unsigned char* mi = m.ptr<unsigned char>(r);
+    const unsigned char* in = ice_near.ptr<unsigned char>(r);
+    const unsigned char* wn = water_near.ptr<unsigned char>(r);
+    const float* f = feature.ptr<float>(r);
+    unsigned char* o = out->ptr<unsigned char>(r + region.y) + region.x;
+    for (int c = c0; c < c0 + tile.width; ++c) {
+      if (mi[c] == kSegOutside || in[c] == 0 || wn[c] == 0) continue;
+      const float ni = ice_n(r, c), nw = water_n(r, c);
+      if (ni < 1.0f || nw < 1.0f) continue;  // one class only around here
+      if (stats != nullptr) ++stats->band_pixels;
+      const double ice_mean = ice_sum(r, c) / ni, water_mean = water_sum(r, c) / nw;
+      const double contrast = ice_mean - water_mean;
+      if (std::abs(contrast) < options.min_contrast) continue;
+      const double t = (f[c] - water_mean) / contrast;  // 0 at the water's colour, 1 at the ice's
+      const unsigned char label = t > options.ice_share ? kSegIce : kSegWater;
+      if (label != o[c] && stats != nullptr) ++(label == kSegIce ? stats->to_ice : stats->to_water);
+      o[c] = label;
+    }
+  }
+}
+
+}  // namespace
+
 cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
                          const MaskEdgeRefineOptions& options, MaskEdgeRefineStats* stats) {
   options.Check();
@@ -53,61 +111,33 @@ cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
   }
   cv::Mat1b out = mask.clone();
   if (stats != nullptr) *stats = {};
-  const cv::Mat1b ice = mask == kSegIce;
-  const cv::Mat1b water = mask == kSegWater;
-  // The band: pixels near both classes; everything else works on its bounding box only.
-  cv::Mat1b ice_near, water_near;
-  cv::dilate(ice, ice_near, Square(options.band_px));
-  cv::dilate(water, water_near, Square(options.band_px));
-  const cv::Mat1b band = ice_near & water_near & (mask != kSegOutside);
-  const cv::Rect box = cv::boundingRect(band);
-  if (box.empty()) return out;
-  const int pad = options.window_px + 2;
-  const cv::Rect roi = (box + cv::Point(-pad, -pad) + cv::Size(2 * pad, 2 * pad)) &
-                       cv::Rect(0, 0, mask.cols, mask.rows);
-
-  cv::Mat1f feature = OpponentYellowBlue(frame_bgr(roi));
-  if (options.smooth_sigma_px > 0.0) {
-    cv::GaussianBlur(feature, feature, cv::Size(), options.smooth_sigma_px,
-                     options.smooth_sigma_px, cv::BORDER_REPLICATE);
+  // Edges are a small part of a frame: find the tiles that hold both classes (one pass over the
+  // mask), then work only on those and their neighbours (a boundary on a tile border has its
+  // band in both).
+  const int tiles_x = (mask.cols + kTile - 1) / kTile, tiles_y = (mask.rows + kTile - 1) / kTile;
+  cv::Mat1b has(tiles_y, tiles_x, static_cast<unsigned char>(0));  // bit 1 ice, bit 2 water
+  for (int r = 0; r < mask.rows; ++r) {
+    const unsigned char* p = mask.ptr<unsigned char>(r);
+    unsigned char* h = has.ptr<unsigned char>(r / kTile);
+    for (int c = 0; c < mask.cols; ++c) {
+      if (p[c] == kSegIce) h[c / kTile] |= 1;
+      if (p[c] == kSegWater) h[c / kTile] |= 2;
+    }
   }
-  // Local class means from box sums at half resolution: they vary slowly, and this is most of
-  // the cost.
-  cv::Mat1f f_half, ice_half, water_half;
-  const cv::Size half((roi.width + 1) / 2, (roi.height + 1) / 2);
-  cv::resize(feature, f_half, half, 0, 0, cv::INTER_AREA);
-  cv::Mat1f ice_f, water_f;
-  ice(roi).convertTo(ice_f, CV_32F, 1.0 / 255.0);
-  water(roi).convertTo(water_f, CV_32F, 1.0 / 255.0);
-  cv::resize(ice_f, ice_half, half, 0, 0, cv::INTER_AREA);
-  cv::resize(water_f, water_half, half, 0, 0, cv::INTER_AREA);
-  const int w = std::max(1, options.window_px / 2);
-  const cv::Size box_size(2 * w + 1, 2 * w + 1);
-  cv::Mat1f ice_sum, water_sum, ice_n, water_n;
-  cv::boxFilter(f_half.mul(ice_half), ice_sum, CV_32F, box_size, cv::Point(-1, -1), false);
-  cv::boxFilter(f_half.mul(water_half), water_sum, CV_32F, box_size, cv::Point(-1, -1), false);
-  cv::boxFilter(ice_half, ice_n, CV_32F, box_size, cv::Point(-1, -1), false);
-  cv::boxFilter(water_half, water_n, CV_32F, box_size, cv::Point(-1, -1), false);
-
-  const cv::Mat1b band_roi = band(roi);
-  for (int r = 0; r < roi.height; ++r) {
-    const unsigned char* b = band_roi.ptr<unsigned char>(r);
-    const float* f = feature.ptr<float>(r);
-    unsigned char* o = out.ptr<unsigned char>(r + roi.y) + roi.x;
-    const int hr = r / 2;
-    for (int c = 0; c < roi.width; ++c) {
-      if (b[c] == 0) continue;
-      const int hc = c / 2;
-      const float ni = ice_n(hr, hc), nw = water_n(hr, hc);
-      if (ni < 1.0f || nw < 1.0f) continue;  // one class only around here
-      if (stats != nullptr) ++stats->band_pixels;
-      const double ice_mean = ice_sum(hr, hc) / ni, water_mean = water_sum(hr, hc) / nw;
-      const double contrast = ice_mean - water_mean;
-      if (std::abs(contrast) < options.min_contrast) continue;
-      const double t = (f[c] - water_mean) / contrast;  // 0 at the water's colour, 1 at the ice's
-      const unsigned char label = t > options.ice_share ? kSegIce : kSegWater;
-      if (label != o[c] && stats != nullptr) ++(label == kSegIce ? stats->to_ice : stats->to_water);
-      o[c] = label;
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      if (has(ty, tx) == 0) continue;
+      unsigned char around = 0;
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int y = ty + dy, x = tx + dx;
+          if (y >= 0 && y < tiles_y && x >= 0 && x < tiles_x) around |= has(y, x);
+        }
+      }
+      if (around != 3) continue;
+      const cv::Rect tile = cv::Rect(tx * kTile, ty * kTile, kTile, kTile) &
+                            cv::Rect(0, 0, mask.cols, mask.rows);
+      RefineTile(frame_bgr, mask, tile, options, &out, stats);
     }
   }
   return out;
