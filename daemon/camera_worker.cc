@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace icewatch::daemon {
 
@@ -12,6 +13,26 @@ using SteadyClock = std::chrono::steady_clock;
 constexpr auto kHealthInterval = std::chrono::seconds(5);
 
 milliseconds Ms(double seconds) { return milliseconds(static_cast<long>(seconds * 1000.0)); }
+
+// A stream delivers frames some time after the head saw them (encode, network, decode; more when
+// the box is busy), so the first frame after the steady moment can still show the move. A frame
+// counts as fresh once the next one shows the same view: mean absolute difference of 64x36 grey
+// thumbnails (noise and ripples stay well under this; a move of a few pixels does not).
+constexpr double kSameViewMaxDiff = 4.0;
+constexpr int kMaxFreshFrameTries = 6;
+
+cv::Mat1f Thumbnail(const cv::Mat& bgr) {
+  cv::Mat grey, small;
+  if (bgr.channels() == 3) {
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = bgr;
+  }
+  cv::resize(grey, small, cv::Size(64, 36), 0, 0, cv::INTER_AREA);
+  cv::Mat1f out;
+  small.convertTo(out, CV_32F);
+  return out;
+}
 
 bool Same(const drivers::PtzPosition& a, const drivers::PtzPosition& b) {
   return std::abs(a.pan_deg - b.pan_deg) < 0.01 && std::abs(a.tilt_deg - b.tilt_deg) < 0.01 &&
@@ -303,6 +324,26 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
       return fail("no_frame", "no frame newer than the steady moment within " +
                                   std::to_string(wait_s) + " s" +
                                   (h.last_error.empty() ? "" : " (" + h.last_error + ")"));
+    }
+    {
+      // Wait for the view to hold still in the stream as well (see kSameViewMaxDiff).
+      cv::Mat1f thumb = Thumbnail(frame->image);
+      bool same_view = false;
+      double diff = 0.0;
+      for (int k = 0; k < kMaxFreshFrameTries && !same_view; ++k) {
+        auto next = frames_->FrameAfter(frame->captured_at, Ms(config_.timeouts.frame_s));
+        if (!next) break;
+        cv::Mat1f next_thumb = Thumbnail(next->image);
+        diff = cv::mean(cv::abs(next_thumb - thumb))[0];
+        same_view = diff <= kSameViewMaxDiff;
+        frame = std::move(next);
+        thumb = std::move(next_thumb);
+      }
+      if (!same_view) {
+        spdlog::warn("[{}] station {}: the stream's view still changes after the head is steady "
+                     "(thumbnail difference {:.1f}); measuring the newest frame",
+                     config_.id, station, diff);
+      }
     }
     c.frame = std::move(frame);
     const auto t_frame = SteadyClock::now();

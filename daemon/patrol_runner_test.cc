@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <thread>
 
+#include <opencv2/core.hpp>
+
 #include "daemon/fake_camera.h"
 #include "daemon/station_planner.h"
 
@@ -159,6 +161,67 @@ TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
   EXPECT_GT(c.frame->captured_at, c.steady_at);
   ASSERT_TRUE(c.reported.has_value());
   EXPECT_NEAR(c.reported->pan_deg, 25, 1e-9);
+}
+
+// A stream that lags the head: every frame delivered before `fresh_at` still shows the move (the
+// view sweeps: each frame darker than the last), later ones the new view (bright, constant);
+// frames come every 20 ms.
+class LaggingStream : public drivers::FrameSource {
+ public:
+  LaggingStream(std::string id, drivers::Clock::time_point fresh_at)
+      : id_(std::move(id)), fresh_at_(fresh_at) {}
+  const std::string& camera_id() const override { return id_; }
+  void Start() override {}
+  void Stop() override {}
+  std::optional<drivers::Frame> Latest() const override { return last_; }
+  std::optional<drivers::Frame> FrameAfter(drivers::Clock::time_point t,
+                                           std::chrono::milliseconds) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    drivers::Frame f;
+    f.captured_at = std::max(drivers::Clock::now(), t + std::chrono::milliseconds(1));
+    const bool fresh = f.captured_at >= fresh_at_;
+    const double sweep = 150.0 - 12.0 * static_cast<double>(sequence_ % 10);
+    f.image = cv::Mat(90, 160, CV_8UC3, cv::Scalar::all(fresh ? 200.0 : sweep));
+    f.sequence = ++sequence_;
+    last_ = f;
+    return f;
+  }
+  drivers::FrameSourceHealth Health() const override {
+    drivers::FrameSourceHealth h;
+    h.connected = true;
+    h.frames = sequence_;
+    if (last_) h.last_frame_at = last_->captured_at;
+    return h;
+  }
+
+ private:
+  std::string id_;
+  drivers::Clock::time_point fresh_at_;
+  std::optional<drivers::Frame> last_;
+  std::uint64_t sequence_ = 0;
+};
+
+// The first frames after the steady moment may still show the move (stream latency): the visit
+// waits until two consecutive frames show the same view. (A stream so late that it still shows
+// the previous station, unchanging, is not caught by this.)
+TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
+  FakeCameraOptions o;
+  o.move_ms = 60;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  // Steady comes at ~110 ms (move 60 + steady 50); the stream catches up only at 250 ms.
+  const auto fresh_at = drivers::Clock::now() + std::chrono::milliseconds(250);
+  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
+                      std::make_unique<LaggingStream>("a", fresh_at), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.Start();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  worker.Stop();
+  ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  ASSERT_TRUE(c.frame.has_value());
+  EXPECT_LT(c.steady_at, fresh_at);  // else the test proves nothing
+  EXPECT_EQ(c.frame->image.at<cv::Vec3b>(45, 80)[0], 200) << "measured a frame of the move";
 }
 
 // Records the stations it is given; station s0's measurement waits until a camera has taken a
