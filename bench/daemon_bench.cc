@@ -1,7 +1,8 @@
 // icewatchd benchmark (prints figures; not a test). Starts the real daemon with two cameras and
 // reports:
 //   - patrol duration vs the mechanical lower bound (sum of move + settle times the route needs),
-//   - RSS after patrols, CPU share between patrols (10 s idle window),
+//   - RSS after patrols, CPU share between patrols (10 s idle window from 12 s after the last
+//     patrol, once the streams are paused),
 //   - REST latency of GET /api/v1/ice/latest at a fixed request rate (p50/p99/max).
 // Cameras: "fake" (in-process, 1920x1080 frames, every move move_ms, "fixed" measurement) or
 // "camsim" (icewatch-camsim on the shared reservoir-a scenario: ONVIF moves, two 1080p RTSP
@@ -264,6 +265,8 @@ int Bench(int argc, char** argv) {
     }
   }
   std::printf("rss right after the last patrol: %.1f MB\n", RssKb(d.pid()) / 1024.0);
+  // Between patrols proper: the workers pause their streams 10 s after the last station.
+  std::this_thread::sleep_for(12s);
   const double cpu0 = CpuSeconds(d.pid());
   const auto threads0 = ThreadCpuSeconds(d.pid());
   std::this_thread::sleep_for(10s);

@@ -58,7 +58,11 @@ CameraWorker::CameraWorker(CameraConfig config, std::unique_ptr<drivers::PtzDriv
 CameraWorker::~CameraWorker() { Stop(); }
 
 void CameraWorker::Start() {
-  if (frames_) frames_->Start();
+  if (frames_) {
+    frames_->Start();
+    streaming_ = true;
+  }
+  last_visit_ = SteadyClock::now();
   thread_ = std::thread([this] { Loop(); });
 }
 
@@ -77,7 +81,9 @@ std::future<StationCapture> CameraWorker::Visit(const std::string& station,
                                                 double dwell_s, const std::atomic<bool>* abort) {
   auto task = std::make_shared<std::packaged_task<StationCapture()>>(
       [this, station, target, speed, dwell_s, abort] {
-        return DoVisit(station, target, speed, dwell_s, abort);
+        StationCapture c = DoVisit(station, target, speed, dwell_s, abort);
+        last_visit_ = SteadyClock::now();  // the idle time before a pause counts from here
+        return c;
       });
   std::future<StationCapture> result = task->get_future();
   {
@@ -193,6 +199,8 @@ bool CameraWorker::EnsureConnected() {
         frames_ = frame_factory_(*ptz_);
         if (frames_) {
           frames_->Start();
+          streaming_ = true;
+          last_visit_ = SteadyClock::now();
         } else {
           spdlog::warn("[{}] camera offers no stream: stations will have no frames", config_.id);
         }
@@ -216,6 +224,12 @@ bool CameraWorker::EnsureConnected() {
 
 void CameraWorker::PollHealth() {
   next_poll_ = SteadyClock::now() + kHealthInterval;
+  if (frames_ && streaming_ && SteadyClock::now() - last_visit_ > stream_idle_after_) {
+    frames_->Stop();
+    streaming_ = false;
+    spdlog::info("[{}] stream paused: no station for {} ms (resumed at the next visit)",
+                 config_.id, stream_idle_after_.count());
+  }
   if (!EnsureConnected()) {
     if (!ptz_) next_poll_ = SteadyClock::now() + std::chrono::hours(1);
     return;
@@ -259,6 +273,15 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     c.detail = view_.last_error;
     return c;
   }
+  stream_restarted_ = false;
+  if (frames_ && !streaming_) {
+    // Reconnecting (RTSP setup, first keyframe) overlaps the move.
+    frames_->Start();
+    streaming_ = true;
+    stream_restarted_ = true;
+    spdlog::info("[{}] stream resumed for station {}", config_.id, station);
+  }
+  last_visit_ = SteadyClock::now();
   const char* op = "AbsoluteMove";
   const auto t_cmd = SteadyClock::now();
   try {
@@ -316,7 +339,7 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     if (!frames_) return fail("no_frame", "camera has no frame source");
     // A stream that has not delivered its first frame yet (opened at connect, RTSP setup and
     // the first keyframe take seconds) also gets the connect timeout.
-    const bool first_frame = !frames_->Health().last_frame_at.has_value();
+    const bool first_frame = stream_restarted_ || !frames_->Health().last_frame_at.has_value();
     const double wait_s = config_.timeouts.frame_s + (first_frame ? config_.timeouts.connect_s : 0);
     auto frame = frames_->FrameAfter(c.steady_at, Ms(wait_s));
     if (!frame) {

@@ -38,6 +38,8 @@ class CameraWorker {
   void SetFrameFactory(std::function<std::unique_ptr<drivers::FrameSource>(drivers::PtzDriver&)> f) {
     frame_factory_ = std::move(f);
   }
+  // How long a stream keeps being decoded after the last station (default 10 s); before Start.
+  void SetStreamIdleAfter(std::chrono::milliseconds d) { stream_idle_after_ = d; }
   void Start();
   void Stop();
 
@@ -76,6 +78,13 @@ class CameraWorker {
 
   CameraView view_;  // guarded by mutex_
   bool connected_ = false;  // worker thread only
+  // Streams are decoded only around patrols (decoding a 1080p stream all winter costs a few
+  // percent of a core each): paused after stream_idle_after_ without a station (checked at the
+  // health polls), resumed at the next visit while the head moves. Worker thread only (and Start before the thread runs).
+  std::chrono::milliseconds stream_idle_after_ = std::chrono::seconds(10);
+  bool streaming_ = false;
+  bool stream_restarted_ = false;  // resumed in the current visit: its first frame may take long
+  std::chrono::steady_clock::time_point last_visit_{};
   std::chrono::steady_clock::time_point next_poll_{};
   double backoff_s_ = 0.0;
 };

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <thread>
 
@@ -222,6 +223,58 @@ TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
   ASSERT_TRUE(c.frame.has_value());
   EXPECT_LT(c.steady_at, fresh_at);  // else the test proves nothing
   EXPECT_EQ(c.frame->image.at<cv::Vec3b>(45, 80)[0], 200) << "measured a frame of the move";
+}
+
+// Counts Start/Stop; delivers a constant frame 20 ms after it is asked.
+class CountingStream : public drivers::FrameSource {
+ public:
+  const std::string& camera_id() const override { return id_; }
+  void Start() override { ++starts; }
+  void Stop() override { ++stops; }
+  std::optional<drivers::Frame> Latest() const override { return std::nullopt; }
+  std::optional<drivers::Frame> FrameAfter(drivers::Clock::time_point t,
+                                           std::chrono::milliseconds) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    drivers::Frame f;
+    f.captured_at = std::max(drivers::Clock::now(), t + std::chrono::milliseconds(1));
+    f.image = cv::Mat(90, 160, CV_8UC3, cv::Scalar::all(120));
+    return f;
+  }
+  drivers::FrameSourceHealth Health() const override { return {}; }
+  std::atomic<int> starts{0}, stops{0};
+
+ private:
+  std::string id_ = "a";
+};
+
+// Between patrols the stream is not decoded: paused after the idle time, resumed by a visit.
+TEST_F(DaemonPatrolTest, StreamPausesBetweenPatrolsAndResumesForTheNextStation) {
+  FakeCameraOptions o;
+  o.move_ms = 30;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  auto stream = std::make_unique<CountingStream>();
+  CountingStream* counts = stream.get();
+  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz), std::move(stream), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.SetStreamIdleAfter(std::chrono::milliseconds(100));
+  worker.Start();
+  StationTarget target;
+  target.position = drivers::PtzPosition{5, 8, 0.1};
+  ASSERT_TRUE(worker.Visit("s0", target, 1.0, 0.0, nullptr).get().ok());
+  EXPECT_EQ(counts->starts.load(), 1);
+  EXPECT_EQ(counts->stops.load(), 0);  // right after a station: still streaming
+  // The pause comes at a health poll (every 5 s).
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(8);
+  while (counts->stops.load() == 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  EXPECT_EQ(counts->stops.load(), 1);
+  target.position = drivers::PtzPosition{15, 8, 0.1};
+  StationCapture c = worker.Visit("s1", target, 1.0, 0.0, nullptr).get();
+  EXPECT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  EXPECT_TRUE(c.frame.has_value());
+  EXPECT_EQ(counts->starts.load(), 2);
+  worker.Stop();
 }
 
 // Records the stations it is given; station s0's measurement waits until a camera has taken a
