@@ -33,6 +33,7 @@
 // clang-format on
 
 #include "daemon/store.h"
+#include "daemon/time_util.h"
 #include "sim/ptz_mechanics.h"
 #include "sim/scenario.h"
 #include "tests/camsim_process.h"
@@ -218,6 +219,7 @@ int Bench(int argc, char** argv) {
   const std::string auth = "Bearer " + token;
   const std::string run_path = "/api/v1/patrols/" + patrol + "/run";
   std::vector<double> durations;
+  std::vector<std::string> starts;  // ISO times the patrols started
   std::vector<std::int64_t> measurement_ids;
   std::vector<int> station_counts;
   for (int run = 0; run < 3; ++run) {
@@ -232,6 +234,7 @@ int Bench(int argc, char** argv) {
           p["patrols"][0]["last_run"]["id"].get<int>() == run + 1 &&
           !p["patrols"][0]["last_run"]["duration_s"].is_null()) {
         durations.push_back(p["patrols"][0]["last_run"]["duration_s"].get<double>());
+        starts.push_back(p["patrols"][0]["last_run"]["started"].get<std::string>());
         Json m = Get(d.port(), "/api/v1/ice/latest");
         measurement_ids.push_back(m.is_null() ? 0 : m["id"].get<std::int64_t>());
         station_counts.push_back(m.is_null() ? 0 : m["stations_total"].get<int>());
@@ -256,6 +259,22 @@ int Bench(int argc, char** argv) {
   for (size_t i = 0; i < durations.size() && i < bounds.size(); ++i) {
     std::printf("patrol %zu: %.3f s, mechanical lower bound %.3f s, ratio %.2f (target <= 1.3)\n",
                 i + 1, durations[i], bounds[i], durations[i] / bounds[i]);
+  }
+  // The cameras' share of a patrol: from its start to the last frame it captured (the duration
+  // above also holds the last station's measurement and the merge, which no head waits for).
+  {
+    icewatch::daemon::Store store(dir + "/state/icewatch.db");
+    for (size_t i = 0; i < measurement_ids.size() && i < bounds.size() && i < starts.size(); ++i) {
+      const auto started = icewatch::daemon::ParseIso(starts[i]);
+      std::optional<icewatch::daemon::Clock::time_point> last;
+      for (const auto& o : store.Observations(measurement_ids[i])) {
+        if (!last || o.time > *last) last = o.time;
+      }
+      if (!started || !last) continue;
+      const double camera_s = std::chrono::duration<double>(*last - *started).count();
+      std::printf("patrol %zu: cameras done after %.3f s (start to last frame), %.2fx the bound\n",
+                  i + 1, camera_s, camera_s / bounds[i]);
+    }
   }
   if (timeline) {
     std::istringstream log(d.Log());
