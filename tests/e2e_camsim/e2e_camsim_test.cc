@@ -4,6 +4,8 @@
 // epoch, truth 35,282 m2 of a 61,976 m2 reservoir. One camsim serves every test of the binary
 // (camsim_site.h); the signal tests are in e2e_camsim_signals_test.cc.
 #include <gtest/gtest.h>
+
+#include <cstdio>
 #include <httplib.h>
 #include <signal.h>
 
@@ -41,14 +43,16 @@ TEST_F(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
   ASSERT_TRUE(m["area_m2"].is_number()) << m.dump();
   const double area = m["area_m2"].get<double>();
   const double reservoir = m["reservoir_area_m2"].get<double>();
-  // Tolerance: 15 % of the reservoir (9,300 m2). Measured over camsim (RTSP H.264 frames) with
-  // this 4-station plan: 32,748 and 32,811 m2 (-4 % of the reservoir; the in-process benchmark
-  // gets -0.8 % with 8 stations). With 8 stations over camsim it drops to 20,847 m2 (-23 %):
-  // some frames showing ice are segmented "no neutral cluster; water" (see daemon/README.md).
-  // The bound fails a broken chain: open water as ice ~62,000 m2 (+43 %), nothing found 0
-  // (-57 %), a stale or mis-aimed frame per station.
-  EXPECT_NEAR(area, truth, 0.15 * reservoir) << m.dump();
-  EXPECT_NEAR(m["ice_fraction"].get<double>(), truth / reservoir, 0.15) << m.dump();
+  // Tolerance: 5 % of the reservoir (3,100 m2). Measured over camsim (RTSP H.264 frames) with
+  // this 4-station plan since the visit waits for the stream to show the new view (8b4a2a0):
+  // daemon_bench --cameras camsim 34,272-34,806 m2 over 6 patrols, this test 34,296-34,576 m2 in 3
+  // runs (about -1 to -1.6 % of the reservoir). Before that fix stale frames spread it over
+  // -11..+3 %, which this bound now fails, as it fails a broken chain: open water as ice
+  // ~62,000 m2 (+43 %), nothing found 0 (-57 %).
+  std::printf("e2e_camsim: measured %.0f m2, truth %.0f m2, reservoir %.0f m2\n", area, truth,
+              reservoir);
+  EXPECT_NEAR(area, truth, 0.05 * reservoir) << m.dump();
+  EXPECT_NEAR(m["ice_fraction"].get<double>(), truth / reservoir, 0.05) << m.dump();
   EXPECT_GT(area, 0.0);
   EXPECT_GT(m["coverage"].get<double>(), 0.2) << m.dump();
 
