@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/thread_cpu.h"
 #include "measure/edge_triangulation.h"
 #include "measure/georef.h"
 #include "measure/ice_map.h"
@@ -23,11 +24,7 @@ namespace {
 
 using namespace icewatch;  // NOLINT(google-build-using-namespace): a small benchmark driver
 
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using icewatch::bench::ThreadCpuMs;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

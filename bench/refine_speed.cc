@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/thread_cpu.h"
 #include "measure/registration.h"
 #include "measure/segmentation.h"
 #include "sim/renderer.h"
@@ -23,11 +24,7 @@ namespace {
 namespace measure = icewatch::measure;
 namespace sim = icewatch::sim;
 
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+using icewatch::bench::ThreadCpuMs;
 
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());

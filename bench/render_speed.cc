@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "bench/thread_cpu.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -26,11 +27,7 @@ namespace {
 using icewatch::sim::Clock;
 namespace sim = icewatch::sim;
 
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
-}
+using icewatch::bench::ThreadCpuMs;
 
 struct Timing {
   double wall_ms;

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/thread_cpu.h"
 #include "measure/ice_edge.h"
 #include "measure/mask_edge_refine.h"
 #include "measure/registration.h"
@@ -29,11 +30,7 @@ using icewatch::sim::Clock;
 namespace measure = icewatch::measure;
 namespace sim = icewatch::sim;
 
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
-}
+using icewatch::bench::ThreadCpuMs;
 
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;

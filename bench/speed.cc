@@ -10,6 +10,7 @@
 
 #include "bench/sim_calibration.h"
 #include "bench/site_knowledge.h"
+#include "bench/thread_cpu.h"
 #include "measure/patrol_plan.h"
 #include "measure/station_pipeline.h"
 
@@ -20,14 +21,6 @@ double Median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
-
-// Thread CPU time: the machine running the benchmark is often shared, wall time is not a
-// measure of the code.
-double ThreadCpuMs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
 measure::Pointing PointingOf(const measure::ViewAngles& a) {

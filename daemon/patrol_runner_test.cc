@@ -164,16 +164,15 @@ TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
   EXPECT_NEAR(c.reported->pan_deg, 25, 1e-9);
 }
 
-// A stream that lags the head: every frame delivered before `fresh_at` still shows the move (the
-// view sweeps: each frame darker than the last), later ones the new view (bright, constant);
-// frames come every 20 ms.
-class LaggingStream : public drivers::FrameSource {
+// A scripted stream, frames every 20 ms: every frame delivered before `fresh_at` still shows
+// the move (the view sweeps: each frame darker than the last), later ones the new view
+// (bright, constant). Counts Start/Stop.
+class ScriptedStream : public drivers::FrameSource {
  public:
-  LaggingStream(std::string id, drivers::Clock::time_point fresh_at)
-      : id_(std::move(id)), fresh_at_(fresh_at) {}
+  explicit ScriptedStream(drivers::Clock::time_point fresh_at) : fresh_at_(fresh_at) {}
   const std::string& camera_id() const override { return id_; }
-  void Start() override {}
-  void Stop() override {}
+  void Start() override { ++starts; }
+  void Stop() override { ++stops; }
   std::optional<drivers::Frame> Latest() const override { return last_; }
   std::optional<drivers::Frame> FrameAfter(drivers::Clock::time_point t,
                                            std::chrono::milliseconds) override {
@@ -194,9 +193,10 @@ class LaggingStream : public drivers::FrameSource {
     if (last_) h.last_frame_at = last_->captured_at;
     return h;
   }
+  std::atomic<int> starts{0}, stops{0};
 
  private:
-  std::string id_;
+  std::string id_ = "a";
   drivers::Clock::time_point fresh_at_;
   std::optional<drivers::Frame> last_;
   std::uint64_t sequence_ = 0;
@@ -212,7 +212,7 @@ TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
   // Steady comes at ~110 ms (move 60 + steady 50); the stream catches up only at 250 ms.
   const auto fresh_at = drivers::Clock::now() + std::chrono::milliseconds(250);
   CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
-                      std::make_unique<LaggingStream>("a", fresh_at), &metrics_,
+                      std::make_unique<ScriptedStream>(fresh_at), &metrics_,
                       [](const CameraEventRecord&) {});
   worker.Start();
   StationTarget target;
@@ -225,35 +225,13 @@ TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
   EXPECT_EQ(c.frame->image.at<cv::Vec3b>(45, 80)[0], 200) << "measured a frame of the move";
 }
 
-// Counts Start/Stop; delivers a constant frame 20 ms after it is asked.
-class CountingStream : public drivers::FrameSource {
- public:
-  const std::string& camera_id() const override { return id_; }
-  void Start() override { ++starts; }
-  void Stop() override { ++stops; }
-  std::optional<drivers::Frame> Latest() const override { return std::nullopt; }
-  std::optional<drivers::Frame> FrameAfter(drivers::Clock::time_point t,
-                                           std::chrono::milliseconds) override {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    drivers::Frame f;
-    f.captured_at = std::max(drivers::Clock::now(), t + std::chrono::milliseconds(1));
-    f.image = cv::Mat(90, 160, CV_8UC3, cv::Scalar::all(120));
-    return f;
-  }
-  drivers::FrameSourceHealth Health() const override { return {}; }
-  std::atomic<int> starts{0}, stops{0};
-
- private:
-  std::string id_ = "a";
-};
-
 // Between patrols the stream is not decoded: paused after the idle time, resumed by a visit.
 TEST_F(DaemonPatrolTest, StreamPausesBetweenPatrolsAndResumesForTheNextStation) {
   FakeCameraOptions o;
   o.move_ms = 30;
   FakeCamera cam = MakeFakeCamera("a", o);
-  auto stream = std::make_unique<CountingStream>();
-  CountingStream* counts = stream.get();
+  auto stream = std::make_unique<ScriptedStream>(drivers::Clock::now());  // always fresh
+  ScriptedStream* counts = stream.get();
   CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz), std::move(stream), &metrics_,
                       [](const CameraEventRecord&) {});
   worker.SetStreamIdleAfter(std::chrono::milliseconds(100));

@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "daemon/station_measurer.h"
+#include "daemon/station_planner.h"
 #include "measure/calibration.h"
 #include "measure/station_pipeline.h"
 
@@ -32,12 +33,7 @@ class PipelinePatrol : public PatrolMeasurement {
       measure::PipelineCamera pc;
       pc.id = c.id;
       pc.center_in_enu = c.position_enu;
-      pc.lens.width = c.lens.width_px;
-      pc.lens.height = c.lens.height_px;
-      pc.lens.pixel_um = c.lens.pixel_um;
-      pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-      pc.lens.k1 = c.lens.k1;
-      pc.lens.k2 = c.lens.k2;
+      pc.lens = LensDatasheetOf(c.lens);
       auto cal = calibrations.find(c.id);
       pc.calibration = cal != calibrations.end() ? cal->second : DefaultCalibration(c);
       index_[c.id] = static_cast<int>(cameras_.size());

@@ -21,6 +21,17 @@ double Swing(const drivers::PtzPosition& a, const drivers::PtzPosition& b) {
 
 }  // namespace
 
+measure::LensDatasheet LensDatasheetOf(const LensConfig& lens) {
+  measure::LensDatasheet out;
+  out.width = lens.width_px;
+  out.height = lens.height_px;
+  out.pixel_um = lens.pixel_um;
+  out.zoom_curve_mm = lens.zoom_curve_mm;
+  out.k1 = lens.k1;
+  out.k2 = lens.k2;
+  return out;
+}
+
 // measure::PlanPatrol: stations chosen greedily for stereo coverage of the reservoir at the GSD
 // (the plan the accuracy benchmark measures), aimed with each camera's mount offsets (the
 // calibration file's, applied to cameras[].mapping at start).
@@ -35,12 +46,7 @@ std::vector<StationConfig> GenerateStations(const SiteConfig& site,
     measure::PatrolCamera pc;
     pc.id = c.id;
     pc.center_in_enu = c.position_enu;
-    pc.lens.width = c.lens.width_px;
-    pc.lens.height = c.lens.height_px;
-    pc.lens.pixel_um = c.lens.pixel_um;
-    pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-    pc.lens.k1 = c.lens.k1;
-    pc.lens.k2 = c.lens.k2;
+    pc.lens = LensDatasheetOf(c.lens);
     pc.calibration.mount.pan_zero_azimuth_deg = c.mapping.pan_zero_azimuth_deg;
     pc.calibration.mount.tilt_offset_deg = c.mapping.tilt_offset_deg;
     pc.calibration.focal_scale_by_zoom = {{0.0, 1.0}};

@@ -6,8 +6,12 @@
 #include <vector>
 
 #include "daemon/config.h"
+#include "measure/camera_model.h"
 
 namespace icewatch::daemon {
+
+// The measuring library's lens datasheet of a configured camera (also used by the measurer).
+measure::LensDatasheet LensDatasheetOf(const LensConfig& lens);
 
 // Throws std::invalid_argument if the site or cameras cannot give any station.
 std::vector<StationConfig> GenerateStations(const SiteConfig& site,

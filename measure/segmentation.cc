@@ -176,7 +176,6 @@ struct SplitTrial {
   double fisher = 0.0;
   int k = 2;
   cv::Mat1f centres;
-  int ice_c = 0;
   std::vector<bool> is_ice;  // per cluster
   double ice_l = 0.0, ice_texture = 0.0;
 };
@@ -208,7 +207,6 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   for (size_t c = 1; c < raw.size(); ++c) {
     if (raw[c][3] > raw[ice][3]) ice = c;
   }
-  t.ice_c = static_cast<int>(ice);
   auto neutral_cluster = [&](size_t c) {
     return std::abs(raw[c][3]) <= o.ice_max_chroma && std::abs(raw[c][2]) <= o.ice_max_chroma;
   };
