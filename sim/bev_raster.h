@@ -110,6 +110,58 @@ class SceneSampler {
     return true;
   }
 
+#if defined(__SSE2__)
+  // SampleUnits for two points at once, the same operations in the same order (so the same
+  // floats): lanes [shore0, ice0, shore1, ice1]. `inside` gets all-ones 64-bit lanes for points
+  // inside the grid (their units lanes are meaningless otherwise).
+  __m128 SampleUnitsPair(__m128d e, __m128d n, __m128d* inside) const {
+    const __m128d half = _mm_set1_pd(0.5), inv = _mm_set1_pd(inv_cell_);
+    __m128d fx = _mm_sub_pd(_mm_mul_pd(_mm_sub_pd(e, _mm_set1_pd(off_x_)), inv), half);
+    __m128d fy = _mm_sub_pd(_mm_mul_pd(_mm_sub_pd(n, _mm_set1_pd(off_y_)), inv), half);
+    const __m128d zero = _mm_setzero_pd();
+    const __m128d in = _mm_and_pd(
+        _mm_and_pd(_mm_cmpge_pd(fx, zero), _mm_cmpge_pd(fy, zero)),
+        _mm_and_pd(_mm_cmplt_pd(fx, _mm_set1_pd(max_x_)), _mm_cmplt_pd(fy, _mm_set1_pd(max_y_))));
+    *inside = in;
+    fx = _mm_and_pd(fx, in);  // outside points read cell (0, 0) and are discarded
+    fy = _mm_and_pd(fy, in);
+    const __m128i ix = _mm_cvttpd_epi32(fx);
+    const __m128i iy = _mm_cvttpd_epi32(fy);
+    const __m128 wx = _mm_cvtpd_ps(_mm_sub_pd(fx, _mm_cvtepi32_pd(ix)));  // [wx0, wx1, 0, 0]
+    const __m128 wy = _mm_cvtpd_ps(_mm_sub_pd(fy, _mm_cvtepi32_pd(iy)));
+    const __m128 one = _mm_set1_ps(1.0f);
+    const __m128 ox = _mm_sub_ps(one, wx), oy = _mm_sub_ps(one, wy);
+    // Per point weights, each duplicated for the point's two channels: [w0, w0, w1, w1].
+    const auto dup = [](__m128 w) { return _mm_unpacklo_ps(w, w); };
+    const __m128 w00 = dup(_mm_mul_ps(ox, oy)), w01 = dup(_mm_mul_ps(wx, oy));
+    const __m128 w10 = dup(_mm_mul_ps(ox, wy)), w11 = dup(_mm_mul_ps(wx, wy));
+    const std::uint8_t* a0 =
+        data_ + static_cast<std::size_t>(_mm_cvtsi128_si32(iy)) * step_ + 2 * _mm_cvtsi128_si32(ix);
+    const std::uint8_t* b0 =
+        data_ + static_cast<std::size_t>(_mm_cvtsi128_si32(_mm_shuffle_epi32(iy, 1))) * step_ +
+        2 * _mm_cvtsi128_si32(_mm_shuffle_epi32(ix, 1));
+    const auto row = [](const std::uint8_t* a, const std::uint8_t* b, __m128* c0, __m128* c1) {
+      std::uint32_t ta, tb;
+      std::memcpy(&ta, a, 4);
+      std::memcpy(&tb, b, 4);
+      const __m128i zero_i = _mm_setzero_si128();
+      const __m128i b8 = _mm_unpacklo_epi32(_mm_cvtsi32_si128(static_cast<int>(ta)),
+                                            _mm_cvtsi32_si128(static_cast<int>(tb)));
+      const __m128i b16 = _mm_unpacklo_epi8(b8, zero_i);
+      const __m128 la = _mm_cvtepi32_ps(_mm_unpacklo_epi16(b16, zero_i));  // a's 4 bytes
+      const __m128 lb = _mm_cvtepi32_ps(_mm_unpackhi_epi16(b16, zero_i));  // b's 4 bytes
+      *c0 = _mm_shuffle_ps(la, lb, _MM_SHUFFLE(1, 0, 1, 0));  // the left cells' two channels
+      *c1 = _mm_shuffle_ps(la, lb, _MM_SHUFFLE(3, 2, 3, 2));  // the right cells'
+    };
+    __m128 t0, t1, b0v, b1v;
+    row(a0, b0, &t0, &t1);
+    row(a0 + step_, b0 + step_, &b0v, &b1v);
+    __m128 sum = _mm_add_ps(_mm_mul_ps(t0, w00), _mm_mul_ps(t1, w01));
+    sum = _mm_add_ps(sum, _mm_mul_ps(b0v, w10));
+    return _mm_add_ps(sum, _mm_mul_ps(b1v, w11));
+  }
+#endif
+
  private:
   double inv_cell_, off_x_, off_y_, max_x_, max_y_;
   const std::uint8_t* data_;

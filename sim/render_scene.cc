@@ -1,9 +1,9 @@
 #include "sim/render_scene.h"
 
 #include <algorithm>
-#include <cstddef>
 #include <array>
 #include <cmath>
+#include <cstddef>
 #include <numbers>
 
 namespace icewatch::sim {
@@ -39,7 +39,7 @@ struct Shading {
   std::array<float, 1025> fog_lut{};
   double fog_lut_scale = 0.0;  // entries per unit of fog_k * distance
   float sun_glow = 0.0f;
-  std::array<Bgr, 257> sky_lut{};  // sky colour by elevation sine 0..1
+  std::array<Bgr, 257> sky_lut{};       // sky colour by elevation sine 0..1
   Bgr water_lit, slush_lit, clear_lit;  // the base colours times light, once per frame
 };
 
@@ -126,11 +126,111 @@ inline std::uint8_t Classify(const SceneSampler& scene, double e, double n, floa
   return static_cast<std::uint8_t>(kMaskLand + water_side * (1 + ice));
 }
 
+// FogTransmission over a row; two pixels at a time in SSE2 doubles (the same products).
+void FogRow(const Shading& sh, const float* __restrict dist, int w, float* __restrict fog) {
+  int u = 0;
+#if defined(__SSE2__)
+  const __m128d k = _mm_set1_pd(sh.fog_k), scale = _mm_set1_pd(sh.fog_lut_scale);
+  const __m128d end = _mm_set1_pd(1024.0);
+  for (; u + 2 <= w; u += 2) {
+    const __m128d d =
+        _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(dist + u))));
+    __m128d f = _mm_mul_pd(_mm_mul_pd(k, d), scale);
+    const __m128d beyond = _mm_cmpge_pd(f, end);
+    f = _mm_andnot_pd(beyond, f);  // index 0, overwritten below
+    const __m128i i = _mm_cvttpd_epi32(f);
+    const int bits = _mm_movemask_pd(beyond);
+    fog[u] = (bits & 1) ? 0.0f : sh.fog_lut[_mm_cvtsi128_si32(i)];
+    fog[u + 1] = (bits & 2) ? 0.0f : sh.fog_lut[_mm_cvtsi128_si32(_mm_shuffle_epi32(i, 1))];
+  }
+#endif
+  for (; u < w; ++u) fog[u] = FogTransmission(sh, dist[u]);
+}
+
+// CameraRays::Undistorted over a row (y fixed), with the table hoisted; two pixels at a time
+// in SSE2 doubles, the same operations in the same order as the scalar tail.
+void UndistortRow(const double* __restrict xd, double y, const double* __restrict lut,
+                  double lut_last, double lut_scale, int w, float* __restrict xu,
+                  float* __restrict yu) {
+  const double y2 = y * y;
+  int u = 0;
+#if defined(__SSE2__)
+  const __m128d y2v = _mm_set1_pd(y2), yv = _mm_set1_pd(y), scale = _mm_set1_pd(lut_scale);
+  const __m128d last = _mm_set1_pd(lut_last), clamped = _mm_set1_pd(lut_last - 1e-9);
+  for (; u + 2 <= w; u += 2) {
+    const __m128d x = _mm_loadu_pd(xd + u);
+    __m128d f = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(x, x), y2v), scale);
+    const __m128d over = _mm_cmpge_pd(f, last);
+    f = _mm_or_pd(_mm_and_pd(over, clamped), _mm_andnot_pd(over, f));
+    const __m128i i = _mm_cvttpd_epi32(f);
+    const __m128d wt = _mm_sub_pd(f, _mm_cvtepi32_pd(i));
+    const int i0 = _mm_cvtsi128_si32(i), i1 = _mm_cvtsi128_si32(_mm_shuffle_epi32(i, 1));
+    const __m128d lo = _mm_set_pd(lut[i1], lut[i0]);
+    const __m128d hi = _mm_set_pd(lut[i1 + 1], lut[i0 + 1]);
+    const __m128d sc = _mm_add_pd(lo, _mm_mul_pd(wt, _mm_sub_pd(hi, lo)));
+    _mm_storel_pi(reinterpret_cast<__m64*>(xu + u), _mm_cvtpd_ps(_mm_mul_pd(x, sc)));
+    _mm_storel_pi(reinterpret_cast<__m64*>(yu + u), _mm_cvtpd_ps(_mm_mul_pd(yv, sc)));
+  }
+#endif
+  for (; u < w; ++u) {
+    const double x = xd[u];
+    double f = (x * x + y2) * lut_scale;
+    if (f >= lut_last) f = lut_last - 1e-9;
+    const int i = static_cast<int>(f);
+    const double wt = f - i;
+    const double sc = lut[i] + wt * (lut[i + 1] - lut[i]);
+    xu[u] = static_cast<float>(x * sc);
+    yu[u] = static_cast<float>(y * sc);
+  }
+}
+
+// Classify over a row; sky where the ray does not reach the water plane. Two pixels at a time
+// in SSE2 (the same floats as Classify); sky pixels get distances too, which nobody reads.
+void ClassifyRow(const SceneSampler& scene, const float* __restrict pe, const float* __restrict pn,
+                 const float* __restrict uz, bool above, int w, std::uint8_t* __restrict cls,
+                 float* __restrict shore_sd, float* __restrict ice_sd) {
+  int u = 0;
+#if defined(__SSE2__)
+  const __m128 k128 = _mm_set1_ps(128.0f), outside = _mm_set1_ps(-10.0f), zero = _mm_setzero_ps();
+  const __m128 inv = _mm_set1_ps(static_cast<float>(1.0 / kBevUnitsPerM));
+  for (; u + 2 <= w; u += 2) {
+    const __m128d e =
+        _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(pe + u))));
+    const __m128d n =
+        _mm_cvtps_pd(_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(pn + u))));
+    __m128d inside_pd;
+    const __m128 units = scene.SampleUnitsPair(e, n, &inside_pd);
+    const __m128 inside = _mm_castpd_ps(inside_pd);  // [in0, in0, in1, in1]
+    const __m128 sd = _mm_or_ps(_mm_and_ps(inside, _mm_mul_ps(_mm_sub_ps(units, k128), inv)),
+                                _mm_andnot_ps(inside, outside));
+    _mm_storel_pi(reinterpret_cast<__m64*>(shore_sd + u),
+                  _mm_shuffle_ps(sd, sd, _MM_SHUFFLE(2, 0, 2, 0)));
+    _mm_storel_pi(reinterpret_cast<__m64*>(ice_sd + u),
+                  _mm_shuffle_ps(sd, sd, _MM_SHUFFLE(3, 1, 3, 1)));
+    const int positive = _mm_movemask_ps(_mm_cmpgt_ps(sd, zero));  // shore0 ice0 shore1 ice1
+    for (int k = 0; k < 2; ++k) {
+      const int water_side = (positive >> (2 * k)) & 1;
+      const int ice = (positive >> (2 * k + 1)) & 1;
+      const bool sky = uz[u + k] >= 0.0f || !above;
+      cls[u + k] = sky ? static_cast<std::uint8_t>(kMaskSky)
+                       : static_cast<std::uint8_t>(kMaskLand + water_side * (1 + ice));
+    }
+  }
+#endif
+  for (; u < w; ++u) {
+    if (uz[u] >= 0.0f || !above) {
+      cls[u] = kMaskSky;
+    } else {
+      cls[u] = Classify(scene, pe[u], pn[u], &shore_sd[u], &ice_sd[u]);
+    }
+  }
+}
+
 // The texels a ground pixel of class cls needs: land: coarse (a) and detail (b); water: the
 // ripple (a); ice: the ripple (a, clear ice only) and the detail at 1.3x (b).
 inline void SampleGroundTextures(const GroundSamplers& smp, double time_s, IceSurface surface,
-                                 std::uint8_t cls, double e, double n, double footprint,
-                                 int* tex_a, int* tex_b) {
+                                 std::uint8_t cls, double e, double n, double footprint, int* tex_a,
+                                 int* tex_b) {
   switch (cls) {
     case kMaskLand:
       *tex_a = smp.land_coarse.Sample(e, n, footprint);
@@ -163,7 +263,8 @@ void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n,
     // ripple = (tex - 128) / 128 is exact in float and in double.
     const __m128i t = _mm_set_epi32(0, 0, tex_a[u + 1] - 128, tex_a[u] - 128);
     const __m128d ripple = _mm_mul_pd(_mm_cvtepi32_pd(t), _mm_set1_pd(1.0 / 128.0));
-    const __m128d grazing = _mm_set_pd(-static_cast<double>(uz[u + 1]), -static_cast<double>(uz[u]));
+    const __m128d grazing =
+        _mm_set_pd(-static_cast<double>(uz[u + 1]), -static_cast<double>(uz[u]));
     __m128d g = _mm_mul_pd(grazing, _mm_add_pd(one, _mm_mul_pd(k06, ripple)));
     g = _mm_min_pd(_mm_max_pd(g, lo), hi);
     const __m128d m = _mm_sub_pd(one, g);
@@ -233,7 +334,8 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
       water = water + Bgr{add, add, add};
     }
   }
-  if (ice_sd > -0.3) water = Mix(water, sh.slush_lit, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
+  if (ice_sd > -0.3)
+    water = Mix(water, sh.slush_lit, static_cast<float>(0.6 * (1.0 + ice_sd / 0.3)));
   return water;
 }
 
@@ -327,36 +429,18 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   const double lut_scale = rays.lut_scale_;
   const double* xd = rays.xd.data();
   for (int v = 0; v < rays.height; ++v) {
-    // CameraRays::Undistorted, with the row's y^2 and the table hoisted.
-    const double y = rays.yd[v];
-    const double y2 = y * y;
-    for (int u = 0; u < w; ++u) {
-      const double x = xd[u];
-      double f = (x * x + y2) * lut_scale;
-      if (f >= lut_last) f = lut_last - 1e-9;
-      const int i = static_cast<int>(f);
-      const double wt = f - i;
-      const double sc = lut[i] + wt * (lut[i + 1] - lut[i]);
-      xu[u] = static_cast<float>(x * sc);
-      yu[u] = static_cast<float>(y * sc);
-    }
+    UndistortRow(xd, rays.yd[v], lut, lut_last, lut_scale, w, xu, yu);
     RowGeometry(g, w, xu, yu, ux, uy, uz, pe, pn, dist, foot);
     // Short passes over the row instead of one long body per pixel: the texel loads of many
     // pixels are then in flight at once (the fused loop was bound by one pixel's latency chain).
-    for (int u = 0; u < w; ++u) {
-      if (uz[u] >= 0.0f || !above) {
-        cls[u] = kMaskSky;
-      } else {
-        cls[u] = Classify(smp.scene, pe[u], pn[u], &shore_sd[u], &ice_sd[u]);
-      }
-    }
+    ClassifyRow(smp.scene, pe, pn, uz, above, w, cls, shore_sd, ice_sd);
     for (int u = 0; u < w; ++u) {
       if (cls[u] == kMaskSky) continue;
       SampleGroundTextures(smp, ctx.time_s, ctx.surface, cls[u], pe[u], pn[u], foot[u], &tex_a[u],
                            &tex_b[u]);
     }
     WaterTerms(tex_a, uz, w, fresnel, sky_index);
-    for (int u = 0; u < w; ++u) fog[u] = FogTransmission(sh, dist[u]);
+    FogRow(sh, dist, w, fog);
     float* px = colour;
     for (int u = 0; u < w; ++u, px += 3) {
       Bgr c;
@@ -437,7 +521,8 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
     items.push_back({(mid - rays.centre_enu).norm(), static_cast<int>(i), -1});
   }
   for (std::size_t i = 0; i < sc.boards.size(); ++i) {
-    items.push_back({(sc.boards[i].centre - rays.centre_enu).norm() - 0.02, -1, static_cast<int>(i)});
+    items.push_back(
+        {(sc.boards[i].centre - rays.centre_enu).norm() - 0.02, -1, static_cast<int>(i)});
   }
   std::sort(items.begin(), items.end(),
             [](const DrawItem& a, const DrawItem& b) { return a.distance > b.distance; });
@@ -504,8 +589,10 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
               value = 225.0f;
               const double hm = 0.5 * bd.marker_m;
               if (std::abs(a) < hm && std::abs(b) < hm) {
-                const int col = std::clamp(static_cast<int>((a + hm) / bd.marker_m * cells.cols), 0, cells.cols - 1);
-                const int row = std::clamp(static_cast<int>((b + hm) / bd.marker_m * cells.rows), 0, cells.rows - 1);
+                const int col = std::clamp(static_cast<int>((a + hm) / bd.marker_m * cells.cols), 0,
+                                           cells.cols - 1);
+                const int row = std::clamp(static_cast<int>((b + hm) / bd.marker_m * cells.rows), 0,
+                                           cells.rows - 1);
                 value = cells.at<std::uint8_t>(row, col) ? 225.0f : 22.0f;
               }
             }
@@ -519,7 +606,8 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
         const float cover = static_cast<float>(hits) / (kSs * kSs);
         const float val = sum / hits;
         const Bgr panel = ApplyFog(sh, Bgr{val, val, val} * (0.85f + 0.15f * sh.light), t_hit);
-        const Bgr behind{static_cast<float>(px[0]), static_cast<float>(px[1]), static_cast<float>(px[2])};
+        const Bgr behind{static_cast<float>(px[0]), static_cast<float>(px[1]),
+                         static_cast<float>(px[2])};
         Store(Mix(behind, panel, cover), px);
         if (mask && cover >= 0.5f) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
       }
