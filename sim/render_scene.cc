@@ -1,104 +1,15 @@
 #include "sim/render_scene.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstddef>
-#include <numbers>
+
+#include "sim/shading.h"
 
 namespace icewatch::sim {
 namespace {
 
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 constexpr double kMaxDistanceM = 50000.0;
-
-struct Bgr {
-  float b = 0, g = 0, r = 0;
-  Bgr operator*(float s) const { return {b * s, g * s, r * s}; }
-  Bgr operator+(const Bgr& o) const { return {b + o.b, g + o.g, r + o.r}; }
-};
-Bgr Mix(const Bgr& a, const Bgr& b, float w) { return a * (1.0f - w) + b * w; }
-
-const Bgr kHorizon{200, 196, 192};
-const Bgr kZenith{190, 138, 92};
-const Bgr kWater{78, 66, 48};
-const Bgr kSlush{112, 112, 106};
-const Bgr kClearIce{66, 62, 56};
-const Bgr kGreyIce{152, 152, 148};
-const Bgr kSnow{238, 238, 234};
-const Bgr kSoil{62, 84, 104};
-const Bgr kGrass{70, 106, 92};
-const Bgr kGravel{120, 126, 130};
-
-// Per-frame constants for shading.
-struct Shading {
-  Eigen::Vector3d sun = Eigen::Vector3d::UnitZ();
-  float light = 1.0f;  // diffuse illumination factor
-  bool glare = false;
-  double fog_k = 0.0;  // 3 / visibility: 5% contrast left at the visibility distance
-  std::array<float, 1025> fog_lut{};
-  double fog_lut_scale = 0.0;  // entries per unit of fog_k * distance
-  float sun_glow = 0.0f;
-  std::array<Bgr, 257> sky_lut{};       // sky colour by elevation sine 0..1
-  Bgr water_lit, slush_lit, clear_lit;  // the base colours times light, once per frame
-};
-
-Shading MakeShading(const Appearance& a) {
-  Shading s;
-  const double az = a.sun_azimuth_deg * kDegToRad;
-  const double el = a.sun_elevation_deg * kDegToRad;
-  s.sun = Eigen::Vector3d(std::sin(az) * std::cos(el), std::cos(az) * std::cos(el), std::sin(el));
-  s.light = static_cast<float>(0.78 + 0.22 * std::max(0.0, std::sin(el)));
-  s.glare = a.glare && a.sun_elevation_deg > 0.0;
-  s.sun_glow = a.sun_elevation_deg > -2.0 ? 1.0f : 0.0f;
-  s.fog_k = 3.0 / a.fog_visibility_m;
-  constexpr double kMaxOptical = 12.0;
-  s.fog_lut_scale = 1024 / kMaxOptical;
-  for (int i = 0; i <= 1024; ++i) s.fog_lut[i] = static_cast<float>(std::exp(-i / s.fog_lut_scale));
-  for (int i = 0; i <= 256; ++i) {
-    s.sky_lut[i] = Mix(kHorizon, kZenith, static_cast<float>(std::sqrt(i / 256.0)));
-  }
-  s.water_lit = kWater * s.light;
-  s.slush_lit = kSlush * s.light;
-  s.clear_lit = kClearIce * s.light;
-  return s;
-}
-
-float FogTransmission(const Shading& s, double distance) {
-  const double f = s.fog_k * distance * s.fog_lut_scale;
-  if (f >= 1024.0) return 0.0f;
-  return s.fog_lut[static_cast<int>(f)];
-}
-
-// Sky colour for a unit direction (elevation sine sin_el), with a glow around the sun.
-Bgr SkyColour(const Shading& s, double sin_el, const Eigen::Vector3d& dir_unit) {
-  const double f = std::clamp(sin_el, 0.0, 1.0) * 256.0;
-  Bgr c = s.sky_lut[static_cast<int>(f)];
-  if (s.sun_glow > 0.0f) {
-    const double c1 = dir_unit.dot(s.sun);
-    if (c1 > 0.8) {  // c^32 < 1e-3 below
-      double p = c1 * c1;
-      p *= p;
-      p *= p;
-      p *= p;
-      p *= p;  // c^32
-      const float g = static_cast<float>(60.0 * p);
-      c = c + Bgr{g * 0.7f, g * 0.9f, g};
-    }
-  }
-  return c;
-}
-
-inline std::uint8_t Sat(float v) {
-  const int i = static_cast<int>(v + 0.5f);
-  return static_cast<std::uint8_t>(i < 0 ? 0 : (i > 255 ? 255 : i));  // cmov, no branches
-}
-
-inline void Store(const Bgr& c, std::uint8_t* px) {
-  px[0] = Sat(c.b);
-  px[1] = Sat(c.g);
-  px[2] = Sat(c.r);
-}
 
 // The per-frame lookups of ShadeGround with their constants hoisted out of the pixel loop.
 struct GroundSamplers {
@@ -339,10 +250,6 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
   return water;
 }
 
-Bgr ApplyFog(const Shading& sh, const Bgr& c, double distance) {
-  return Mix(kHorizon, c, FogTransmission(sh, distance));
-}
-
 struct RowGeometryParams {
   float f[3], r[3], d[3];
   float height, inv_f, ce, cn, max_dist;
@@ -458,160 +365,6 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
     }
     if (mask) std::copy(cls, cls + w, mask->ptr<std::uint8_t>(v));
     RoundToBytes(colour, 3 * w, image->ptr<std::uint8_t>(v));
-  }
-}
-
-namespace {
-
-// Pixel rectangle an object can cover: its undistorted bounding box's outline, distorted.
-cv::Rect ObjectPixelBox(const CameraRays& rays, const std::vector<Eigen::Vector3d>& corners) {
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  int in_front = 0;
-  for (const auto& p : corners) {
-    const Eigen::Vector3d q = p - rays.centre_enu;
-    const double z = q.dot(rays.forward);
-    if (z <= 0.05) continue;
-    ++in_front;
-    const double x = q.dot(rays.right) / z;
-    const double y = q.dot(rays.down) / z;
-    x0 = std::min(x0, x);
-    x1 = std::max(x1, x);
-    y0 = std::min(y0, y);
-    y1 = std::max(y1, y);
-  }
-  const cv::Rect full(0, 0, rays.width, rays.height);
-  if (in_front == 0) return {};
-  if (in_front < static_cast<int>(corners.size())) return full;  // straddles the camera plane
-  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
-  constexpr int kSteps = 24;
-  for (int i = 0; i <= kSteps; ++i) {
-    const double a = static_cast<double>(i) / kSteps;
-    const double xs[4] = {x0 + a * (x1 - x0), x0 + a * (x1 - x0), x0, x1};
-    const double ys[4] = {y0, y1, y0 + a * (y1 - y0), y0 + a * (y1 - y0)};
-    for (int k = 0; k < 4; ++k) {
-      const Eigen::Vector2d px = rays.Distort(xs[k], ys[k]);
-      u0 = std::min(u0, px.x());
-      u1 = std::max(u1, px.x());
-      v0 = std::min(v0, px.y());
-      v1 = std::max(v1, px.y());
-    }
-  }
-  if (u1 < -2 || v1 < -2 || u0 > rays.width + 2 || v0 > rays.height + 2) return {};
-  const int iu0 = static_cast<int>(std::floor(std::max(-10.0, u0))) - 2;
-  const int iv0 = static_cast<int>(std::floor(std::max(-10.0, v0))) - 2;
-  const int iu1 = static_cast<int>(std::ceil(std::min(rays.width + 10.0, u1))) + 2;
-  const int iv1 = static_cast<int>(std::ceil(std::min(rays.height + 10.0, v1))) + 2;
-  return cv::Rect(iu0, iv0, iu1 - iu0 + 1, iv1 - iv0 + 1) & full;
-}
-
-struct DrawItem {
-  double distance;
-  int box = -1;    // index into boxes, or
-  int board = -1;  // index into boards
-};
-
-}  // namespace
-
-void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* image, cv::Mat* mask) {
-  const StaticScene& sc = *ctx.scene;
-  const Shading sh = MakeShading(ctx.appearance);
-  std::vector<DrawItem> items;
-  for (std::size_t i = 0; i < sc.boxes.size(); ++i) {
-    const Eigen::Vector3d mid = 0.5 * (sc.boxes[i].min + sc.boxes[i].max);
-    items.push_back({(mid - rays.centre_enu).norm(), static_cast<int>(i), -1});
-  }
-  for (std::size_t i = 0; i < sc.boards.size(); ++i) {
-    items.push_back(
-        {(sc.boards[i].centre - rays.centre_enu).norm() - 0.02, -1, static_cast<int>(i)});
-  }
-  std::sort(items.begin(), items.end(),
-            [](const DrawItem& a, const DrawItem& b) { return a.distance > b.distance; });
-  const Eigen::Vector3d& o = rays.centre_enu;
-  for (const DrawItem& item : items) {
-    if (item.box >= 0) {
-      const BoxObject& b = sc.boxes[item.box];
-      std::vector<Eigen::Vector3d> corners;
-      for (int k = 0; k < 8; ++k) {
-        corners.emplace_back(k & 1 ? b.max.x() : b.min.x(), k & 2 ? b.max.y() : b.min.y(),
-                             k & 4 ? b.max.z() : b.min.z());
-      }
-      const cv::Rect roi = ObjectPixelBox(rays, corners);
-      for (int v = roi.y; v < roi.y + roi.height; ++v) {
-        for (int u = roi.x; u < roi.x + roi.width; ++u) {
-          double xu, yu;
-          rays.Undistorted(u, v, &xu, &yu);
-          const Eigen::Vector3d dir = rays.Ray(xu, yu);
-          double t;
-          Eigen::Vector3d normal;
-          if (!IntersectBox(b, o, dir, &t, &normal)) continue;
-          const float lambert = static_cast<float>(std::max(0.0, normal.dot(sh.sun)));
-          const Bgr c{b.bgr.x(), b.bgr.y(), b.bgr.z()};
-          Store(ApplyFog(sh, c * (sh.light * (0.55f + 0.6f * lambert)), t * dir.norm()),
-                image->ptr<std::uint8_t>(v) + 3 * u);
-          if (mask) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
-        }
-      }
-      continue;
-    }
-    const GcpBoard& bd = sc.boards[item.board];
-    const cv::Mat& cells = sc.marker_cells[item.board];
-    const double half = 0.5 * bd.panel_m;
-    std::vector<Eigen::Vector3d> corners;
-    for (int k = 0; k < 4; ++k) {
-      corners.push_back(bd.centre + half * ((k & 1) ? 1 : -1) * bd.right +
-                        half * ((k & 2) ? 1 : -1) * bd.down);
-    }
-    const cv::Rect roi = ObjectPixelBox(rays, corners);
-    // 4x4 supersampling: the marker edges are anti-aliased, which detectors expect.
-    constexpr int kSs = 4;
-    for (int v = roi.y; v < roi.y + roi.height; ++v) {
-      for (int u = roi.x; u < roi.x + roi.width; ++u) {
-        float sum = 0.0f;
-        int hits = 0;
-        double t_hit = 0.0;
-        for (int sy = 0; sy < kSs; ++sy) {
-          for (int sx = 0; sx < kSs; ++sx) {
-            const double xdd = rays.xd[u] + ((sx + 0.5) / kSs - 0.5) / rays.k.f_px;
-            const double ydd = rays.yd[v] + ((sy + 0.5) / kSs - 0.5) / rays.k.f_px;
-            double xu, yu;
-            rays.UndistortedAt(xdd, ydd, &xu, &yu);
-            const Eigen::Vector3d dir = rays.Ray(xu, yu);
-            const double denom = dir.dot(bd.normal);
-            if (std::abs(denom) < 1e-12) continue;
-            const double t = (bd.centre - o).dot(bd.normal) / denom;
-            if (t <= 0.0) continue;
-            const Eigen::Vector3d q = o + t * dir - bd.centre;
-            const double a = q.dot(bd.right);
-            const double b = q.dot(bd.down);
-            if (std::abs(a) > half || std::abs(b) > half) continue;
-            float value = 125.0f;  // back of the panel
-            if (denom < 0.0) {
-              value = 225.0f;
-              const double hm = 0.5 * bd.marker_m;
-              if (std::abs(a) < hm && std::abs(b) < hm) {
-                const int col = std::clamp(static_cast<int>((a + hm) / bd.marker_m * cells.cols), 0,
-                                           cells.cols - 1);
-                const int row = std::clamp(static_cast<int>((b + hm) / bd.marker_m * cells.rows), 0,
-                                           cells.rows - 1);
-                value = cells.at<std::uint8_t>(row, col) ? 225.0f : 22.0f;
-              }
-            }
-            sum += value;
-            ++hits;
-            t_hit = t * dir.norm();
-          }
-        }
-        if (hits == 0) continue;
-        std::uint8_t* px = image->ptr<std::uint8_t>(v) + 3 * u;
-        const float cover = static_cast<float>(hits) / (kSs * kSs);
-        const float val = sum / hits;
-        const Bgr panel = ApplyFog(sh, Bgr{val, val, val} * (0.85f + 0.15f * sh.light), t_hit);
-        const Bgr behind{static_cast<float>(px[0]), static_cast<float>(px[1]),
-                         static_cast<float>(px[2])};
-        Store(Mix(behind, panel, cover), px);
-        if (mask && cover >= 0.5f) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
-      }
-    }
   }
 }
 
