@@ -7,7 +7,10 @@
 #include <map>
 #include <stdexcept>
 
+#include <Eigen/Dense>
+
 #include "bench/site_knowledge.h"
+#include "measure/roll_selfcal.h"
 #include "measure/stereo.h"
 
 namespace icewatch::bench {
@@ -117,6 +120,62 @@ SegVsTruth CompareSegmentation(const cv::Mat1b& mask, const cv::Mat1b& roi,
   out.undecided = static_cast<double>(und) / n;
   out.roi_on_land = static_cast<double>(land) / n;
   return out;
+}
+
+// Scorer diagnostics: the view's ground error at its own edge pixels against the true camera
+// (truth pointing and intrinsics). The radial error is read as a depression error and fitted as
+// a + b x + c y over normalised image coordinates (b: roll-like, c: focal-like); the bearing
+// error as a mean. Convention-free, unlike comparing axis angles.
+void PrintViewGroundError(const std::string& name, const measure::StationCameraResult& c,
+                          const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
+                          double surface_up_m) {
+  const sim::TrueIntrinsics kt = sim::TrueIntrinsicsAt(truth_cam, truth.zoom);
+  measure::CameraView tv;
+  tv.center_in_enu = c.view.center_in_enu;
+  tv.angles = {measure::DegToRad(truth.azimuth_deg), measure::DegToRad(truth.depression_deg),
+               measure::DegToRad(truth.roll_deg)};
+  tv.intrinsics = c.view.intrinsics;
+  tv.intrinsics.fx = tv.intrinsics.fy = kt.f_px;
+  tv.intrinsics.cx = kt.cx;
+  tv.intrinsics.cy = kt.cy;
+  tv.intrinsics.k1 = kt.k1;
+  tv.intrinsics.k2 = kt.k2;
+  const double h = c.view.center_in_enu.z() - surface_up_m;
+  const Eigen::Vector2d foot = c.view.center_in_enu.head<2>();
+  Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d atb = Eigen::Vector3d::Zero();
+  double bearing_sum = 0.0, radial_abs = 0.0;
+  int n = 0;
+  for (const auto& line : c.edges) {
+    for (const auto& q : line.points) {
+      const Eigen::Vector2d px(q.x, q.y);
+      const auto hp = measure::IntersectSurface(c.view.center_in_enu,
+                                                measure::EnuRayFromPixel(c.view, px), surface_up_m);
+      const auto ht =
+          measure::IntersectSurface(tv.center_in_enu, measure::EnuRayFromPixel(tv, px), surface_up_m);
+      if (!hp.ok() || !ht.ok()) continue;
+      const Eigen::Vector2d gp = hp.point_in_enu.head<2>() - foot;
+      const Eigen::Vector2d gt = ht.point_in_enu.head<2>() - foot;
+      const double dep = std::atan2(h, gp.norm()) - std::atan2(h, gt.norm());
+      const double x = (px.x() - c.view.intrinsics.cx) / c.view.intrinsics.fx;
+      const double y = (px.y() - c.view.intrinsics.cy) / c.view.intrinsics.fy;
+      const Eigen::Vector3d a(1.0, x, y);
+      ata += a * a.transpose();
+      atb += a * dep;
+      bearing_sum += std::remainder(std::atan2(gp.x(), gp.y()) - std::atan2(gt.x(), gt.y()),
+                                    2 * M_PI);
+      radial_abs += std::abs(gp.norm() - gt.norm());
+      ++n;
+    }
+  }
+  if (n < 10) return;
+  ata += 1e-9 * Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d fit = ata.ldlt().solve(atb);
+  std::fprintf(stderr,
+               "[bench]  %s: view ground error at %d edge px: dep %+.4f deg + %+.4f x + %+.4f y, "
+               "bearing %+.4f deg, mean |radial| %.2f m\n",
+               name.c_str(), n, measure::RadToDeg(fit(0)), measure::RadToDeg(fit(1)),
+               measure::RadToDeg(fit(2)), measure::RadToDeg(bearing_sum / n), radial_abs / n);
 }
 
 }  // namespace
@@ -245,6 +304,25 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   // 1. Calibration from the GCP targets.
   report.calibrations = CalibrateSimCameras(site, cams, options.calibration);
   log("calibrated " + std::to_string(report.calibrations.size()) + " cameras");
+  if (options.verbose) {
+    // Scorer diagnostics: the solved offsets against the scenario's truth.
+    for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
+      const auto& cal = report.calibrations[i].calibration;
+      const auto& t = scenario.cameras[i].truth;
+      std::string fs;
+      for (const auto& z : cal.focal_scale_by_zoom) {
+        fs += " " + std::to_string(z.first) + ":" + std::to_string(z.second);
+      }
+      std::fprintf(stderr,
+                   "[bench] %s calibration (truth): pan0 %.4f (%.4f) tilt %.4f (%.4f) roll %.4f "
+                   "(%.4f) principal %.2f,%.2f (%.2f,%.2f) focal scale%s (%.4f), rms %.2f px\n",
+                   scenario.cameras[i].id.c_str(), cal.mount.pan_zero_azimuth_deg,
+                   t.pan_zero_azimuth_deg, cal.mount.tilt_offset_deg, t.tilt_offset_deg,
+                   cal.mount.roll_deg, t.roll_deg, cal.principal_offset_px.x(),
+                   cal.principal_offset_px.y(), t.principal_offset_px.x(),
+                   t.principal_offset_px.y(), fs.c_str(), t.focal_scale, cal.rms_px);
+    }
+  }
 
   // 2. The patrol from the shoreline.
   std::vector<measure::PatrolCamera> pcams;
@@ -333,6 +411,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     fs.from = epoch.from_iso;
     fs.truth_area_m2 = epoch.truth_area_m2;
     std::vector<measure::StationResult> results;
+    std::vector<std::vector<sim::TruePointing>> epoch_truths;  // scorer diagnostics
     for (const auto& st : report.plan.stations) {
       std::vector<measure::StationFrame> frames;
       std::vector<sim::TruePointing> truths;
@@ -347,6 +426,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
         truth_masks.push_back(cap.frame.truth_mask);
       }
       fs.render_seconds += WallSince(t_render);
+      epoch_truths.push_back(truths);
       const auto t0 = std::chrono::steady_clock::now();
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
                                                 site.surface_up_m, &keyframes, pipeline));
@@ -384,6 +464,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                        st.name.c_str(), pipe_cams[c.camera].id.c_str(), d_st.size(),
                        Percentile(d_st, 0.5), Percentile(d_st, 0.9), d_mo.size(),
                        Percentile(d_mo, 0.5), Percentile(d_mo, 0.9));
+          PrintViewGroundError(st.name + " " + pipe_cams[c.camera].id, c,
+                               scenario.cameras[c.camera], truths[k], site.surface_up_m);
           std::fprintf(stderr,
                        "[bench]  %s %s: seg vs truth in ROI: ice IoU %.3f, truth ice %.3f, "
                        "missed ice %.4f, false ice %.4f, undecided %.4f, ROI on land %.4f\n",
@@ -407,6 +489,28 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       }
     }
     const auto t0 = std::chrono::steady_clock::now();
+    if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal) {
+      const auto fits = measure::SelfCalibrateRoll(pipe_cams, site.surface_up_m, pipeline,
+                                                   options.roll, &results);
+      for (const auto& f : fits) {
+        log(pipe_cams[f.camera].id + " roll self-calibration: " +
+            (f.applied ? "applied " : "not applied ") + std::to_string(f.roll_correction_deg) +
+            " deg (std error " + std::to_string(f.std_error_deg) + " deg, " +
+            std::to_string(f.anchors) + " anchors in " + std::to_string(f.views) + " views); focal " +
+            (f.focal_applied ? "x " + std::to_string(f.focal_factor) : std::string("unchanged")) +
+            " (std error " + std::to_string(f.focal_std_error) + ")");
+      }
+      if (options.verbose) {
+        for (std::size_t s = 0; s < results.size(); ++s) {
+          for (std::size_t k = 0; k < results[s].cameras.size(); ++k) {
+            const auto& c = results[s].cameras[k];
+            PrintViewGroundError(results[s].station + " " + pipe_cams[c.camera].id + " (roll)", c,
+                                 scenario.cameras[c.camera], epoch_truths[s][k],
+                                 site.surface_up_m);
+          }
+        }
+      }
+    }
     const measure::IceMap map =
         measure::MergePatrol(results, pipe_cams, site.shoreline, site.surface_up_m, map_opts);
     fs.seconds += WallSince(t0);

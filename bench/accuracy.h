@@ -13,6 +13,7 @@
 #include "bench/sim_calibration.h"
 #include "measure/ice_map.h"
 #include "measure/patrol_plan.h"
+#include "measure/roll_selfcal.h"
 #include "measure/station_pipeline.h"
 #include "sim/scenario.h"
 
@@ -30,6 +31,10 @@ struct AccuracyOptions {
   double shore_exclusion_m = 1.0;  // truth edge this close to the shoreline is the shore, not an edge
   SimCalibrationOptions calibration;
   measure::StationPipelineOptions pipeline;
+  // Per-camera roll from the patrol's stereo anchors (stereo methods; bench/ACCURACY_NOTES.md
+  // finding 11).
+  bool roll_selfcal = true;
+  measure::RollSelfCalOptions roll;
   bool verbose = false;  // progress on stderr
   // Scorer diagnostics: when set, per epoch <prefix><epoch>_edge.csv (truth-edge samples and
   // their distances) and <prefix><epoch>_map.txt (header + raw BEV raster).

@@ -194,6 +194,42 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
   if (land != nullptr) upsample(2, land);
 }
 
+void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, double surface_up_m,
+                                 const StationPipelineOptions& options, StationResult* station) {
+  if (station->cameras.size() < 2) return;
+  const double max_corr = DegToRad(options.max_depression_correction_deg);
+  for (StationCameraResult& c : station->cameras) {
+    // Start over from the refined pose (a re-run after a roll correction, for instance).
+    c.view.angles.depression_rad -= DegToRad(c.depression_correction_deg);
+    c.depression_correction_deg = 0.0;
+    c.correction_samples = 0;
+  }
+  for (int it = 0; it < options.stereo_iterations; ++it) {
+    std::vector<double> corrections(station->cameras.size(), 0.0);
+    for (std::size_t a = 0; a < station->cameras.size(); ++a) {
+      const std::size_t b = (a + 1) % station->cameras.size();
+      StationCameraResult& ra = station->cameras[a];
+      const StationCameraResult& rb = station->cameras[b];
+      ra.triangulated = TriangulateEdge(ra.edges, ra.view, cameras[ra.camera].error, rb.view,
+                                        cameras[rb.camera].error, rb.mask, surface_up_m,
+                                        options.triangulation);
+      if (ra.triangulated.correction_samples >= options.min_correction_samples &&
+          std::abs(ra.triangulated.depression_correction_a_rad) <= max_corr) {
+        corrections[a] = ra.triangulated.depression_correction_a_rad;
+      }
+    }
+    for (std::size_t a = 0; a < station->cameras.size(); ++a) {
+      // Half steps: both cameras move at once and each correction also shifts the other's
+      // line of search.
+      const double step = (it + 1 < options.stereo_iterations ? 0.5 : 1.0) * corrections[a];
+      StationCameraResult& c = station->cameras[a];
+      c.view.angles.depression_rad += step;
+      c.depression_correction_deg += RadToDeg(step);
+      c.correction_samples = c.triangulated.correction_samples;
+    }
+  }
+}
+
 StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
                              const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
                              double surface_up_m, const KeyframeStore* keyframes,
@@ -255,33 +291,9 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
     out.cameras.push_back(std::move(res));
   }
 
-  // Stereo: each camera's edge in the other's mask; the anchors correct the depression.
-  if (options.method != PipelineMethod::kMono && out.cameras.size() >= 2) {
+  if (options.method != PipelineMethod::kMono) {
     const auto t0 = std::chrono::steady_clock::now();
-    const double max_corr = DegToRad(options.max_depression_correction_deg);
-    for (int it = 0; it < options.stereo_iterations; ++it) {
-      std::vector<double> corrections(out.cameras.size(), 0.0);
-      for (std::size_t a = 0; a < out.cameras.size(); ++a) {
-        const std::size_t b = (a + 1) % out.cameras.size();
-        StationCameraResult& ra = out.cameras[a];
-        const StationCameraResult& rb = out.cameras[b];
-        ra.triangulated = TriangulateEdge(ra.edges, ra.view, cameras[ra.camera].error, rb.view,
-                                          cameras[rb.camera].error, rb.mask, surface_up_m,
-                                          options.triangulation);
-        if (ra.triangulated.correction_samples >= options.min_correction_samples &&
-            std::abs(ra.triangulated.depression_correction_a_rad) <= max_corr) {
-          corrections[a] = ra.triangulated.depression_correction_a_rad;
-        }
-      }
-      for (std::size_t a = 0; a < out.cameras.size(); ++a) {
-        // Half steps: both cameras move at once and each correction also shifts the other's
-        // line of search.
-        const double step = (it + 1 < options.stereo_iterations ? 0.5 : 1.0) * corrections[a];
-        out.cameras[a].view.angles.depression_rad += step;
-        out.cameras[a].depression_correction_deg += RadToDeg(step);
-        out.cameras[a].correction_samples = out.cameras[a].triangulated.correction_samples;
-      }
-    }
+    CorrectDepressionFromStereo(cameras, surface_up_m, options, &out);
     out.timings.correspondence_s += Seconds(t0);
   }
   return out;

@@ -126,6 +126,13 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
                              double surface_up_m, const KeyframeStore* keyframes,
                              const StationPipelineOptions& options);
 
+// The stereo stage of ProcessStation: each camera's edge triangulated in the other camera's
+// mask, whose anchors correct each view's depression (stereo_iterations rounds). Starts from
+// each view's pose without its previous depression correction, so it can be re-run after the
+// views change (e.g. SelfCalibrateRoll). No-op with fewer than two cameras.
+void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, double surface_up_m,
+                                 const StationPipelineOptions& options, StationResult* station);
+
 // Reference keyframe of one station and camera from K frames taken on separate moves: the first
 // is the image, its pointing is the reported one corrected by the mean registered offset of all
 // K (the per-move pointing errors average out; approach from alternating directions to cancel

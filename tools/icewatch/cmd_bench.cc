@@ -21,6 +21,7 @@ constexpr const char* kUsage =
     "                               [--seed N] [--json OUT] [--gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
+    "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
@@ -44,7 +45,7 @@ void WriteJson(const std::string& path, const nlohmann::json& j) {
 
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "json", "gsd", "epochs", "keyframes",
-                      "cell", "quiet", "diagnostics"});
+                      "cell", "quiet", "diagnostics", "no-roll-selfcal"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -66,6 +67,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   if (!(options.bev_cell_m > 0.0)) throw tools::UsageError("--cell must be > 0");
   options.verbose = !args.Flag("quiet");
   options.diagnostics_prefix = args.Str("diagnostics", "");
+  options.roll_selfcal = !args.Flag("no-roll-selfcal");
   const sim::Scenario scenario = LoadScenarioArg(args);
   cv::setNumThreads(1);
   const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
