@@ -227,8 +227,8 @@ void CameraWorker::PollHealth() {
   if (frames_ && streaming_ && SteadyClock::now() - last_visit_ > stream_idle_after_) {
     frames_->Stop();
     streaming_ = false;
-    spdlog::info("[{}] stream paused: no station for {} ms (resumed at the next visit)",
-                 config_.id, stream_idle_after_.count());
+    spdlog::info("[{}] stream paused: no station for {} ms (resumed at the next visit)", config_.id,
+                 stream_idle_after_.count());
   }
   if (!EnsureConnected()) {
     if (!ptz_) next_poll_ = SteadyClock::now() + std::chrono::hours(1);
@@ -284,6 +284,9 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
   last_visit_ = SteadyClock::now();
   const char* op = "AbsoluteMove";
   const auto t_cmd = SteadyClock::now();
+  const auto t_cmd_clock = Clock::now();  // the frames' clock
+  // The stream's view before the move: frames that still show it are not the station's.
+  const std::optional<drivers::Frame> pre_move = frames_ ? frames_->Latest() : std::nullopt;
   try {
     if (target.position) {
       ptz_->AbsoluteMove(*target.position, speed);
@@ -291,17 +294,20 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
       op = "GotoPreset";
       ptz_->GotoPreset(target.preset, speed);
     }
-    // Wait until idle and steady: the reported position unchanged for steady_s, counted from
-    // the first sample that showed it (not from the second one), and the last sample taken right
-    // when that window closes rather than on the next poll tick.
+    // Wait until idle and steady: idle now, and the reported position unchanged for steady_s,
+    // counted from the first sample that showed it (not from the second one) even if the head
+    // still reported MOVING then (a head settling reports its final position: the window
+    // overlaps the settle instead of following it), and the last sample taken right when that
+    // window closes rather than on the next poll tick.
     op = "GetStatus";
     const auto deadline = t_cmd + Ms(config_.timeouts.move_s);
+    // Polls are cheap next to a move; every poll period is latency added to each station.
     const auto poll =
-        std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(100));
+        std::clamp(Ms(config_.timeouts.steady_s / 3), milliseconds(20), milliseconds(50));
     const auto steady_for = Ms(config_.timeouts.steady_s);
     const bool has_status = ptz_->capabilities().move_status;
-    std::optional<drivers::PtzPosition> last;
-    bool idle_seen = false, same = false;
+    std::optional<drivers::PtzPosition> last, first;
+    bool idle_seen = false, same = false, moved = false;
     SteadyClock::time_point idle_at = t_cmd, same_since = t_cmd;
     while (true) {
       const auto sampled = SteadyClock::now();
@@ -312,16 +318,16 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
         idle_seen = true;
         idle_at = sampled;
       }
-      if (!idle) {
-        same = false;
-      } else if (!same || !last || !Same(*last, s.position)) {
+      if (!first) first = s.position;
+      moved = moved || !Same(*first, s.position);
+      if (!same || !last || !Same(*last, s.position)) {
         same = true;
         same_since = sampled;
       }
       last = s.position;
       const auto now = SteadyClock::now();
       // Two samples steady_for apart (at least) showed the position, none other in between.
-      if (same && sampled - same_since >= steady_for) {
+      if (idle && same && sampled - same_since >= steady_for) {
         c.steady_at = Clock::now();
         break;
       }
@@ -330,13 +336,18 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
                     "not idle and steady within " + std::to_string(config_.timeouts.move_s) + " s");
       }
       auto next = now + poll;
-      if (same) next = std::min(next, same_since + steady_for);
+      if (same && idle) next = std::min(next, same_since + steady_for);
       const auto wait = std::chrono::duration_cast<milliseconds>(next - now) + milliseconds(1);
       if (!Sleep(wait, abort)) return fail("aborted", "during the move");
     }
     const auto t_steady = SteadyClock::now();
     if (dwell_s > 0 && !Sleep(Ms(dwell_s), abort)) return fail("aborted", "during the dwell");
     if (!frames_) return fail("no_frame", "camera has no frame source");
+    // The newest frame decoded since the command (during the move or the settle) is the first
+    // view the fresh frames are compared with: if the head has held still since, the first
+    // frame after the steady moment already agrees with it.
+    std::optional<drivers::Frame> before = frames_->Latest();
+    if (before && before->captured_at <= t_cmd_clock) before.reset();
     // A stream that has not delivered its first frame yet (opened at connect, RTSP setup and
     // the first keyframe take seconds) also gets the connect timeout.
     const bool first_frame = stream_restarted_ || !frames_->Health().last_frame_at.has_value();
@@ -349,23 +360,36 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
                                   (h.last_error.empty() ? "" : " (" + h.last_error + ")"));
     }
     {
-      // Wait for the view to hold still in the stream as well (see kSameViewMaxDiff).
+      // Wait for the stream to show the station's view (see kSameViewMaxDiff): a frame that
+      // agrees with the one before it (the view holds still) and, when the view before the
+      // move is known, differs from that one (not the old view, delivered late).
+      // (A head that did not move, already at the station's pose, still shows the old view.)
+      const cv::Mat1f old_view = pre_move && moved ? Thumbnail(pre_move->image) : cv::Mat1f();
+      const auto differs = [](const cv::Mat1f& a, const cv::Mat1f& b) {
+        return cv::mean(cv::abs(a - b))[0] > kSameViewMaxDiff;
+      };
       cv::Mat1f thumb = Thumbnail(frame->image);
-      bool same_view = false;
-      double diff = 0.0;
-      for (int k = 0; k < kMaxFreshFrameTries && !same_view; ++k) {
+      const auto is_new = [&] { return old_view.empty() || differs(thumb, old_view); };
+      bool still = before && !differs(Thumbnail(before->image), thumb);
+      bool accepted = still && is_new();
+      for (int k = 0; k < kMaxFreshFrameTries && !accepted; ++k) {
         auto next = frames_->FrameAfter(frame->captured_at, Ms(config_.timeouts.frame_s));
         if (!next) break;
         cv::Mat1f next_thumb = Thumbnail(next->image);
-        diff = cv::mean(cv::abs(next_thumb - thumb))[0];
-        same_view = diff <= kSameViewMaxDiff;
+        still = !differs(next_thumb, thumb);
         frame = std::move(next);
         thumb = std::move(next_thumb);
+        accepted = still && is_new();
       }
-      if (!same_view) {
-        spdlog::warn("[{}] station {}: the stream's view still changes after the head is steady "
-                     "(thumbnail difference {:.1f}); measuring the newest frame",
-                     config_.id, station, diff);
+      if (!still) {
+        spdlog::warn(
+            "[{}] station {}: the stream's view still changes after the head is steady; "
+            "measuring the newest frame",
+            config_.id, station);
+      } else if (!accepted) {
+        // A station at the pose of the one before (or a move too small to see) looks the same.
+        spdlog::debug("[{}] station {}: the stream shows the view from before the move", config_.id,
+                      station);
       }
     }
     c.frame = std::move(frame);

@@ -30,6 +30,8 @@ FakeCameraOptions ParseFakeUrl(const std::string& url) {
     }
     if (key == "move_ms")
       o.move_ms = value;
+    else if (key == "settle_ms")
+      o.settle_ms = value;
     else if (key == "width")
       o.width = value;
     else if (key == "height")
@@ -65,7 +67,8 @@ class FakeCameraState {
     std::lock_guard lock(mu_);
     drivers::PtzStatus s;
     s.position = Current();
-    s.move_status = Moving() ? drivers::MoveStatus::kMoving : drivers::MoveStatus::kIdle;
+    s.move_status = Moving(o_.move_ms + o_.settle_ms) ? drivers::MoveStatus::kMoving
+                                                      : drivers::MoveStatus::kIdle;
     s.received_at = drivers::Clock::now();
     return s;
   }
@@ -73,11 +76,11 @@ class FakeCameraState {
   const FakeCameraOptions& options() const { return o_; }
 
  private:
-  bool Moving() const {
-    return drivers::Clock::now() - move_start_ < std::chrono::milliseconds(o_.move_ms);
+  bool Moving(int for_ms) const {
+    return drivers::Clock::now() - move_start_ < std::chrono::milliseconds(for_ms);
   }
   drivers::PtzPosition Current() const {
-    if (!Moving()) return target_;
+    if (!Moving(o_.move_ms)) return target_;
     double f =
         std::chrono::duration<double, std::milli>(drivers::Clock::now() - move_start_).count() /
         std::max(1, o_.move_ms);

@@ -18,6 +18,7 @@ namespace icewatch::daemon {
 
 struct FakeCameraOptions {
   int move_ms = 300;
+  int settle_ms = 0;  // after the move: at the target, still reporting MOVING
   int width = 640;
   int height = 360;
   int fail_after_moves = -1;  // never

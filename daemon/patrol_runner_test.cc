@@ -5,9 +5,8 @@
 
 #include <atomic>
 #include <filesystem>
-#include <thread>
-
 #include <opencv2/core.hpp>
+#include <thread>
 
 #include "daemon/fake_camera.h"
 #include "daemon/station_planner.h"
@@ -147,7 +146,7 @@ TEST_F(DaemonPatrolTest, AbortStopsThePatrol) {
   EXPECT_EQ(out.stations_ok, 0);
 }
 
-// A visit keeps its semantics: steady only after the move ended and the position stayed put
+// A visit keeps its semantics: steady only once the head is idle and the position stayed put
 // for steady_s, and the frame was captured after that moment.
 TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
   auto workers = Workers(-1);
@@ -162,6 +161,134 @@ TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
   EXPECT_GT(c.frame->captured_at, c.steady_at);
   ASSERT_TRUE(c.reported.has_value());
   EXPECT_NEAR(c.reported->pan_deg, 25, 1e-9);
+}
+
+// A head that reports its final position while it settles (still MOVING): the steady window
+// runs during the settle, so the visit is steady when the head turns idle, not steady_s later.
+TEST_F(DaemonPatrolTest, SteadyWindowOverlapsTheSettle) {
+  FakeCameraOptions o;
+  o.move_ms = 60;
+  o.settle_ms = 600;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  CameraConfig config = cfg_.cameras[0];
+  config.timeouts.steady_s = 0.5;
+  CameraWorker worker(config, std::move(cam.ptz), std::move(cam.frames), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.Start();
+  const auto sent = drivers::Clock::now();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  worker.Stop();
+  ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  EXPECT_GE(c.steady_at - sent, std::chrono::milliseconds(660));  // not before idle
+  // Following the settle instead, it would be >= 1160 ms.
+  EXPECT_LT(c.steady_at - sent, std::chrono::milliseconds(1060));
+}
+
+// A live stream, a frame every 20 ms: the old view (dark) until `switch_at`, then the new one
+// (bright); both hold still. Latest() is a frame decoded just now.
+class SwitchingStream : public drivers::FrameSource {
+ public:
+  explicit SwitchingStream(drivers::Clock::time_point switch_at) : switch_at_(switch_at) {}
+  const std::string& camera_id() const override { return id_; }
+  void Start() override {}
+  void Stop() override {}
+  std::optional<drivers::Frame> Latest() const override {
+    return Make(drivers::Clock::now(), sequence_);
+  }
+  std::optional<drivers::Frame> FrameAfter(drivers::Clock::time_point t,
+                                           std::chrono::milliseconds) override {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    return Make(std::max(drivers::Clock::now(), t + std::chrono::milliseconds(1)), ++sequence_);
+  }
+  drivers::FrameSourceHealth Health() const override {
+    drivers::FrameSourceHealth h;
+    h.connected = true;
+    h.frames = sequence_;
+    h.last_frame_at = drivers::Clock::now();
+    return h;
+  }
+  static constexpr std::uint8_t kOld = 60, kNew = 200;
+
+ private:
+  drivers::Frame Make(drivers::Clock::time_point at, std::uint64_t sequence) const {
+    drivers::Frame f;
+    f.captured_at = at;
+    f.sequence = sequence;
+    f.image = cv::Mat(90, 160, CV_8UC3, cv::Scalar::all(at < switch_at_ ? kOld : kNew));
+    return f;
+  }
+  std::string id_ = "a";
+  drivers::Clock::time_point switch_at_;
+  std::uint64_t sequence_ = 0;
+};
+
+// The frame decoded during the settle counts as the first of the two agreeing frames: the visit
+// measures the first frame after the steady moment instead of waiting for a second one.
+TEST_F(DaemonPatrolTest, VisitTakesTheFirstFreshFrameWhenTheViewHeldStill) {
+  FakeCameraOptions o;
+  o.move_ms = 60;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  const auto switch_at = drivers::Clock::now() + std::chrono::milliseconds(30);  // mid-move
+  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
+                      std::make_unique<SwitchingStream>(switch_at), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.Start();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  worker.Stop();
+  ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  ASSERT_TRUE(c.frame.has_value());
+  EXPECT_GT(c.frame->captured_at, c.steady_at);
+  EXPECT_EQ(c.frame->sequence, 1u);
+  EXPECT_EQ(c.frame->image.at<cv::Vec3b>(45, 80)[0], SwitchingStream::kNew);
+}
+
+// A station at the pose the head is already at: no move, so the old view is the station's view
+// and the visit does not wait for a change that cannot come.
+TEST_F(DaemonPatrolTest, VisitWithoutAMoveTakesTheFirstFreshFrame) {
+  FakeCameraOptions o;
+  o.move_ms = 60;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  const auto always_new = drivers::Clock::now() - std::chrono::seconds(1);
+  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
+                      std::make_unique<SwitchingStream>(always_new), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.Start();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture first = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  ASSERT_TRUE(first.ok()) << first.status << ": " << first.detail;
+  StationCapture again = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  worker.Stop();
+  ASSERT_TRUE(again.ok()) << again.status << ": " << again.detail;
+  ASSERT_TRUE(first.frame.has_value() && again.frame.has_value());
+  EXPECT_EQ(again.frame->sequence, first.frame->sequence + 1);
+}
+
+// A stream so late that after the steady moment it still shows the view from before the move,
+// holding still: those frames are not the station's; the visit waits for the new view.
+TEST_F(DaemonPatrolTest, VisitDoesNotMeasureTheOldViewDeliveredLate) {
+  FakeCameraOptions o;
+  o.move_ms = 60;
+  FakeCamera cam = MakeFakeCamera("a", o);
+  // Steady at ~110 ms (move 60 + steady 50); the stream shows the old view until 200 ms.
+  const auto switch_at = drivers::Clock::now() + std::chrono::milliseconds(200);
+  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
+                      std::make_unique<SwitchingStream>(switch_at), &metrics_,
+                      [](const CameraEventRecord&) {});
+  worker.Start();
+  StationTarget target;
+  target.position = drivers::PtzPosition{25, 8, 0.2};
+  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  worker.Stop();
+  ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
+  ASSERT_TRUE(c.frame.has_value());
+  EXPECT_LT(c.steady_at, switch_at);  // else the test proves nothing
+  EXPECT_EQ(c.frame->image.at<cv::Vec3b>(45, 80)[0], SwitchingStream::kNew)
+      << "measured the view from before the move";
 }
 
 // A scripted stream, frames every 20 ms: every frame delivered before `fresh_at` still shows
@@ -203,8 +330,7 @@ class ScriptedStream : public drivers::FrameSource {
 };
 
 // The first frames after the steady moment may still show the move (stream latency): the visit
-// waits until two consecutive frames show the same view. (A stream so late that it still shows
-// the previous station, unchanging, is not caught by this.)
+// waits until two consecutive frames show the same view.
 TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
   FakeCameraOptions o;
   o.move_ms = 60;

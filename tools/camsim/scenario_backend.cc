@@ -49,14 +49,23 @@ class ScenarioBackend : public CameraBackend {
         std::abs(pointing.azimuth_deg - last_pointing_.azimuth_deg) < 0.002 &&
         std::abs(pointing.depression_deg - last_pointing_.depression_deg) < 0.002 &&
         std::abs(pointing.zoom - last_pointing_.zoom) < 1e-4;
+    // While the head itself moves every frame is a new render: a repeated frame of the move
+    // would look like a still view to a client waiting for one. Only the wind's jitter of a
+    // head at rest is rendered at most every min_render_interval_s.
+    const bool head_moved = !last_.empty() && (s.nominal.pan_deg != last_nominal_.pan_deg ||
+                                               s.nominal.tilt_deg != last_nominal_.tilt_deg ||
+                                               s.nominal.zoom != last_nominal_.zoom);
     const double since_s = std::chrono::duration<double>(wall - last_wall_).count();
-    if (!last_.empty() && (same_view || since_s < min_render_interval_s_)) return last_;
+    if (!last_.empty() && (same_view || (!head_moved && since_s < min_render_interval_s_))) {
+      return last_;
+    }
     sim::RenderOptions options = renderer_->options();
     options.jpeg = false;  // the snapshot and RTSP paths compress themselves
     options.truth_mask = false;
     options.noise_seed = camera_.seed;
     last_ = renderer_->Render(camera_, pointing, t, options).image;
     last_pointing_ = pointing;
+    last_nominal_ = s.nominal;
     last_epoch_ = epoch;
     last_wall_ = wall;
     return last_;
@@ -76,6 +85,7 @@ class ScenarioBackend : public CameraBackend {
   std::mutex frame_mutex_;
   cv::Mat last_;
   sim::TruePointing last_pointing_;
+  sim::PtzPose last_nominal_;
   int last_epoch_ = -2;
   std::chrono::steady_clock::time_point last_wall_;
 };
