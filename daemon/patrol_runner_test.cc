@@ -6,6 +6,7 @@
 #include <atomic>
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <thread>
 
 #include "daemon/fake_camera.h"
@@ -80,6 +81,26 @@ class DaemonPatrolTest : public ::testing::Test {
       out[c.id] = workers_.back().get();
     }
     return out;
+  }
+
+  // A started worker for camera "a" (a fake head moving in 60 ms unless `o` says otherwise)
+  // over `stream` (the fake's own stream if null); TearDown stops it.
+  CameraWorker* StartWorker(std::unique_ptr<drivers::FrameSource> stream,
+                            FakeCameraOptions o = {.move_ms = 60},
+                            std::optional<CameraConfig> config = std::nullopt) {
+    FakeCamera cam = MakeFakeCamera("a", o);
+    workers_.push_back(
+        std::make_unique<CameraWorker>(config ? *config : cfg_.cameras[0], std::move(cam.ptz),
+                                       stream ? std::move(stream) : std::move(cam.frames),
+                                       &metrics_, [](const CameraEventRecord&) {}));
+    workers_.back()->Start();
+    return workers_.back().get();
+  }
+  // A visit to pan 25, tilt 8, zoom 0.2 (speed 1, no dwell).
+  static StationCapture VisitStation(CameraWorker* worker) {
+    StationTarget target;
+    target.position = drivers::PtzPosition{25, 8, 0.2};
+    return worker->Visit("s", target, 1.0, 0.0, nullptr).get();
   }
 
   fs::path dir_;
@@ -166,20 +187,11 @@ TEST_F(DaemonPatrolTest, VisitWaitsForIdleAndSteadyThenTakesAFreshFrame) {
 // A head that reports its final position while it settles (still MOVING): the steady window
 // runs during the settle, so the visit is steady when the head turns idle, not steady_s later.
 TEST_F(DaemonPatrolTest, SteadyWindowOverlapsTheSettle) {
-  FakeCameraOptions o;
-  o.move_ms = 60;
-  o.settle_ms = 600;
-  FakeCamera cam = MakeFakeCamera("a", o);
   CameraConfig config = cfg_.cameras[0];
   config.timeouts.steady_s = 0.5;
-  CameraWorker worker(config, std::move(cam.ptz), std::move(cam.frames), &metrics_,
-                      [](const CameraEventRecord&) {});
-  worker.Start();
+  CameraWorker* worker = StartWorker(nullptr, {.move_ms = 60, .settle_ms = 600}, config);
   const auto sent = drivers::Clock::now();
-  StationTarget target;
-  target.position = drivers::PtzPosition{25, 8, 0.2};
-  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
-  worker.Stop();
+  StationCapture c = VisitStation(worker);
   ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
   EXPECT_GE(c.steady_at - sent, std::chrono::milliseconds(660));  // not before idle
   // Following the settle instead, it would be >= 1160 ms.
@@ -227,18 +239,8 @@ class SwitchingStream : public drivers::FrameSource {
 // The frame decoded during the settle counts as the first of the two agreeing frames: the visit
 // measures the first frame after the steady moment instead of waiting for a second one.
 TEST_F(DaemonPatrolTest, VisitTakesTheFirstFreshFrameWhenTheViewHeldStill) {
-  FakeCameraOptions o;
-  o.move_ms = 60;
-  FakeCamera cam = MakeFakeCamera("a", o);
   const auto switch_at = drivers::Clock::now() + std::chrono::milliseconds(30);  // mid-move
-  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
-                      std::make_unique<SwitchingStream>(switch_at), &metrics_,
-                      [](const CameraEventRecord&) {});
-  worker.Start();
-  StationTarget target;
-  target.position = drivers::PtzPosition{25, 8, 0.2};
-  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
-  worker.Stop();
+  StationCapture c = VisitStation(StartWorker(std::make_unique<SwitchingStream>(switch_at)));
   ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
   ASSERT_TRUE(c.frame.has_value());
   EXPECT_GT(c.frame->captured_at, c.steady_at);
@@ -249,20 +251,11 @@ TEST_F(DaemonPatrolTest, VisitTakesTheFirstFreshFrameWhenTheViewHeldStill) {
 // A station at the pose the head is already at: no move, so the old view is the station's view
 // and the visit does not wait for a change that cannot come.
 TEST_F(DaemonPatrolTest, VisitWithoutAMoveTakesTheFirstFreshFrame) {
-  FakeCameraOptions o;
-  o.move_ms = 60;
-  FakeCamera cam = MakeFakeCamera("a", o);
   const auto always_new = drivers::Clock::now() - std::chrono::seconds(1);
-  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
-                      std::make_unique<SwitchingStream>(always_new), &metrics_,
-                      [](const CameraEventRecord&) {});
-  worker.Start();
-  StationTarget target;
-  target.position = drivers::PtzPosition{25, 8, 0.2};
-  StationCapture first = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
+  CameraWorker* worker = StartWorker(std::make_unique<SwitchingStream>(always_new));
+  StationCapture first = VisitStation(worker);
   ASSERT_TRUE(first.ok()) << first.status << ": " << first.detail;
-  StationCapture again = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
-  worker.Stop();
+  StationCapture again = VisitStation(worker);
   ASSERT_TRUE(again.ok()) << again.status << ": " << again.detail;
   ASSERT_TRUE(first.frame.has_value() && again.frame.has_value());
   EXPECT_EQ(again.frame->sequence, first.frame->sequence + 1);
@@ -271,19 +264,9 @@ TEST_F(DaemonPatrolTest, VisitWithoutAMoveTakesTheFirstFreshFrame) {
 // A stream so late that after the steady moment it still shows the view from before the move,
 // holding still: those frames are not the station's; the visit waits for the new view.
 TEST_F(DaemonPatrolTest, VisitDoesNotMeasureTheOldViewDeliveredLate) {
-  FakeCameraOptions o;
-  o.move_ms = 60;
-  FakeCamera cam = MakeFakeCamera("a", o);
   // Steady at ~110 ms (move 60 + steady 50); the stream shows the old view until 200 ms.
   const auto switch_at = drivers::Clock::now() + std::chrono::milliseconds(200);
-  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
-                      std::make_unique<SwitchingStream>(switch_at), &metrics_,
-                      [](const CameraEventRecord&) {});
-  worker.Start();
-  StationTarget target;
-  target.position = drivers::PtzPosition{25, 8, 0.2};
-  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
-  worker.Stop();
+  StationCapture c = VisitStation(StartWorker(std::make_unique<SwitchingStream>(switch_at)));
   ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
   ASSERT_TRUE(c.frame.has_value());
   EXPECT_LT(c.steady_at, switch_at);  // else the test proves nothing
@@ -332,19 +315,9 @@ class ScriptedStream : public drivers::FrameSource {
 // The first frames after the steady moment may still show the move (stream latency): the visit
 // waits until two consecutive frames show the same view.
 TEST_F(DaemonPatrolTest, VisitWaitsUntilTheStreamShowsTheNewView) {
-  FakeCameraOptions o;
-  o.move_ms = 60;
-  FakeCamera cam = MakeFakeCamera("a", o);
   // Steady comes at ~110 ms (move 60 + steady 50); the stream catches up only at 250 ms.
   const auto fresh_at = drivers::Clock::now() + std::chrono::milliseconds(250);
-  CameraWorker worker(cfg_.cameras[0], std::move(cam.ptz),
-                      std::make_unique<ScriptedStream>(fresh_at), &metrics_,
-                      [](const CameraEventRecord&) {});
-  worker.Start();
-  StationTarget target;
-  target.position = drivers::PtzPosition{25, 8, 0.2};
-  StationCapture c = worker.Visit("s", target, 1.0, 0.0, nullptr).get();
-  worker.Stop();
+  StationCapture c = VisitStation(StartWorker(std::make_unique<ScriptedStream>(fresh_at)));
   ASSERT_TRUE(c.ok()) << c.status << ": " << c.detail;
   ASSERT_TRUE(c.frame.has_value());
   EXPECT_LT(c.steady_at, fresh_at);  // else the test proves nothing
