@@ -151,8 +151,8 @@ void PrintViewGroundError(const std::string& name, const measure::StationCameraR
       const Eigen::Vector2d px(q.x, q.y);
       const auto hp = measure::IntersectSurface(c.view.center_in_enu,
                                                 measure::EnuRayFromPixel(c.view, px), surface_up_m);
-      const auto ht =
-          measure::IntersectSurface(tv.center_in_enu, measure::EnuRayFromPixel(tv, px), surface_up_m);
+      const auto ht = measure::IntersectSurface(tv.center_in_enu, measure::EnuRayFromPixel(tv, px),
+                                                surface_up_m);
       if (!hp.ok() || !ht.ok()) continue;
       const Eigen::Vector2d gp = hp.point_in_enu.head<2>() - foot;
       const Eigen::Vector2d gt = ht.point_in_enu.head<2>() - foot;
@@ -399,6 +399,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                            ? static_cast<int>(scenario.ice.size())
                            : std::min<int>(options.max_epochs, scenario.ice.size());
   std::vector<double> rmses;
+  // The roll learnt from the stereo anchors, carried from patrol to patrol as the daemon would.
+  measure::RollSelfCalState roll_state;
   for (int e = 0; e < n_epochs; ++e) {
     const sim::IceEpoch& epoch = scenario.ice[e];
     // Shortly after the epoch starts (and before the next one).
@@ -491,12 +493,14 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     const auto t0 = std::chrono::steady_clock::now();
     if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal) {
       const auto fits = measure::SelfCalibrateRoll(pipe_cams, site.surface_up_m, pipeline,
-                                                   options.roll, &results);
+                                                   options.roll, &results, &roll_state);
       for (const auto& f : fits) {
-        log(pipe_cams[f.camera].id + " roll self-calibration: " +
-            (f.applied ? "applied " : "not applied ") + std::to_string(f.roll_correction_deg) +
-            " deg (std error " + std::to_string(f.std_error_deg) + " deg, " +
-            std::to_string(f.anchors) + " anchors in " + std::to_string(f.views) + " views); focal " +
+        log(pipe_cams[f.camera].id + " roll self-calibration: prior " +
+            std::to_string(f.prior_deg) + " deg, this patrol " +
+            (f.measured ? "measured" : "not measured") + ", applied " +
+            std::to_string(f.roll_correction_deg) + " deg (std error " +
+            std::to_string(f.std_error_deg) + " deg, " + std::to_string(f.anchors) +
+            " anchors in " + std::to_string(f.views) + " views); focal " +
             (f.focal_applied ? "x " + std::to_string(f.focal_factor) : std::string("unchanged")) +
             " (std error " + std::to_string(f.focal_std_error) + ")");
       }

@@ -15,13 +15,19 @@
 namespace icewatch::measure {
 
 struct RollSelfCalOptions {
-  int min_anchors = 60;             // stereo anchors of one camera over the patrol
-  int min_views = 3;                // views of that camera with >= min_view_anchors anchors
+  int min_anchors = 60;  // stereo anchors of one camera over the patrol
+  int min_views = 3;     // views of that camera with >= min_view_anchors anchors
   int min_view_anchors = 8;
   double max_correction_deg = 0.5;  // a larger fitted roll correction is not trusted
-  double max_std_error_deg = 0.02;  // the fit's standard error must be below this
+  double max_std_error_deg = 0.04;  // the fit's standard error must be below this
+  double drift_deg = 0.005;         // per patrol, added to the state's variance
   double trim_sigmas = 3.0;         // anchors further from the fit (robust sigmas) are dropped
-  int rounds = 2;                   // fit, correct, re-run the stereo stage; repeated
+  // Fit, correct by step x the fit, re-run the stereo stage; repeated. Why damped: camera A's
+  // anchors depend on B's roll too (it tilts A's ray in B's image against B's nearly
+  // horizontal edge), so with both cameras corrected at once full steps overshoot (reservoir-a
+  // 2026-12-05: -0.175 then +0.133 deg); 0.6 x 6 rounds settles within ~0.01 deg.
+  int rounds = 6;
+  double step = 0.6;
   // Also a focal length factor per camera from the slope along rows (the GCP calibration's
   // focal scale suffers the same pointing noise); applied only with the roll. Off: on
   // reservoir-a the row slope came out 1.5-2 % the wrong way (the anchors' range errors grow
@@ -29,28 +35,45 @@ struct RollSelfCalOptions {
   bool solve_focal = false;
   double max_focal_correction = 0.02;
   double max_focal_std_error = 0.002;
-  void Check() const;               // throws std::invalid_argument naming the field
+  void Check() const;  // throws std::invalid_argument naming the field
 };
 
 struct RollFit {
   int camera = 0;
-  bool applied = false;
-  double roll_correction_deg = 0.0;  // added to the camera's roll in every view (all rounds)
-  double std_error_deg = 0.0;        // of the last round's fit
+  bool applied = false;              // the views' roll was changed (prior and/or this fit)
+  bool measured = false;             // this patrol's anchors gave an accepted fit
+  double prior_deg = 0.0;            // from the state (earlier patrols), 0 without
+  double roll_correction_deg = 0.0;  // added to the camera's roll in every view, in total
+  double std_error_deg = 0.0;        // of the last round's fit (cluster-robust over views)
   bool focal_applied = false;
-  double focal_factor = 1.0;         // the views' focal lengths were multiplied by this
-  double focal_std_error = 0.0;      // relative, of the last round's fit
-  int anchors = 0;                   // used in the last round's fit
+  double focal_factor = 1.0;     // the views' focal lengths were multiplied by this
+  double focal_std_error = 0.0;  // relative, of the last round's fit
+  int anchors = 0;               // used in the last round's fit
   int views = 0;
 };
 
+// What earlier patrols learnt of each camera's roll (the same mount every patrol). Keep one per
+// site across patrols; empty at the start.
+struct RollSelfCalState {
+  struct Camera {
+    bool known = false;
+    double roll_correction_deg = 0.0;
+    double variance_deg2 = 0.0;
+    int patrols = 0;  // patrols whose fit went into it
+  };
+  std::vector<Camera> cameras;  // by camera index
+};
+
 // Fits and applies a roll correction per camera to every view of the patrol, re-running the
-// stereo stage of each station after each round. Cameras without enough anchors are left as
-// they are (applied = false). Returns one fit per camera index.
+// stereo stage of each station after each change. With a state, the roll learnt so far is
+// applied first, this patrol's fit measures the rest, and the two are combined by their
+// variances into the state and the views. Cameras without enough anchors keep the prior (or
+// their roll). Returns one fit per camera index.
 std::vector<RollFit> SelfCalibrateRoll(const std::vector<PipelineCamera>& cameras,
                                        double surface_up_m,
                                        const StationPipelineOptions& station_options,
                                        const RollSelfCalOptions& options,
-                                       std::vector<StationResult>* stations);
+                                       std::vector<StationResult>* stations,
+                                       RollSelfCalState* state = nullptr);
 
 }  // namespace icewatch::measure

@@ -131,6 +131,29 @@ TEST(RollSelfCalTest, TooFewAnchorsChangeNothing) {
   EXPECT_NEAR(RadToDeg(patrol[0].cameras[0].view.angles.roll_rad), 0.15, 1e-9);
 }
 
+TEST(RollSelfCalTest, StateCarriesTheRollToTheNextPatrol) {
+  const auto cams = Cameras();
+  StationPipelineOptions options;
+  RollSelfCalState state;
+  RollSelfCalOptions ro;
+  ro.min_anchors = 40;
+  auto first = MakePatrol(0.15, 0.0, cams, options);
+  SelfCalibrateRoll(cams, 0.0, options, ro, &first, &state);
+  ASSERT_EQ(state.cameras.size(), 2u);
+  ASSERT_TRUE(state.cameras[0].known);
+  EXPECT_NEAR(state.cameras[0].roll_correction_deg, -0.15, 0.03);
+  EXPECT_EQ(state.cameras[0].patrols, 1);
+  // A patrol whose anchors are not enough on their own still gets the learnt roll.
+  auto second = MakePatrol(0.15, 0.0, cams, options);
+  ro.min_anchors = 100000;
+  const std::vector<RollFit> fits = SelfCalibrateRoll(cams, 0.0, options, ro, &second, &state);
+  EXPECT_FALSE(fits[0].measured);
+  EXPECT_TRUE(fits[0].applied);
+  EXPECT_NEAR(fits[0].prior_deg, state.cameras[0].roll_correction_deg, 1e-12);
+  EXPECT_NEAR(RadToDeg(second[1].cameras[0].view.angles.roll_rad), 0.0, 0.03);
+  EXPECT_EQ(state.cameras[0].patrols, 1);
+}
+
 TEST(RollSelfCalTest, OptionsNameTheBadField) {
   RollSelfCalOptions o;
   o.rounds = 0;

@@ -108,7 +108,7 @@ int RunBench(const Argv& argv) {
     return argv.empty() ? 2 : 0;
   }
   const std::string sub = argv[0];
-  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet"});
+  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet", "no-roll-selfcal"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
