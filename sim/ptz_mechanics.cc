@@ -159,6 +159,7 @@ PtzState PtzMechanics::StateAt(Clock::time_point t) const {
   s.move_index = move_index_;
   const double elapsed = Seconds(t - move_.t0);
   s.moving = move_.stalls || elapsed < move_.duration_s + camera_.ptz.settle_s;
+  s.in_motion = move_.stalls || elapsed < move_.duration_s;
   const double res = camera_.ptz.report_resolution_deg;
   s.reported.pan_deg = WrapDeg(Quantise(s.nominal.pan_deg, res));
   s.reported.tilt_deg = Quantise(s.nominal.tilt_deg, res);

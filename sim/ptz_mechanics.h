@@ -31,6 +31,7 @@ struct PtzState {
   PtzPose reported;        // what the camera says: current nominal pose quantised to
                            // report_resolution_deg (the commanded pose once arrived)
   bool moving = false;     // true until the move ends plus settle_s
+  bool in_motion = false;  // the head itself still travels (the move, not the settle)
   PtzPose commanded;       // the last target (clamped to the ranges)
   PtzPose nominal;         // where the head is along its path, without errors
   PointingError error;     // total error now: per-move + backlash + wind

@@ -55,7 +55,9 @@ TEST(PtzMechanicsTest, MoveTakesTheSlowestAxisThenSettles) {
   EXPECT_NEAR(early.nominal.zoom, 0.0625, 1e-6);
   EXPECT_NEAR(head.StateAt(At(0.6)).nominal.pan_deg, 60.0, 1e-9);
   EXPECT_TRUE(head.StateAt(At(1.99)).moving);
+  EXPECT_TRUE(head.StateAt(At(1.99)).in_motion);
   EXPECT_TRUE(head.StateAt(At(2.55)).moving);  // arrived at 2.0, settling until 2.6
+  EXPECT_FALSE(head.StateAt(At(2.05)).in_motion);
   const PtzState idle = head.StateAt(At(2.65));
   EXPECT_FALSE(idle.moving);
   EXPECT_NEAR(idle.reported.pan_deg, 60.0, 1e-9);

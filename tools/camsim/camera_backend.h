@@ -120,7 +120,8 @@ namespace icewatch::camsim {
 // The backend of one scenario camera: sim::PtzMechanics for the head, sim::Renderer for the
 // frames (rendered at the true pointing; reused while the pointing moved less than 0.002 deg;
 // a head at rest whose pointing only the wind moves is rendered at most every
-// min_render_interval_s of wall time, to keep the CPU modest; a moving head every frame).
+// min_render_interval_s of wall time, to keep the CPU modest; a travelling head every frame,
+// at half resolution scaled up).
 std::unique_ptr<CameraBackend> MakeScenarioBackend(const sim::ScenarioCamera& camera,
                                                    std::shared_ptr<const sim::Renderer> renderer,
                                                    Clock::time_point start,

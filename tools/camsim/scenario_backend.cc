@@ -1,5 +1,6 @@
 // CameraBackend over the simulator: sim::PtzMechanics + sim::Renderer.
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "sim/ptz_mechanics.h"
 #include "sim/renderer.h"
@@ -9,13 +10,26 @@ namespace icewatch::camsim {
 namespace {
 
 sim::PtzPose ToSim(const PtzPose& p) { return {p.pan_deg, p.tilt_deg, p.zoom}; }
+
 PtzPose FromSim(const sim::PtzPose& p) { return {p.pan_deg, p.tilt_deg, p.zoom}; }
+
+// The same camera at half the resolution (twice the pixel pitch, same field of view): the
+// frames of a travelling head are rendered at a quarter of the cost and scaled up, which
+// blurs them as the motion would.
+sim::ScenarioCamera HalfResolution(sim::ScenarioCamera camera) {
+  camera.sensor.width /= 2;
+  camera.sensor.height /= 2;
+  camera.sensor.pixel_um *= 2.0;
+  camera.truth.principal_offset_px *= 0.5;
+  return camera;
+}
 
 class ScenarioBackend : public CameraBackend {
  public:
   ScenarioBackend(const sim::ScenarioCamera& camera, std::shared_ptr<const sim::Renderer> renderer,
                   Clock::time_point start, double min_render_interval_s)
       : camera_(camera),
+        half_(HalfResolution(camera)),
         renderer_(std::move(renderer)),
         mechanics_(camera, camera.seed, sim::PtzMechanics::Options{}, start),
         min_render_interval_s_(min_render_interval_s) {
@@ -49,23 +63,27 @@ class ScenarioBackend : public CameraBackend {
         std::abs(pointing.azimuth_deg - last_pointing_.azimuth_deg) < 0.002 &&
         std::abs(pointing.depression_deg - last_pointing_.depression_deg) < 0.002 &&
         std::abs(pointing.zoom - last_pointing_.zoom) < 1e-4;
-    // While the head itself moves every frame is a new render: a repeated frame of the move
-    // would look like a still view to a client waiting for one. Only the wind's jitter of a
-    // head at rest is rendered at most every min_render_interval_s.
-    const bool head_moved = !last_.empty() && (s.nominal.pan_deg != last_nominal_.pan_deg ||
-                                               s.nominal.tilt_deg != last_nominal_.tilt_deg ||
-                                               s.nominal.zoom != last_nominal_.zoom);
+    // While the head travels every frame is a new render (at half resolution): a repeated
+    // frame of the move would look like a still view to a client waiting for one. The first
+    // frame after the move is a full render at once; after that only the wind's jitter moves
+    // the view, rendered at most every min_render_interval_s.
     const double since_s = std::chrono::duration<double>(wall - last_wall_).count();
-    if (!last_.empty() && (same_view || (!head_moved && since_s < min_render_interval_s_))) {
-      return last_;
-    }
+    const bool rate_limited = !s.in_motion && !last_in_motion_ && since_s < min_render_interval_s_;
+    if (!last_.empty() && (same_view || rate_limited)) return last_;
     sim::RenderOptions options = renderer_->options();
     options.jpeg = false;  // the snapshot and RTSP paths compress themselves
     options.truth_mask = false;
     options.noise_seed = camera_.seed;
-    last_ = renderer_->Render(camera_, pointing, t, options).image;
+    if (s.in_motion) {
+      cv::Mat up;  // a new buffer: clients may still hold the previous frame
+      cv::resize(renderer_->Render(half_, pointing, t, options).image, up, frame_size(), 0, 0,
+                 cv::INTER_LINEAR);
+      last_ = up;
+    } else {
+      last_ = renderer_->Render(camera_, pointing, t, options).image;
+    }
+    last_in_motion_ = s.in_motion;
     last_pointing_ = pointing;
-    last_nominal_ = s.nominal;
     last_epoch_ = epoch;
     last_wall_ = wall;
     return last_;
@@ -78,6 +96,7 @@ class ScenarioBackend : public CameraBackend {
   }
 
   sim::ScenarioCamera camera_;
+  sim::ScenarioCamera half_;  // camera_ at half resolution, for the frames of a move
   std::shared_ptr<const sim::Renderer> renderer_;
   sim::PtzMechanics mechanics_;
   double min_render_interval_s_;
@@ -85,7 +104,7 @@ class ScenarioBackend : public CameraBackend {
   std::mutex frame_mutex_;
   cv::Mat last_;
   sim::TruePointing last_pointing_;
-  sim::PtzPose last_nominal_;
+  bool last_in_motion_ = false;
   int last_epoch_ = -2;
   std::chrono::steady_clock::time_point last_wall_;
 };
