@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -74,6 +75,14 @@ class FakeCameraState {
   }
   const std::string& id() const { return id_; }
   const FakeCameraOptions& options() const { return o_; }
+  // What the head sees: a uniform grey whose level follows the pointing (distinct stations
+  // look different, a head at rest looks the same from frame to frame).
+  int ViewLevel() {
+    std::lock_guard lock(mu_);
+    const drivers::PtzPosition p = Current();
+    const long code = std::lround(3.0 * p.pan_deg + 5.0 * p.tilt_deg + 100.0 * p.zoom);
+    return 40 + static_cast<int>(((code % 170) + 170) % 170);
+  }
 
  private:
   bool Moving(int for_ms) const {
@@ -128,9 +137,7 @@ class FakePtz : public drivers::PtzDriver {
 
 class FakeFrames : public drivers::FrameSource {
  public:
-  explicit FakeFrames(std::shared_ptr<FakeCameraState> s)
-      : s_(std::move(s)),
-        grey_(s_->options().height, s_->options().width, CV_8UC3, cv::Scalar(120, 120, 120)) {}
+  explicit FakeFrames(std::shared_ptr<FakeCameraState> s) : s_(std::move(s)) {}
   const std::string& camera_id() const override { return s_->id(); }
   void Start() override {}
   void Stop() override {}
@@ -155,7 +162,12 @@ class FakeFrames : public drivers::FrameSource {
     }
     std::this_thread::sleep_until(due);
     drivers::Frame f;
-    f.image = grey_;  // never written to: frames can share it (a decoder fills its own buffers)
+    const int level = s_->ViewLevel();
+    if (view_.empty() || level != view_level_) {
+      view_ = cv::Mat(s_->options().height, s_->options().width, CV_8UC3, cv::Scalar::all(level));
+      view_level_ = level;
+    }
+    f.image = view_;  // never written to: frames can share it (a decoder fills its own buffers)
     f.captured_at = drivers::Clock::now();
     f.sequence = ++sequence_;
     last_ = f;
@@ -171,7 +183,8 @@ class FakeFrames : public drivers::FrameSource {
 
  private:
   std::shared_ptr<FakeCameraState> s_;
-  cv::Mat grey_;
+  cv::Mat view_;  // the current view's image, shared by its frames
+  int view_level_ = -1;
   std::optional<drivers::Frame> last_;
   std::uint64_t sequence_ = 0;
   drivers::Clock::time_point epoch_ = drivers::Clock::now();
