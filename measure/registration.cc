@@ -17,6 +17,29 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
+// (I - local mean) / local standard deviation, mapped to 8 bits around 128 (40 levels per
+// sigma). The floor on the deviation (3 grey levels) keeps flat, noisy regions from being
+// amplified into texture.
+cv::Mat LocalContrastNormalized(const cv::Mat& gray, double sigma) {
+  cv::Mat1f f, mean, dev2;
+  gray.convertTo(f, CV_32F);
+  cv::GaussianBlur(f, mean, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  f -= mean;
+  cv::multiply(f, f, dev2);
+  cv::GaussianBlur(dev2, dev2, cv::Size(), sigma, sigma, cv::BORDER_REPLICATE);
+  cv::Mat1b out(gray.size());
+  for (int r = 0; r < f.rows; ++r) {
+    const float* pf = f.ptr<float>(r);
+    const float* pd = dev2.ptr<float>(r);
+    unsigned char* po = out.ptr(r);
+    for (int c = 0; c < f.cols; ++c) {
+      po[c] = cv::saturate_cast<unsigned char>(128.0f + 40.0f * pf[c] /
+                                               std::sqrt(std::max(pd[c], 9.0f)));
+    }
+  }
+  return out;
+}
+
 void Require(bool ok, const char* field, double value, const char* what) {
   if (!ok) {
     throw std::invalid_argument(std::string("RegistrationOptions.") + field + " = " +
@@ -90,6 +113,8 @@ void RegistrationOptions::Check() const {
   Require(min_mask_fraction >= 0 && min_mask_fraction < 1, "min_mask_fraction", min_mask_fraction,
           "must be in [0, 1)");
   Require(min_inliers >= 3, "min_inliers", min_inliers, "must be >= 3");
+  Require(contrast_sigma_px > 0 && contrast_sigma_px <= 200, "contrast_sigma_px",
+          contrast_sigma_px, "must be in (0, 200]");
 }
 
 Eigen::Matrix3d EnuFromCamera(const Pointing& p) {
@@ -153,17 +178,33 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
   dao.eps_px = options.eps_px;
   const internal::DirectAlignResult da =
       internal::AlignEuclidean(keyframe(box), frame(box), mask(box), dao);
-  const double rho = da.correlation;
+  double rho = da.correlation;
   std::string failure = da.failure;
-  if (da.ok && rho >= options.min_correlation) {
+  bool normalized = false;
+  internal::DirectAlignResult dn;
+  if (!(da.ok && rho >= options.min_correlation) && options.contrast_normalized_retry) {
+    dn = internal::AlignEuclidean(LocalContrastNormalized(keyframe(box), options.contrast_sigma_px),
+                                  LocalContrastNormalized(frame(box), options.contrast_sigma_px),
+                                  mask(box), dao);
+    if (dn.ok && dn.correlation >= options.min_correlation) {
+      normalized = true;
+      rho = dn.correlation;
+    } else {
+      if (failure.empty()) failure = "ECC correlation " + std::to_string(rho) + " too low";
+      failure += "; normalised: " + (dn.failure.empty() ? "correlation " +
+                                                               std::to_string(dn.correlation)
+                                                         : dn.failure);
+    }
+  }
+  if ((da.ok && rho >= options.min_correlation) || normalized) {
     // Back to full-frame coordinates: frame = A (key - o) + b + o, with o the crop origin.
-    cv::Matx23d k2f = da.key_to_frame;
+    cv::Matx23d k2f = normalized ? dn.key_to_frame : da.key_to_frame;
     const double ox = box.x, oy = box.y;
     k2f(0, 2) += ox - (k2f(0, 0) * ox + k2f(0, 1) * oy);
     k2f(1, 2) += oy - (k2f(1, 0) * ox + k2f(1, 1) * oy);
     m.keyframe_to_frame = k2f;
     m.correlation = rho;
-    m.method = "ecc";
+    m.method = normalized ? "ecc-normalized" : "ecc";
     m.ok = true;
   } else {
     if (failure.empty()) failure = "ECC correlation " + std::to_string(rho) + " too low";

@@ -33,6 +33,15 @@ struct RegistrationOptions {
   double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame
+  // When the direct alignment fails, retry it on locally contrast-normalised images (each pixel
+  // minus its Gaussian local mean, over the local standard deviation): fog blends the land with
+  // the air light by distance, a gain and bias that vary across the frame, which the global
+  // gain/bias invariance of the correlation does not absorb (reservoir-a 2027-01-10: ECC
+  // correlation 0.3-0.7 or negative against the clear-weather keyframes).
+  bool contrast_normalized_retry = true;
+  // Gaussian sigma of the local mean and deviation. 2027-01-10, frames refined of 34 (fog RMSE):
+  // 6 without the retry (0.687 m), sigma 4: 8, 12: 10 (0.660), 30: 13 (0.594), 60: 16 (0.643).
+  double contrast_sigma_px = 30.0;
   bool feature_fallback = true;     // ORB + RANSAC when ECC fails
   int min_inliers = 25;             // fallback: fewer RANSAC inliers is a rejection
   void Check() const;               // throws std::invalid_argument naming the field
@@ -57,7 +66,7 @@ struct ImageMotion {
   double rotation_deg = 0.0;        // in-image rotation of the content (+u towards +v > 0)
   double correlation = 0.0;         // ECC correlation (or inlier ratio for features)
   int inliers = 0;                  // features only
-  std::string method;               // "ecc" or "orb"
+  std::string method;               // "ecc", "ecc-normalized" or "orb"
   std::string failure;              // why not ok
 };
 

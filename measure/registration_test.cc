@@ -103,6 +103,39 @@ TEST(Registration, RecoversSubPixelShift) {
   EXPECT_NEAR(f.dy_px, dy, 0.3);
 }
 
+TEST(Registration, FogLikeContrastIsRegisteredByTheNormalisedRetry) {
+  // Fog blends the land with the air light by distance: gain and bias vary across the frame.
+  const Waves waves(11, 0.5);
+  const double dx = -2.4, dy = 1.1;
+  const cv::Size size(480, 320);
+  const cv::Mat key = ShiftedWaves(waves, size, 0, 0);
+  cv::Mat1b frame = ShiftedWaves(waves, size, dx, dy);
+  for (int v = 0; v < frame.rows; ++v) {
+    for (int u = 0; u < frame.cols; ++u) {
+      const double t = 1.0 - 0.85 * u / (frame.cols - 1.0);  // transmission
+      frame(v, u) = cv::saturate_cast<uchar>(t * frame(v, u) + (1.0 - t) * 235.0);
+    }
+  }
+  const PinholeIntrinsics k{800, 800, 239.5, 159.5};
+  RegistrationOptions o;
+  o.feature_fallback = false;
+  o.contrast_normalized_retry = false;
+  const ImageMotion plain = EstimateImageMotion(key, frame, cv::Mat(), k, o);
+  EXPECT_FALSE(plain.ok) << "correlation " << plain.correlation;
+  o.contrast_normalized_retry = true;
+  const ImageMotion m = EstimateImageMotion(key, frame, cv::Mat(), k, o);
+  ASSERT_TRUE(m.ok) << m.failure;
+  EXPECT_EQ(m.method, "ecc-normalized");
+  EXPECT_NEAR(m.dx_px, dx, 0.05);
+  EXPECT_NEAR(m.dy_px, dy, 0.05);
+  EXPECT_NEAR(m.rotation_deg, 0.0, 0.01);
+  // Clear weather: the first attempt succeeds, no retry.
+  const ImageMotion clear =
+      EstimateImageMotion(key, ShiftedWaves(waves, size, dx, dy), cv::Mat(), k, o);
+  ASSERT_TRUE(clear.ok) << clear.failure;
+  EXPECT_EQ(clear.method, "ecc");
+}
+
 TEST(Registration, RecoversPanTiltRollOfRotatedCamera) {
   const cv::Size size(640, 360);
   const PinholeIntrinsics k{1200, 1200, 319.5, 179.5};
