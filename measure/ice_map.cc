@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
@@ -317,48 +318,59 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     // rounding); the exact per-cell tests below still decide, so the result is unchanged.
     const Eigen::Vector3d step_cam = cam_from_enu.col(0) * cell;
     const double ex = map.raster_origin_en.x() + 0.5 * cell - c.x();
-    for (int r = r_lo; r <= r_hi; ++r) {
-      const double ey = map.raster_origin_en.y() - (r + 0.5) * cell - c.y();
-      if (ey * ey > reach * reach) continue;
-      const Eigen::Vector3d base_cam = cam_from_enu * Eigen::Vector3d(ex, ey, surface_up_m - c.z());
-      double lo = c_lo, hi = c_hi;
-      const double half = std::sqrt(reach * reach - ey * ey);
-      lo = std::max(lo, (-half - ex) / cell - 0.5);
-      hi = std::min(hi, (half - ex) / cell + 0.5);
-      ClipLinear(base_cam.z(), step_cam.z(), &lo, &hi);
-      ClipLinear(xmax * base_cam.z() - base_cam.x(), xmax * step_cam.z() - step_cam.x(), &lo, &hi);
-      ClipLinear(xmax * base_cam.z() + base_cam.x(), xmax * step_cam.z() + step_cam.x(), &lo, &hi);
-      ClipLinear(ymax * base_cam.z() - base_cam.y(), ymax * step_cam.z() - step_cam.y(), &lo, &hi);
-      ClipLinear(ymax * base_cam.z() + base_cam.y(), ymax * step_cam.z() + step_cam.y(), &lo, &hi);
-      if (!(lo <= hi)) continue;
-      const int col_lo =
-          static_cast<int>(std::max(std::floor(lo) - 2.0, static_cast<double>(c_lo)));
-      const int col_hi = static_cast<int>(std::min(std::ceil(hi) + 2.0, static_cast<double>(c_hi)));
-      const float* pin = inside.ptr<float>(r);
-      float* pw = sum_w.ptr<float>(r);
-      float* pi = sum_ice.ptr<float>(r);
-      for (int col = col_lo; col <= col_hi; ++col) {
-        if (pin[col] <= 0.0f) continue;
-        const Eigen::Vector2d g = map.CellCentre(r, col);
-        const Eigen::Vector3d d(g.x() - c.x(), g.y() - c.y(), surface_up_m - c.z());
-        const double range = d.head<2>().norm();
-        if (range > reach) continue;
-        const Eigen::Vector3d pc = cam_from_enu * d;
-        if (pc.z() <= 0.0) continue;
-        const double x = pc.x() / pc.z(), y = pc.y() / pc.z();
-        if (std::abs(x) > xmax || std::abs(y) > ymax) continue;
-        const Eigen::Vector2d dist = Distort(in, {x, y});
-        const double u = in.fx * dist.x() + in.cx, v = in.fy * dist.y() + in.cy;
-        if (u < 0.0 || v < 0.0 || u > in.width - 1.0 || v > in.height - 1.0) continue;
-        const BilinearTap tap = TapAt(soft.valid, u, v);
-        if (tap.At(soft.valid) < options.min_valid) continue;
-        const double s_rad =
-            RadialPrecision(range, height, sd, in.fy, obs.error.row_px, obs.error.height_m);
-        const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
-        pw[col] += static_cast<float>(w);
-        pi[col] += static_cast<float>(w * tap.At(soft.ice));
+    // Rows are independent (each cell is written by its own row only, in observation order),
+    // so they run in parallel with the same sums; the merge is the patrol's tail.
+    const auto project_rows = [&](const cv::Range& band) {
+      for (int r = band.start; r < band.end; ++r) {
+        const double ey = map.raster_origin_en.y() - (r + 0.5) * cell - c.y();
+        if (ey * ey > reach * reach) continue;
+        const Eigen::Vector3d base_cam =
+            cam_from_enu * Eigen::Vector3d(ex, ey, surface_up_m - c.z());
+        double lo = c_lo, hi = c_hi;
+        const double half = std::sqrt(reach * reach - ey * ey);
+        lo = std::max(lo, (-half - ex) / cell - 0.5);
+        hi = std::min(hi, (half - ex) / cell + 0.5);
+        ClipLinear(base_cam.z(), step_cam.z(), &lo, &hi);
+        ClipLinear(xmax * base_cam.z() - base_cam.x(), xmax * step_cam.z() - step_cam.x(), &lo,
+                   &hi);
+        ClipLinear(xmax * base_cam.z() + base_cam.x(), xmax * step_cam.z() + step_cam.x(), &lo,
+                   &hi);
+        ClipLinear(ymax * base_cam.z() - base_cam.y(), ymax * step_cam.z() - step_cam.y(), &lo,
+                   &hi);
+        ClipLinear(ymax * base_cam.z() + base_cam.y(), ymax * step_cam.z() + step_cam.y(), &lo,
+                   &hi);
+        if (!(lo <= hi)) continue;
+        const int col_lo =
+            static_cast<int>(std::max(std::floor(lo) - 2.0, static_cast<double>(c_lo)));
+        const int col_hi =
+            static_cast<int>(std::min(std::ceil(hi) + 2.0, static_cast<double>(c_hi)));
+        const float* pin = inside.ptr<float>(r);
+        float* pw = sum_w.ptr<float>(r);
+        float* pi = sum_ice.ptr<float>(r);
+        for (int col = col_lo; col <= col_hi; ++col) {
+          if (pin[col] <= 0.0f) continue;
+          const Eigen::Vector2d g = map.CellCentre(r, col);
+          const Eigen::Vector3d d(g.x() - c.x(), g.y() - c.y(), surface_up_m - c.z());
+          const double range = d.head<2>().norm();
+          if (range > reach) continue;
+          const Eigen::Vector3d pc = cam_from_enu * d;
+          if (pc.z() <= 0.0) continue;
+          const double x = pc.x() / pc.z(), y = pc.y() / pc.z();
+          if (std::abs(x) > xmax || std::abs(y) > ymax) continue;
+          const Eigen::Vector2d dist = Distort(in, {x, y});
+          const double u = in.fx * dist.x() + in.cx, v = in.fy * dist.y() + in.cy;
+          if (u < 0.0 || v < 0.0 || u > in.width - 1.0 || v > in.height - 1.0) continue;
+          const BilinearTap tap = TapAt(soft.valid, u, v);
+          if (tap.At(soft.valid) < options.min_valid) continue;
+          const double s_rad =
+              RadialPrecision(range, height, sd, in.fy, obs.error.row_px, obs.error.height_m);
+          const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
+          pw[col] += static_cast<float>(w);
+          pi[col] += static_cast<float>(w * tap.At(soft.ice));
+        }
       }
-    }
+    };
+    if (r_lo <= r_hi) cv::parallel_for_(cv::Range(r_lo, r_hi + 1), project_rows);
   }
 
   // Shoreline cells whose centre lies on land get no vote (the masks exclude land): they take
