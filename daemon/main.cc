@@ -2,14 +2,14 @@
 //   icewatchd --config F          run (systemd: Type=notify)
 //   icewatchd --check-config F    validate F and exit 0 (valid) or 2 (every error listed)
 //   icewatchd --version
+#include <spdlog/pattern_formatter.h>
+#include <spdlog/sinks/stdout_sinks.h>
+#include <spdlog/spdlog.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <string>
-
-#include <spdlog/pattern_formatter.h>
-#include <spdlog/sinks/stdout_sinks.h>
-#include <spdlog/spdlog.h>
 
 #include "daemon/config.h"
 #include "daemon/runtime.h"
@@ -33,9 +33,22 @@ class JournalPriority final : public spdlog::custom_flag_formatter {
   }
 };
 
+// Errors before the logger exists (a bad command line or config), one journald record per line
+// at priority err when journald reads the stream, so `journalctl -p err` shows why it stopped.
+void PrintStartupError(const std::string& text) {
+  const bool journal = std::getenv("JOURNAL_STREAM") != nullptr;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    std::fprintf(stderr, "%s%.*s\n", journal ? "<3>" : "", static_cast<int>(end - start),
+                 text.data() + start);
+    start = end + 1;
+  }
+}
+
 int Usage() {
-  std::fprintf(stderr,
-               "usage: icewatchd --config FILE | --check-config FILE | --version\n");
+  std::fprintf(stderr, "usage: icewatchd --config FILE | --check-config FILE | --version\n");
   return 2;
 }
 
@@ -54,7 +67,7 @@ int main(int argc, char** argv) {
       check_only = a == "--check-config";
       config_path = argv[++i];
     } else {
-      std::fprintf(stderr, "icewatchd: unknown or incomplete argument '%s'\n", a.c_str());
+      PrintStartupError("icewatchd: unknown or incomplete argument '" + a + "'");
       return Usage();
     }
   }
@@ -64,7 +77,7 @@ int main(int argc, char** argv) {
   try {
     config = LoadConfig(config_path);
   } catch (const ConfigError& e) {
-    std::fprintf(stderr, "icewatchd: invalid config: %s\n", e.what());
+    PrintStartupError(std::string("icewatchd: invalid config: ") + e.what());
     return 2;
   }
   if (check_only) {

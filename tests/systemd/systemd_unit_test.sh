@@ -329,6 +329,8 @@ check "invalid config: ActiveState=failed" eq "$(prop ActiveState)" failed
 check "invalid config: SubState=failed (no auto-restart scheduled)" eq "$(prop SubState)" failed
 check "invalid config: ExecMainStatus=2" eq "$(prop ExecMainStatus)" 2
 check "invalid config: the API does not answer" eq "$(http_code "http://127.0.0.1:$port/healthz")" 000
+check "invalid config: the reason is in the journal at priority err" bash -c \
+  "nsenter -t $sd_pid -m -p -- journalctl --no-pager -p err -u icewatchd.service | grep -q 'invalid config'"
 
 echo "--- journal: warnings and errors about icewatchd.service ---"
 in_ns journalctl --no-pager -p warning -u icewatchd.service | grep -v "Failed to parse system call"
