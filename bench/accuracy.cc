@@ -26,7 +26,8 @@ double WallSince(std::chrono::steady_clock::time_point t0) {
 double DistanceToRing(const Ring2& ring, const Eigen::Vector2d& p) {
   double best = 1e300;
   for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
-    const Eigen::Vector2d a = ring[j], d = ring[i] - ring[j];
+    const Eigen::Vector2d& a = ring[j];
+    const Eigen::Vector2d d = ring[i] - ring[j];
     const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-12), 0.0, 1.0);
     best = std::min(best, (a + t * d - p).norm());
   }
@@ -51,7 +52,8 @@ std::vector<TruthSample> SampleTruthEdge(const std::vector<sim::Polygon>& truth,
   for (const auto& poly : truth) {
     for (const auto& ring : poly) {
       for (std::size_t i = 0; i < ring.size(); ++i) {
-        const Eigen::Vector2d a = ring[i], b = ring[(i + 1) % ring.size()];
+        const Eigen::Vector2d& a = ring[i];
+        const Eigen::Vector2d& b = ring[(i + 1) % ring.size()];
         const double len = (b - a).norm();
         if (len <= 0.0) continue;
         const Eigen::Vector2d t = (b - a) / len;
