@@ -2,10 +2,12 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
-#include <stdexcept>
-
+#include <exception>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
 
 #include "measure/patrol_plan.h"
 
@@ -49,9 +51,12 @@ cv::Mat ToGray(const cv::Mat& image) {
 
 const char* PipelineMethodName(PipelineMethod method) {
   switch (method) {
-    case PipelineMethod::kMono: return "mono";
-    case PipelineMethod::kStereo: return "stereo";
-    case PipelineMethod::kStereoRefined: return "stereo-refined";
+    case PipelineMethod::kMono:
+      return "mono";
+    case PipelineMethod::kStereo:
+      return "stereo";
+    case PipelineMethod::kStereoRefined:
+      return "stereo-refined";
   }
   return "?";
 }
@@ -77,7 +82,8 @@ void StationPipelineOptions::Check() const {
     throw std::invalid_argument("StationPipelineOptions.roi_erode_px: must be >= 0");
   }
   if (!(max_depression_correction_deg > 0.0)) {
-    throw std::invalid_argument("StationPipelineOptions.max_depression_correction_deg: must be > 0");
+    throw std::invalid_argument(
+        "StationPipelineOptions.max_depression_correction_deg: must be > 0");
   }
   if (stereo_iterations < 1 || stereo_iterations > 10) {
     throw std::invalid_argument("StationPipelineOptions.stereo_iterations: must be in 1..10");
@@ -210,9 +216,9 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
       const std::size_t b = (a + 1) % station->cameras.size();
       StationCameraResult& ra = station->cameras[a];
       const StationCameraResult& rb = station->cameras[b];
-      ra.triangulated = TriangulateEdge(ra.edges, ra.view, cameras[ra.camera].error, rb.view,
-                                        cameras[rb.camera].error, rb.mask, surface_up_m,
-                                        options.triangulation);
+      ra.triangulated =
+          TriangulateEdge(ra.edges, ra.view, cameras[ra.camera].error, rb.view,
+                          cameras[rb.camera].error, rb.mask, surface_up_m, options.triangulation);
       if (ra.triangulated.correction_samples >= options.min_correction_samples &&
           std::abs(ra.triangulated.depression_correction_a_rad) <= max_corr) {
         corrections[a] = ra.triangulated.depression_correction_a_rad;
@@ -230,6 +236,58 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
   }
 }
 
+namespace {
+
+// One camera's frame of a station: refinement, ROI, segmentation, edge (no stereo).
+void ProcessFrame(const std::string& station, const StationFrame& f, const PipelineCamera& cam,
+                  const Ring2& shoreline, double surface_up_m, const KeyframeStore* keyframes,
+                  const StationPipelineOptions& options, StationCameraResult* result,
+                  StationTimings* timing) {
+  StationCameraResult& res = *result;
+  res.camera = f.camera;
+  res.reported_view = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration, f.pan_deg,
+                                          f.tilt_deg, f.zoom);
+  res.view = res.reported_view;
+  const cv::Mat gray = ToGray(f.image);
+
+  auto t0 = std::chrono::steady_clock::now();
+  if (options.method == PipelineMethod::kStereoRefined && keyframes != nullptr) {
+    res.refinement =
+        keyframes->Refine(station, cam.id, gray, PointingOf(res.view.angles), options.registration);
+    if (res.refinement && res.refinement->accepted) {
+      res.view.angles = AnglesOf(res.refinement->refined);
+    }
+  }
+  timing->refinement_s += Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  ReservoirMasks(res.view, shoreline, surface_up_m, options.roi_step_px, options.land_margin_m,
+                 &res.roi, nullptr);
+  if (options.roi_erode_px > 0.0) {
+    const int k = static_cast<int>(std::ceil(options.roi_erode_px));
+    cv::erode(res.roi, res.roi,
+              cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * k + 1, 2 * k + 1)));
+  }
+  timing->roi_s += Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  SegmentationResult seg = SegmentIce(f.image, res.roi, options.segmentation);
+  if (options.refine_mask_edge && seg.stats.split) {
+    seg.mask = RefineMaskEdge(f.image, seg.mask, options.mask_edge);
+    seg.stats.ice_pixels = cv::countNonZero(seg.mask == kSegIce);
+    seg.stats.water_pixels = cv::countNonZero(seg.mask == kSegWater);
+  }
+  res.mask = seg.mask;
+  res.segmentation = seg.stats;
+  timing->segmentation_s += Seconds(t0);
+
+  t0 = std::chrono::steady_clock::now();
+  res.edges = ExtractIceEdge(res.mask, gray, options.edge);
+  timing->edge_s += Seconds(t0);
+}
+
+}  // namespace
+
 StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
                              const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
                              double surface_up_m, const KeyframeStore* keyframes,
@@ -246,49 +304,32 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
       throw std::invalid_argument("ProcessStation " + station + ": frame of camera " +
                                   cameras[f.camera].id + " must be a non-empty BGR image");
     }
-    const PipelineCamera& cam = cameras[f.camera];
-    StationCameraResult res;
-    res.camera = f.camera;
-    res.reported_view = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration,
-                                            f.pan_deg, f.tilt_deg, f.zoom);
-    res.view = res.reported_view;
-    const cv::Mat gray = ToGray(f.image);
-
-    auto t0 = std::chrono::steady_clock::now();
-    if (options.method == PipelineMethod::kStereoRefined && keyframes != nullptr) {
-      res.refinement = keyframes->Refine(station, cam.id, gray, PointingOf(res.view.angles),
-                                         options.registration);
-      if (res.refinement && res.refinement->accepted) {
-        res.view.angles = AnglesOf(res.refinement->refined);
-      }
-    }
-    out.timings.refinement_s += Seconds(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    ReservoirMasks(res.view, shoreline, surface_up_m, options.roi_step_px, options.land_margin_m,
-                   &res.roi, nullptr);
-    if (options.roi_erode_px > 0.0) {
-      const int k = static_cast<int>(std::ceil(options.roi_erode_px));
-      cv::erode(res.roi, res.roi,
-                cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * k + 1, 2 * k + 1)));
-    }
-    out.timings.roi_s += Seconds(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    SegmentationResult seg = SegmentIce(f.image, res.roi, options.segmentation);
-    if (options.refine_mask_edge && seg.stats.split) {
-      seg.mask = RefineMaskEdge(f.image, seg.mask, options.mask_edge);
-      seg.stats.ice_pixels = cv::countNonZero(seg.mask == kSegIce);
-      seg.stats.water_pixels = cv::countNonZero(seg.mask == kSegWater);
-    }
-    res.mask = seg.mask;
-    res.segmentation = seg.stats;
-    out.timings.segmentation_s += Seconds(t0);
-
-    t0 = std::chrono::steady_clock::now();
-    res.edges = ExtractIceEdge(res.mask, gray, options.edge);
-    out.timings.edge_s += Seconds(t0);
-    out.cameras.push_back(std::move(res));
+  }
+  // The cameras' frames are independent until the stereo step: one per thread when OpenCV has
+  // threads (the daemon's last station of a patrol is waited for), in order otherwise.
+  std::vector<StationCameraResult> results(frames.size());
+  std::vector<StationTimings> timings(frames.size());
+  std::vector<std::exception_ptr> errors(frames.size());
+  cv::parallel_for_(
+      cv::Range(0, static_cast<int>(frames.size())),
+      [&](const cv::Range& range) {
+        for (int k = range.start; k < range.end; ++k) {
+          try {
+            ProcessFrame(station, frames[k], cameras[frames[k].camera], shoreline, surface_up_m,
+                         keyframes, options, &results[k], &timings[k]);
+          } catch (...) {
+            errors[k] = std::current_exception();
+          }
+        }
+      },
+      static_cast<double>(frames.size()));
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    if (errors[k]) std::rethrow_exception(errors[k]);
+    out.timings.refinement_s += timings[k].refinement_s;
+    out.timings.roi_s += timings[k].roi_s;
+    out.timings.segmentation_s += timings[k].segmentation_s;
+    out.timings.edge_s += timings[k].edge_s;
+    out.cameras.push_back(std::move(results[k]));
   }
 
   if (options.method != PipelineMethod::kMono) {
@@ -319,8 +360,8 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   int n = 1;                                      // frame 0: zero by construction
   for (std::size_t k = 1; k < frames.size(); ++k) {
     const StationFrame& f = frames[k];
-    const CameraView v = ViewFromCalibration(camera.center_in_enu, camera.lens,
-                                             camera.calibration, f.pan_deg, f.tilt_deg, f.zoom);
+    const CameraView v = ViewFromCalibration(camera.center_in_enu, camera.lens, camera.calibration,
+                                             f.pan_deg, f.tilt_deg, f.zoom);
     const ImageMotion motion = EstimateImageMotion(key.gray, ToGray(f.image), key.land_mask,
                                                    key.intrinsics, options.registration);
     const Pointing pk = PointingOf(v.angles);
@@ -333,8 +374,7 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
     ++n;
   }
   const Eigen::Vector3d mean = sum / n;
-  key.pointing = {p0.azimuth_deg - mean.x(), p0.depression_deg - mean.y(),
-                  p0.roll_deg - mean.z()};
+  key.pointing = {p0.azimuth_deg - mean.x(), p0.depression_deg - mean.y(), p0.roll_deg - mean.z()};
   return key;
 }
 
@@ -349,6 +389,9 @@ IceMap MergePatrol(const std::vector<StationResult>& stations,
       o.view = c.view;  // already depression-corrected
       o.mask = c.mask;
       o.error = cameras[c.camera].error;
+      if (std::getenv("TEMP_ANCHORED") && c.depression_correction_deg != 0.0) {
+        o.error.depression_deg *= std::atof(std::getenv("TEMP_ANCHORED"));
+      }
       obs.push_back(std::move(o));
       if (!c.triangulated.polylines.empty()) edges.push_back(c.triangulated);
     }
