@@ -284,8 +284,11 @@ int Bench(int argc, char** argv) {
     }
   }
   std::printf("rss right after the last patrol: %.1f MB\n", RssKb(d.pid()) / 1024.0);
+  // Streams still open (as between patrols a few seconds apart), the patrol's heap trimmed.
+  std::this_thread::sleep_for(3s);
+  std::printf("rss 3 s after the last patrol, streams open: %.1f MB\n", RssKb(d.pid()) / 1024.0);
   // Between patrols proper: the workers pause their streams 10 s after the last station.
-  std::this_thread::sleep_for(12s);
+  std::this_thread::sleep_for(9s);
   const double cpu0 = CpuSeconds(d.pid());
   const auto threads0 = ThreadCpuSeconds(d.pid());
   std::this_thread::sleep_for(10s);

@@ -1,5 +1,6 @@
 #include "daemon/camera_worker.h"
 
+#include <malloc.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -227,6 +228,9 @@ void CameraWorker::PollHealth() {
   if (frames_ && streaming_ && SteadyClock::now() - last_visit_ > stream_idle_after_) {
     frames_->Stop();
     streaming_ = false;
+    // The decoder's frames were freed on its own threads' heaps: hand them back to the system
+    // (the patrol's malloc_trim ran before the pause).
+    malloc_trim(0);
     spdlog::info("[{}] stream paused: no station for {} ms (resumed at the next visit)", config_.id,
                  stream_idle_after_.count());
   }
