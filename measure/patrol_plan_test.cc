@@ -11,9 +11,9 @@ std::vector<PatrolCamera> TwoCameras() {
   lens.k1 = {{0.0, -0.2}, {1.0, 0.0}};
   lens.k2 = {{0.0, 0.0}, {1.0, 0.0}};
   std::vector<PatrolCamera> cams(2);
-  cams[0].id = "w";
+  cams[0].id = std::string("w");  // a 1-char literal trips GCC 12 -Wrestrict (false positive)
   cams[0].center_in_enu = Eigen::Vector3d(-90, -125, 8.2);
-  cams[1].id = "e";
+  cams[1].id = std::string("e");
   cams[1].center_in_enu = Eigen::Vector3d(70, -122, 10.5);
   for (auto& c : cams) {
     c.lens = lens;
