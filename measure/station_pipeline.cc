@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <opencv2/core/utility.hpp>
@@ -389,9 +388,6 @@ IceMap MergePatrol(const std::vector<StationResult>& stations,
       o.view = c.view;  // already depression-corrected
       o.mask = c.mask;
       o.error = cameras[c.camera].error;
-      if (std::getenv("TEMP_ANCHORED") && c.depression_correction_deg != 0.0) {
-        o.error.depression_deg *= std::atof(std::getenv("TEMP_ANCHORED"));
-      }
       obs.push_back(std::move(o));
       if (!c.triangulated.polylines.empty()) edges.push_back(c.triangulated);
     }
