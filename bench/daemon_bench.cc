@@ -8,7 +8,7 @@
 // "camsim" (icewatch-camsim on the shared reservoir-a scenario: ONVIF moves, two 1080p RTSP
 // streams at --fps, config/demo.json with its stereo measurement and PlanPatrol stations).
 // Usage: daemon_bench [--cameras fake|camsim] [--rate 1000] [--seconds 5] [--move-ms 400]
-//                     [--fps 5] [--stations 4] [--timeline]
+//                     [--fps 10] [--stations 8] [--timeline]
 //   --timeline: the daemon logs at debug level; prints each station's and patrol's timeline.
 #include <signal.h>
 #include <unistd.h>
@@ -133,7 +133,7 @@ std::vector<double> CamsimBounds(const std::string& db_path, const std::vector<s
 }
 
 int Bench(int argc, char** argv) {
-  int rate = 1000, seconds = 5, move_ms = 400, fps = 5, max_stations = 4;
+  int rate = 1000, seconds = 5, move_ms = 400, fps = 10, max_stations = 8;  // the demo's
   std::string cameras = "fake";
   bool timeline = false;
   for (int i = 1; i < argc; i += 2) {

@@ -6,6 +6,8 @@
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include <malloc.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -72,6 +74,10 @@ int main(int argc, char** argv) {
     }
   }
   if (config_path.empty()) return Usage();
+
+  // Two heaps instead of one per thread (13 threads): the frames and masks freed by one thread
+  // and reused by another stay in fewer, less fragmented heaps that malloc_trim can empty.
+  mallopt(M_ARENA_MAX, 2);
 
   Config config;
   try {
