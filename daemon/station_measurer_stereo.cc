@@ -4,11 +4,14 @@
 
 #include <fstream>
 #include <map>
+#include <mutex>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "daemon/station_measurer.h"
 #include "daemon/station_planner.h"
 #include "measure/calibration.h"
+#include "measure/roll_selfcal.h"
 #include "measure/station_pipeline.h"
 
 namespace icewatch::daemon {
@@ -25,10 +28,65 @@ measure::CameraCalibration DefaultCalibration(const CameraConfig& c) {
 
 using Calibrations = std::map<std::string, measure::CameraCalibration>;
 
+// Each camera's roll learnt from the patrols' stereo anchors (measure/roll_selfcal: the GCP
+// calibration's roll is the weak part of the pose). A patrol's measurement gets the roll learnt
+// so far; its own fit (six re-runs of every station's stereo step) runs on a thread after the
+// measurement, for the next patrol, so the patrol does not wait for it.
+class RollLearner {
+ public:
+  ~RollLearner() { Wait(); }
+  void Apply(const std::vector<measure::PipelineCamera>& cameras, double surface_up_m,
+             const measure::StationPipelineOptions& options,
+             std::vector<measure::StationResult>* stations) {
+    Wait();
+    Reset(cameras);
+    const int n = measure::ApplyLearntRoll(cameras, surface_up_m, options, state_, stations);
+    if (n > 0) spdlog::debug("roll self-calibration: learnt roll applied to {} camera(s)", n);
+  }
+  // `stations` as measured (before Apply).
+  void Learn(std::vector<measure::PipelineCamera> cameras, double surface_up_m,
+             measure::StationPipelineOptions options,
+             std::vector<measure::StationResult> stations) {
+    Wait();
+    worker_ = std::thread([this, cameras = std::move(cameras), surface_up_m, options,
+                           stations = std::move(stations)]() mutable {
+      try {
+        const auto fits =
+            measure::SelfCalibrateRoll(cameras, surface_up_m, options, {}, &stations, &state_);
+        for (const measure::RollFit& f : fits) {
+          spdlog::info(
+              "roll self-calibration: {} {} ({} anchors in {} views, std error {:.3f} deg): "
+              "roll correction {:+.3f} deg for the next patrol",
+              cameras[f.camera].id, f.measured ? "fitted" : "not fitted", f.anchors, f.views,
+              f.std_error_deg, f.roll_correction_deg);
+        }
+      } catch (const std::exception& e) {
+        spdlog::error("roll self-calibration failed: {}", e.what());
+      }
+    });
+  }
+
+ private:
+  void Wait() {
+    if (worker_.joinable()) worker_.join();
+  }
+  // The state is by camera index: a different camera list starts over.
+  void Reset(const std::vector<measure::PipelineCamera>& cameras) {
+    std::vector<std::string> ids;
+    for (const auto& c : cameras) ids.push_back(c.id);
+    if (ids != ids_) state_ = {};
+    ids_ = std::move(ids);
+  }
+  measure::RollSelfCalState state_;  // only the worker or (after Wait) the caller touches it
+  std::vector<std::string> ids_;
+  std::thread worker_;
+};
+
 // One patrol: each station through the station pipeline as it arrives, fused at the end.
 class PipelinePatrol : public PatrolMeasurement {
  public:
-  PipelinePatrol(const Config& config, const Calibrations& calibrations) : config_(config) {
+  PipelinePatrol(const Config& config, const Calibrations& calibrations, RollLearner* roll)
+      : config_(config), roll_(roll) {
     for (const auto& c : config.cameras) {
       measure::PipelineCamera pc;
       pc.id = c.id;
@@ -91,8 +149,11 @@ class PipelinePatrol : public PatrolMeasurement {
       m.note = "no station gave frames to measure";
       return m;
     }
+    std::vector<measure::StationResult> as_measured = results_;  // the images are shared
+    roll_->Apply(cameras_, config_.site.surface_up_m, options_, &results_);
     measure::IceMap map = measure::MergePatrol(results_, cameras_, config_.site.shoreline_enu,
                                                config_.site.surface_up_m);
+    roll_->Learn(cameras_, config_.site.surface_up_m, options_, std::move(as_measured));
     m.area_m2 = map.ice_area_m2;
     m.area_sigma_m2 = map.area_sigma_m2;
     m.ice_fraction = map.ice_fraction;
@@ -103,6 +164,7 @@ class PipelinePatrol : public PatrolMeasurement {
 
  private:
   const Config& config_;
+  RollLearner* roll_;
   std::vector<measure::PipelineCamera> cameras_;
   std::map<std::string, int> index_;
   measure::StationPipelineOptions options_;
@@ -133,11 +195,12 @@ class PipelineMeasurer : public StationMeasurer {
   }
 
   std::unique_ptr<PatrolMeasurement> Begin(const Config& config) override {
-    return std::make_unique<PipelinePatrol>(config, calibrations_);
+    return std::make_unique<PipelinePatrol>(config, calibrations_, &roll_);
   }
 
  private:
   Calibrations calibrations_;
+  RollLearner roll_;
 };
 
 }  // namespace

@@ -205,6 +205,25 @@ void AddRoll(int camera, double delta_rad, std::vector<StationResult>* stations)
 
 }  // namespace
 
+int ApplyLearntRoll(const std::vector<PipelineCamera>& cameras, double surface_up_m,
+                    const StationPipelineOptions& station_options, const RollSelfCalState& state,
+                    std::vector<StationResult>* stations) {
+  station_options.Check();
+  int changed = 0;
+  for (std::size_t k = 0; k < cameras.size() && k < state.cameras.size(); ++k) {
+    const RollSelfCalState::Camera& s = state.cameras[k];
+    if (!s.known || s.roll_correction_deg == 0.0) continue;
+    AddRoll(static_cast<int>(k), DegToRad(s.roll_correction_deg), stations);
+    ++changed;
+  }
+  if (changed > 0) {
+    for (StationResult& st : *stations) {
+      CorrectDepressionFromStereo(cameras, surface_up_m, station_options, &st);
+    }
+  }
+  return changed;
+}
+
 std::vector<RollFit> SelfCalibrateRoll(const std::vector<PipelineCamera>& cameras,
                                        double surface_up_m,
                                        const StationPipelineOptions& station_options,

@@ -76,4 +76,12 @@ std::vector<RollFit> SelfCalibrateRoll(const std::vector<PipelineCamera>& camera
                                        std::vector<StationResult>* stations,
                                        RollSelfCalState* state = nullptr);
 
+// Only step 1 of SelfCalibrateRoll: adds the roll `state` learnt in earlier patrols to every view
+// of its camera and re-runs the stereo stage if any changed; no fit, the state unchanged. For a
+// measurement that must not wait for this patrol's own fit (the daemon fits after storing, for
+// the next patrol). Returns how many cameras' roll changed.
+int ApplyLearntRoll(const std::vector<PipelineCamera>& cameras, double surface_up_m,
+                    const StationPipelineOptions& station_options, const RollSelfCalState& state,
+                    std::vector<StationResult>* stations);
+
 }  // namespace icewatch::measure

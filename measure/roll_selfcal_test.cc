@@ -154,6 +154,25 @@ TEST(RollSelfCalTest, StateCarriesTheRollToTheNextPatrol) {
   EXPECT_EQ(state.cameras[0].patrols, 1);
 }
 
+// What a state learnt, applied without a fit: the same views as SelfCalibrateRoll's prior step.
+TEST(RollSelfCalTest, ApplyLearntRollAddsTheStatesRollOnly) {
+  const auto cams = Cameras();
+  StationPipelineOptions options;
+  RollSelfCalState state;
+  state.cameras.resize(2);
+  state.cameras[0].known = true;
+  state.cameras[0].roll_correction_deg = -0.15;
+  auto patrol = MakePatrol(0.15, 0.05, cams, options);
+  EXPECT_EQ(ApplyLearntRoll(cams, 0.0, options, state, &patrol), 1);
+  for (const auto& st : patrol) {
+    EXPECT_NEAR(RadToDeg(st.cameras[0].view.angles.roll_rad), 0.0, 1e-9) << st.station;
+    EXPECT_NEAR(RadToDeg(st.cameras[1].view.angles.roll_rad), 0.05, 1e-9) << st.station;
+  }
+  EXPECT_EQ(state.cameras[0].patrols, 0);
+  RollSelfCalState empty;
+  EXPECT_EQ(ApplyLearntRoll(cams, 0.0, options, empty, &patrol), 0);
+}
+
 TEST(RollSelfCalTest, OptionsNameTheBadField) {
   RollSelfCalOptions o;
   o.rounds = 0;

@@ -60,6 +60,10 @@ TEST_F(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
   Json b = GetJson(d.port(), m["boundary_url"].get<std::string>());
   ASSERT_TRUE(b.is_object());
   EXPECT_EQ(b["type"], "FeatureCollection");
+  // After the measurement the patrol's stereo anchors are fitted for each camera's roll, which
+  // the next patrol applies (measure/roll_selfcal; the 4-station e2e patrol may be too short
+  // for an accepted fit, but the fit runs and says so per camera).
+  EXPECT_TRUE(d.WaitForLog("roll self-calibration: cam-east", seconds(30))) << d.Log();
   EXPECT_EQ(d.StopAndWait(SIGTERM, seconds(15)), 0) << d.Log();
 }
 
