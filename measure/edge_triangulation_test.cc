@@ -6,6 +6,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "measure/disc_scene_testing.h"
+
 namespace icewatch::measure {
 namespace {
 
@@ -14,11 +16,7 @@ const Eigen::Vector2d kDiscCentre(0.0, 250.0);
 constexpr double kDiscRadius = 30.0;
 
 CameraView MakeView(const Eigen::Vector3d& centre, const Eigen::Vector2d& target) {
-  CameraView v;
-  v.center_in_enu = centre;
-  const Eigen::Vector2d d = target - centre.head<2>();
-  v.angles.azimuth_rad = std::atan2(d.x(), d.y());
-  v.angles.depression_rad = std::atan2(centre.z(), d.norm());
+  CameraView v = testing::AimedView(centre, target);
   v.angles.roll_rad = DegToRad(0.2);
   v.intrinsics.width = 1280;
   v.intrinsics.height = 540;
@@ -27,33 +25,6 @@ CameraView MakeView(const Eigen::Vector3d& centre, const Eigen::Vector2d& target
   v.intrinsics.cy = 269.5 - 2.0;
   v.intrinsics.k1 = -0.02;
   return v;
-}
-
-// The ground-truth mask of a camera: ice inside the disc, water elsewhere below the horizon.
-cv::Mat1b RenderMask(const CameraView& view) {
-  cv::Mat1b mask(view.intrinsics.height, view.intrinsics.width, static_cast<unsigned char>(0));
-  for (int r = 0; r < mask.rows; ++r) {
-    for (int c = 0; c < mask.cols; ++c) {
-      const GroundHit hit = GroundPointFromPixel(view, {c, r}, 0.0);
-      if (!hit.ok()) continue;
-      mask(r, c) = (hit.point_in_enu.head<2>() - kDiscCentre).norm() < kDiscRadius ? 2 : 1;
-    }
-  }
-  return mask;
-}
-
-// The disc's edge as A sees it (exact sub-pixel points, the near half facing the cameras).
-std::vector<EdgePolyline> EdgeInA(const CameraView& view) {
-  EdgePolyline poly;
-  for (int i = 0; i <= 180; ++i) {
-    const double t = M_PI + M_PI * i / 180.0;  // southern half
-    const Eigen::Vector2d g = kDiscCentre + kDiscRadius * Eigen::Vector2d(std::cos(t), std::sin(t));
-    const Projection p = PixelFromEnuPoint(view, {g.x(), g.y(), 0.0});
-    if (!p.ok()) continue;
-    poly.points.emplace_back(p.pixel.x(), p.pixel.y());
-    poly.confidence.push_back(1.0);
-  }
-  return {poly};
 }
 
 double EdgeError(const TriangulatedEdgePoint& p) {
@@ -70,8 +41,8 @@ class EdgeTriangulationTest : public ::testing::Test {
   void SetUp() override {
     a_ = MakeView({-75, 0, 10}, kDiscCentre);
     b_ = MakeView({75, 0, 10}, kDiscCentre);
-    mask_b_ = RenderMask(b_);
-    edges_a_ = EdgeInA(a_);
+    mask_b_ = testing::DiscMask(b_, kDiscCentre, kDiscRadius);
+    edges_a_ = testing::DiscEdge(a_, kDiscCentre, kDiscRadius, 180);  // the near half
     ASSERT_GT(edges_a_[0].points.size(), 150u);
   }
   CameraView a_, b_;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "measure/disc_scene_testing.h"
+
 namespace icewatch::measure {
 namespace {
 
@@ -14,43 +16,13 @@ constexpr double kDiscRadius = 30.0;
 const Eigen::Vector3d kCentreA(-75, 0, 10), kCentreB(75, 0, 10);
 
 CameraView MakeView(const Eigen::Vector3d& centre, const Eigen::Vector2d& target) {
-  CameraView v;
-  v.center_in_enu = centre;
-  const Eigen::Vector2d d = target - centre.head<2>();
-  v.angles.azimuth_rad = std::atan2(d.x(), d.y());
-  v.angles.depression_rad = std::atan2(centre.z(), d.norm());
+  CameraView v = testing::AimedView(centre, target);
   v.intrinsics.width = 960;
   v.intrinsics.height = 400;
   v.intrinsics.fx = v.intrinsics.fy = 3600.0;
   v.intrinsics.cx = 479.5;
   v.intrinsics.cy = 199.5;
   return v;
-}
-
-cv::Mat1b RenderMask(const CameraView& view, const Eigen::Vector2d& disc) {
-  cv::Mat1b mask(view.intrinsics.height, view.intrinsics.width, static_cast<unsigned char>(0));
-  for (int r = 0; r < mask.rows; ++r) {
-    for (int c = 0; c < mask.cols; ++c) {
-      const GroundHit hit = GroundPointFromPixel(view, {c, r}, 0.0);
-      if (!hit.ok()) continue;
-      mask(r, c) = (hit.point_in_enu.head<2>() - disc).norm() < kDiscRadius ? 2 : 1;
-    }
-  }
-  return mask;
-}
-
-// The disc's southern half as the camera sees it (exact sub-pixel points).
-std::vector<EdgePolyline> EdgeOf(const CameraView& view, const Eigen::Vector2d& disc) {
-  EdgePolyline poly;
-  for (int i = 0; i <= 120; ++i) {
-    const double t = M_PI + M_PI * i / 120.0;
-    const Eigen::Vector2d g = disc + kDiscRadius * Eigen::Vector2d(std::cos(t), std::sin(t));
-    const Projection p = PixelFromEnuPoint(view, {g.x(), g.y(), 0.0});
-    if (!p.ok() || !view.intrinsics.Contains(p.pixel, 2.0)) continue;
-    poly.points.emplace_back(p.pixel.x(), p.pixel.y());
-    poly.confidence.push_back(1.0);
-  }
-  return {poly};
 }
 
 // One station per disc; the truth renders the masks and edges, the model views carry the roll
@@ -68,8 +40,8 @@ std::vector<StationResult> MakePatrol(double roll_error_a_deg, double roll_error
       const CameraView truth = MakeView(k == 0 ? kCentreA : kCentreB, discs[s]);
       StationCameraResult c;
       c.camera = k;
-      c.mask = RenderMask(truth, discs[s]);
-      c.edges = EdgeOf(truth, discs[s]);
+      c.mask = testing::DiscMask(truth, discs[s], kDiscRadius);
+      c.edges = testing::DiscEdge(truth, discs[s], kDiscRadius, 120, 2.0);
       c.view = truth;
       c.view.angles.roll_rad += DegToRad(k == 0 ? roll_error_a_deg : roll_error_b_deg);
       c.reported_view = c.view;
