@@ -73,6 +73,7 @@ class RollLearner {
   // The state is by camera index: a different camera list starts over.
   void Reset(const std::vector<measure::PipelineCamera>& cameras) {
     std::vector<std::string> ids;
+    ids.reserve(cameras.size());
     for (const auto& c : cameras) ids.push_back(c.id);
     if (ids != ids_) state_ = {};
     ids_ = std::move(ids);

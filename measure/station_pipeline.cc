@@ -32,7 +32,8 @@ PinholeIntrinsics PinholeOf(const Intrinsics& k) { return {k.fx, k.fy, k.cx, k.c
 double DistanceToRing(const Ring2& ring, const Eigen::Vector2d& p) {
   double best = 1e300;
   for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
-    const Eigen::Vector2d a = ring[j], d = ring[i] - ring[j];
+    const Eigen::Vector2d& a = ring[j];
+    const Eigen::Vector2d d = ring[i] - ring[j];
     const double t = std::clamp((p - a).dot(d) / std::max(d.squaredNorm(), 1e-12), 0.0, 1.0);
     best = std::min(best, (a + t * d - p).norm());
   }

@@ -1,6 +1,7 @@
 // Boxes and boards standing on the land: drawn over the ground pass, nearest last.
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include "sim/render_scene.h"
@@ -78,6 +79,7 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
     if (item.box >= 0) {
       const BoxObject& b = sc.boxes[item.box];
       std::vector<Eigen::Vector3d> corners;
+      corners.reserve(8);
       for (int k = 0; k < 8; ++k) {
         corners.emplace_back(k & 1 ? b.max.x() : b.min.x(), k & 2 ? b.max.y() : b.min.y(),
                              k & 4 ? b.max.z() : b.min.z());
@@ -94,7 +96,7 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
           const float lambert = static_cast<float>(std::max(0.0, normal.dot(sh.sun)));
           const Bgr c{b.bgr.x(), b.bgr.y(), b.bgr.z()};
           Store(ApplyFog(sh, c * (sh.light * (0.55f + 0.6f * lambert)), t * dir.norm()),
-                image->ptr<std::uint8_t>(v) + 3 * u);
+                image->ptr<std::uint8_t>(v) + 3 * static_cast<std::ptrdiff_t>(u));
           if (mask) mask->ptr<std::uint8_t>(v)[u] = kMaskLand;
         }
       }
@@ -104,6 +106,7 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
     const cv::Mat& cells = sc.marker_cells[item.board];
     const double half = 0.5 * bd.panel_m;
     std::vector<Eigen::Vector3d> corners;
+    corners.reserve(4);
     for (int k = 0; k < 4; ++k) {
       corners.push_back(bd.centre + half * ((k & 1) ? 1 : -1) * bd.right +
                         half * ((k & 2) ? 1 : -1) * bd.down);
@@ -149,7 +152,7 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
           }
         }
         if (hits == 0) continue;
-        std::uint8_t* px = image->ptr<std::uint8_t>(v) + 3 * u;
+        std::uint8_t* px = image->ptr<std::uint8_t>(v) + 3 * static_cast<std::ptrdiff_t>(u);
         const float cover = static_cast<float>(hits) / (kSs * kSs);
         const float val = sum / hits;
         const Bgr panel = ApplyFog(sh, Bgr{val, val, val} * (0.85f + 0.15f * sh.light), t_hit);
