@@ -133,7 +133,8 @@ std::vector<double> CamsimBounds(const std::string& db_path, const std::vector<s
 }
 
 int Bench(int argc, char** argv) {
-  int rate = 1000, seconds = 5, move_ms = 400, fps = 10, max_stations = 8;  // the demo's
+  // fps and max_stations as the demo runs them (scripts/demo, config/demo.json).
+  int rate = 1000, seconds = 5, move_ms = 400, fps = 10, max_stations = 8;
   std::string cameras = "fake";
   bool timeline = false;
   for (int i = 1; i < argc; i += 2) {
