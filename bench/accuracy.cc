@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include <Eigen/Dense>
+#include <opencv2/imgcodecs.hpp>
 
 #include "bench/site_knowledge.h"
 #include "measure/roll_selfcal.h"
@@ -435,6 +436,17 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
                                                 site.surface_up_m, &keyframes, pipeline));
       fs.seconds += WallSince(t0);
+      if (options.dump_frames && !options.diagnostics_prefix.empty()) {
+        const auto& res = results.back();
+        for (std::size_t k = 0; k < res.cameras.size(); ++k) {
+          const std::string base = options.diagnostics_prefix + std::to_string(e) + "_" +
+                                   st.name + "_" + pipe_cams[res.cameras[k].camera].id + "_";
+          cv::imwrite(base + "frame.png", frames[k].image);
+          cv::imwrite(base + "roi.png", res.cameras[k].roi);
+          cv::imwrite(base + "mask.png", res.cameras[k].mask * 100);
+          if (!truth_masks[k].empty()) cv::imwrite(base + "truth.png", truth_masks[k] * 60);
+        }
+      }
       if (options.verbose) {
         // Scorer diagnostics: pose errors before/after the pipeline, stage times.
         const auto& res = results.back();

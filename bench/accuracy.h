@@ -39,6 +39,10 @@ struct AccuracyOptions {
   // Scorer diagnostics: when set, per epoch <prefix><epoch>_edge.csv (truth-edge samples and
   // their distances) and <prefix><epoch>_map.txt (header + raw BEV raster).
   std::string diagnostics_prefix;
+  // With diagnostics_prefix: also every station's frames as <prefix><epoch>_<station>_<camera>_
+  // {frame,roi,mask,truth}.png (frame BGR; ROI 255 inside; pipeline mask x 100, truth x 60), so one
+  // frame's segmentation can be replayed offline.
+  bool dump_frames = false;
   void Check() const;
 };
 

@@ -21,6 +21,7 @@ constexpr const char* kUsage =
     "                               [--seed N] [--json OUT] [--gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
+    "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
@@ -45,7 +46,7 @@ void WriteJson(const std::string& path, const nlohmann::json& j) {
 
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "json", "gsd", "epochs", "keyframes",
-                      "cell", "quiet", "diagnostics", "no-roll-selfcal"});
+                      "cell", "quiet", "diagnostics", "no-roll-selfcal", "dump-frames"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -68,6 +69,10 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.verbose = !args.Flag("quiet");
   options.diagnostics_prefix = args.Str("diagnostics", "");
   options.roll_selfcal = !args.Flag("no-roll-selfcal");
+  options.dump_frames = args.Flag("dump-frames");
+  if (options.dump_frames && options.diagnostics_prefix.empty()) {
+    throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
+  }
   const sim::Scenario scenario = LoadScenarioArg(args);
   cv::setNumThreads(1);
   const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
@@ -108,7 +113,7 @@ int RunBench(const Argv& argv) {
     return argv.empty() ? 2 : 0;
   }
   const std::string sub = argv[0];
-  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet", "no-roll-selfcal"});
+  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet", "no-roll-selfcal", "dump-frames"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
