@@ -165,11 +165,17 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
   }
 }
 
-// One clustering attempt with k clusters: the least blue cluster is the ice candidate; any other
-// neutral cluster within min_split_db of its blue-yellow value is ice too (a wet, darker margin
-// or the shaded part of a sheet: with k >= 3 it takes a cluster of its own), the rest water. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
+// One clustering attempt with k clusters: the least blue cluster is the ice candidate and every
+// other neutral cluster is ice too (a wet, darker margin or the shaded part of a sheet: with
+// k >= 3 it takes a cluster of its own); water is what shows the sky's blue, the non-neutral
+// clusters. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
 // scatter neutrally; brightness is no guide on its own (at grazing angles far water reflects the
-// bright sky and outshines grey ice).
+// bright sky and outshines grey ice). Why no neutral water: the least blue cluster is not always
+// ice. In fog, with the pose unrefined, shore land leaks into the ROI's far edge as a small,
+// textured, slightly yellow cluster (b +2..+3); a neutral snow cover 4 b units bluer than it
+// was then called water whole (reservoir-a 2027-01-10, --keyframes 16: s02 cam-west's ROI,
+// 99 % snow, came out all water; 5 % of the reservoir lost). Every correct split on reservoir-a
+// had its water at b <= -5 (bench/ACCURACY_NOTES.md finding 15).
 struct SplitTrial {
   bool split = false;
   std::string why;
@@ -213,9 +219,7 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   t.is_ice.assign(raw.size(), false);
   t.is_ice[ice] = true;
   for (size_t c = 0; c < raw.size(); ++c) {
-    if (c != ice && neutral_cluster(c) && raw[ice][3] - raw[c][3] < o.min_split_db) {
-      t.is_ice[c] = true;
-    }
+    if (c != ice && neutral_cluster(c)) t.is_ice[c] = true;
   }
   long n_ice_set = 0;
   for (size_t c = 0; c < raw.size(); ++c) {

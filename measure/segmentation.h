@@ -24,7 +24,8 @@ struct SegmentationOptions {
   double weight_a = 1.0;
   double weight_b = 2.0;
   // Two clusters are an ice/water split only if the ice candidate (the less blue one) is at
-  // least this much less blue (Lab b units) than the water, and itself nearly neutral.
+  // least this much less blue (Lab b units) than the water, and itself nearly neutral. Neutral
+  // clusters (|a|, |b| <= ice_max_chroma) are never water.
   double min_split_db = 4.0;
   double ice_max_chroma = 4.5;  // |a|, |b| of ice (snow, grey ice) under daylight
   // Minimum Fisher separation (difference of means over pooled std) along the split axis.

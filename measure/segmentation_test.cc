@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
@@ -28,6 +29,38 @@ cv::Mat SyntheticFrame(int edge_row, bool with_ice, unsigned seed) {
     }
   }
   return img;
+}
+
+// Snow cover (RGB 198/202/204, Lab b -1.5) with shore land leaking into the ROI's top rows (a
+// textured, slightly yellow strip: what an unrefined pose puts inside the far edge of the ROI in
+// fog) and optionally a fog-desaturated open lead (RGB 170/179/188, b -5.7) as a disc.
+cv::Mat SnowWithShoreLand(int land_rows, double yellow, bool lead, unsigned seed) {
+  cv::Mat img(240, 320, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      cv::Vec3d rgb(198, 202, 204);
+      if (r < land_rows) {
+        const double g = ((r / 2 + c / 2) % 2) ? 165 : 120;  // rocks and bushes: texture
+        rgb = cv::Vec3d(g + yellow, g + 0.5 * yellow, g - yellow);
+      } else if (lead && std::hypot(r - 150.0, c - 200.0) < 25.0) {
+        rgb = cv::Vec3d(170, 179, 188);
+      }
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(rgb[2] + noise(rng)),
+                                          cv::saturate_cast<uchar>(rgb[1] + noise(rng)),
+                                          cv::saturate_cast<uchar>(rgb[0] + noise(rng)));
+    }
+  }
+  return img;
+}
+
+// The station pipeline's options (small ice shares are a split too).
+SegmentationOptions PipelineLike() {
+  SegmentationOptions o;
+  o.min_cluster_fraction = 0.002;
+  o.min_component_fraction = 0.0005;
+  return o;
 }
 
 TEST(SegmentationOptions, CheckNamesBadField) {
@@ -75,6 +108,38 @@ TEST(Segmentation, AllWaterAndAllIceAreOneClass) {
   const cv::Mat ice = SyntheticFrame(-100, true, 4);
   const auto i = SegmentIce(ice, cv::Mat());
   EXPECT_GT(i.stats.ice_fraction, 0.99);
+}
+
+// The least blue cluster is not always ice: a land strip b +1.7..+3.5 made a neutral snow cover
+// 4 b units bluer than it "water" (the previous rule failed 10 of these 12 cases, and the lead
+// test below with land). Neutral clusters are never water now.
+TEST(Segmentation, ShoreLandInTheRoiDoesNotTurnSnowIntoWater) {
+  for (int rows : {2, 3, 4, 6}) {
+    for (double yellow : {2.0, 3.0, 4.0}) {
+      const auto res =
+          SegmentIce(SnowWithShoreLand(rows, yellow, false, 5), cv::Mat(), PipelineLike());
+      EXPECT_GT(res.stats.ice_fraction, 0.95)
+          << rows << " land rows, yellow " << yellow << ": " << res.stats.decision;
+    }
+  }
+}
+
+// ... while a fog-desaturated lead (b -5.7 against the snow's -1.5) is still water beside it.
+TEST(Segmentation, FogLeadInSnowBesideShoreLandIsWater) {
+  for (int rows : {0, 3}) {
+    const cv::Mat img = SnowWithShoreLand(rows, 3.0, true, 6);
+    const auto res = SegmentIce(img, cv::Mat(), PipelineLike());
+    EXPECT_TRUE(res.stats.split) << rows << " land rows: " << res.stats.decision;
+    long wrong = 0, total = 0;
+    for (int r = rows; r < img.rows; ++r) {
+      for (int c = 0; c < img.cols; ++c) {
+        const bool water = std::hypot(r - 150.0, c - 200.0) < 25.0;
+        wrong += (res.mask(r, c) == kSegWater) != water;
+        ++total;
+      }
+    }
+    EXPECT_LT(static_cast<double>(wrong) / total, 0.005) << rows << " land rows";
+  }
 }
 
 TEST(Segmentation, RealOpenWaterHasNoIce) {
