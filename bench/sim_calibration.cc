@@ -9,6 +9,14 @@ void SimCalibrationOptions::Check() const {
   if (!(coarse_gsd_m > 0.0) || !(fine_gsd_m > 0.0)) {
     throw std::invalid_argument("SimCalibrationOptions: coarse_gsd_m and fine_gsd_m must be > 0");
   }
+  if (!(approach_deg >= 0.0 && approach_deg <= 10.0)) {
+    throw std::invalid_argument("SimCalibrationOptions.approach_deg: must be in [0, 10], got " +
+                                std::to_string(approach_deg));
+  }
+  if (!(wide_gsd_m >= 0.0)) {
+    throw std::invalid_argument("SimCalibrationOptions.wide_gsd_m: must be >= 0 (0: no wide "
+                                "pass), got " + std::to_string(wide_gsd_m));
+  }
   if (frame_offsets.empty()) {
     throw std::invalid_argument("SimCalibrationOptions.frame_offsets: must not be empty");
   }
@@ -24,12 +32,16 @@ void SimCalibrationOptions::Check() const {
 
 namespace {
 
-// Shoots one frame at (pan, tilt, zoom) and records the marker of `gcp` if found.
+// Shoots one frame at (pan, tilt, zoom), approached from below-left (approach < 0) or
+// above-right (> 0), and records the marker of `gcp` if found. A head's backlash depends on the
+// direction of approach: had each place in the frame its own direction (as it does when the
+// camera just steps through them), the backlash would read as a focal scale.
 bool Observe(SimCamera& cam, const SiteGcp& gcp, double pan, double tilt, double zoom,
-             const measure::GcpDetectionOptions& detection,
+             double approach, const measure::GcpDetectionOptions& detection,
              std::vector<measure::GcpObservation>* out) {
   sim::RenderOptions render;
   render.truth_mask = false;
+  if (approach != 0.0) cam.MoveTo({pan + approach, tilt + approach, zoom});
   const Capture cap = cam.MoveAndCapture({pan, tilt, zoom}, render);
   for (const auto& det : measure::DetectGcpMarkers(cap.frame.image, detection)) {
     if (det.marker_id != gcp.marker_id) continue;
@@ -69,7 +81,7 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
           sc.center_in_enu, nominal.mount, sc.lens, nominal.LensAt(0.0), g.enu,
           options.coarse_gsd_m);
       ++res.frames;
-      if (!Observe(cameras[c], g, aim.pan_deg, aim.tilt_deg, aim.zoom, options.detection,
+      if (!Observe(cameras[c], g, aim.pan_deg, aim.tilt_deg, aim.zoom, 0.0, options.detection,
                    &coarse)) {
         ++res.missed;
       }
@@ -87,21 +99,33 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
     const measure::CameraCalibration first =
         measure::CalibrateCamera(sc.center_in_enu, sc.lens, coarse, coarse_opts);
 
-    // Fine pass: each GCP at several places in the frame.
+    // Fine passes: each GCP at several places in the frame, zoomed in, then as wide as its
+    // marker allows.
     std::vector<measure::GcpObservation> all = coarse;
+    int shot = 0;  // alternates the approach, balanced over the places in the frame
     for (const SiteGcp& g : site.gcps) {
-      const measure::AimResult aim = measure::AimAtGroundPoint(
+      const measure::AimResult fine = measure::AimAtGroundPoint(
           sc.center_in_enu, first.mount, sc.lens, first.LensAt(0.0), g.enu, options.fine_gsd_m);
-      const measure::Intrinsics k =
-          measure::IntrinsicsAtZoom(sc.lens, first.LensAt(aim.zoom), aim.zoom);
-      const double half_h = measure::RadToDeg(std::atan(0.5 * k.width / k.fx));
-      const double half_v = measure::RadToDeg(std::atan(0.5 * k.height / k.fy));
-      for (const auto& off : options.frame_offsets) {
-        // Putting the target right of centre means turning the camera left.
-        ++res.frames;
-        if (!Observe(cameras[c], g, aim.pan_deg - off.x() * half_h, aim.tilt_deg - off.y() * half_v,
-                     aim.zoom, options.detection, &all)) {
-          ++res.missed;
+      std::vector<measure::AimResult> aims = {fine};
+      if (options.wide_gsd_m > 0.0) {
+        const measure::AimResult wide = measure::AimAtGroundPoint(
+            sc.center_in_enu, first.mount, sc.lens, first.LensAt(0.0), g.enu, options.wide_gsd_m);
+        if (wide.zoom < fine.zoom - 0.02) aims.push_back(wide);
+      }
+      for (const measure::AimResult& aim : aims) {
+        const measure::Intrinsics k =
+            measure::IntrinsicsAtZoom(sc.lens, first.LensAt(aim.zoom), aim.zoom);
+        const double half_h = measure::RadToDeg(std::atan(0.5 * k.width / k.fx));
+        const double half_v = measure::RadToDeg(std::atan(0.5 * k.height / k.fy));
+        for (const auto& off : options.frame_offsets) {
+          // Putting the target right of centre means turning the camera left.
+          ++res.frames;
+          const double approach = (shot++ % 2 == 0 ? -1.0 : 1.0) * options.approach_deg;
+          if (!Observe(cameras[c], g, aim.pan_deg - off.x() * half_h,
+                       aim.tilt_deg - off.y() * half_v, aim.zoom, approach, options.detection,
+                       &all)) {
+            ++res.missed;
+          }
         }
       }
     }

@@ -19,6 +19,13 @@ namespace icewatch::bench {
 struct SimCalibrationOptions {
   double coarse_gsd_m = 0.03;  // lateral GSD at the GCP for the first look (marker ~25 px)
   double fine_gsd_m = 0.025;
+  // A second fine pass as wide as the marker allows (~13 px at 0.05 m): the principal point and
+  // the pan zero trade against each other at one focal length (an offset of c px turns every
+  // bearing by c / fx), so only views at very different focal lengths separate them; and the
+  // patrol's wide near-field views need a focal scale near zoom 0. 0 disables the pass.
+  double wide_gsd_m = 0.05;
+  // Fine-pass frames are approached alternately from this far below-left and above-right.
+  double approach_deg = 0.5;
   // Where the GCP is put in the frame in the fine pass: fractions of the half field of view
   // (x right, y down); (0, 0) is the centre.
   std::vector<Eigen::Vector2d> frame_offsets = {{0, 0},     {0.65, 0.55}, {-0.65, -0.55},
