@@ -421,10 +421,11 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       std::vector<measure::StationFrame> frames;
       std::vector<sim::TruePointing> truths;
       const auto t_render = std::chrono::steady_clock::now();
-      std::vector<cv::Mat> truth_masks;  // scorer diagnostics only (verbose)
+      std::vector<cv::Mat> truth_masks;  // scorer diagnostics only (verbose, dump_frames)
       for (const auto& pose : st.poses) {
         const Capture cap = cams[pose.camera].MoveAndCapture(
-            {pose.pan_deg, pose.tilt_deg, pose.zoom}, options.verbose ? render_truth : render);
+            {pose.pan_deg, pose.tilt_deg, pose.zoom},
+            options.verbose || options.dump_frames ? render_truth : render);
         frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
                           cap.reported.tilt_deg, cap.reported.zoom});
         truths.push_back(cap.frame.pointing);
@@ -439,8 +440,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       if (options.dump_frames && !options.diagnostics_prefix.empty()) {
         const auto& res = results.back();
         for (std::size_t k = 0; k < res.cameras.size(); ++k) {
-          const std::string base = options.diagnostics_prefix + std::to_string(e) + "_" +
-                                   st.name + "_" + pipe_cams[res.cameras[k].camera].id + "_";
+          const std::string base = options.diagnostics_prefix + std::to_string(e) + "_" + st.name +
+                                   "_" + pipe_cams[res.cameras[k].camera].id + "_";
           cv::imwrite(base + "frame.png", frames[k].image);
           cv::imwrite(base + "roi.png", res.cameras[k].roi);
           cv::imwrite(base + "mask.png", res.cameras[k].mask * 100);
