@@ -147,7 +147,7 @@ void PrintViewGroundError(const std::string& name, const measure::StationCameraR
   const Eigen::Vector2d foot = c.view.center_in_enu.head<2>();
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
   Eigen::Vector3d atb = Eigen::Vector3d::Zero();
-  double bearing_sum = 0.0, radial_abs = 0.0;
+  double bearing_sum = 0.0, radial_abs = 0.0, dep_sum = 0.0;
   int n = 0;
   for (const auto& line : c.edges) {
     for (const auto& q : line.points) {
@@ -168,6 +168,7 @@ void PrintViewGroundError(const std::string& name, const measure::StationCameraR
       bearing_sum += std::remainder(std::atan2(gp.x(), gp.y()) - std::atan2(gt.x(), gt.y()),
                                     2 * M_PI);
       radial_abs += std::abs(gp.norm() - gt.norm());
+      dep_sum += dep;
       ++n;
     }
   }
@@ -176,9 +177,10 @@ void PrintViewGroundError(const std::string& name, const measure::StationCameraR
   const Eigen::Vector3d fit = ata.ldlt().solve(atb);
   std::fprintf(stderr,
                "[bench]  %s: view ground error at %d edge px: dep %+.4f deg + %+.4f x + %+.4f y, "
-               "bearing %+.4f deg, mean |radial| %.2f m\n",
+               "bearing %+.4f deg, mean |radial| %.2f m; mean dep %+.4f deg, dep corr %+.4f (%d)\n",
                name.c_str(), n, measure::RadToDeg(fit(0)), measure::RadToDeg(fit(1)),
-               measure::RadToDeg(fit(2)), measure::RadToDeg(bearing_sum / n), radial_abs / n);
+               measure::RadToDeg(fit(2)), measure::RadToDeg(bearing_sum / n), radial_abs / n,
+               measure::RadToDeg(dep_sum / n), c.depression_correction_deg, c.correction_samples);
 }
 
 }  // namespace
