@@ -2,16 +2,15 @@
 // stereo depression anchors), fused over the patrol on the BEV ice map.
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <fstream>
 #include <map>
-#include <mutex>
 #include <opencv2/imgproc.hpp>
-#include <thread>
 
+#include "daemon/roll_learner.h"
 #include "daemon/station_measurer.h"
 #include "daemon/station_planner.h"
 #include "measure/calibration.h"
-#include "measure/roll_selfcal.h"
 #include "measure/station_pipeline.h"
 
 namespace icewatch::daemon {
@@ -28,60 +27,12 @@ measure::CameraCalibration DefaultCalibration(const CameraConfig& c) {
 
 using Calibrations = std::map<std::string, measure::CameraCalibration>;
 
-// Each camera's roll learnt from the patrols' stereo anchors (measure/roll_selfcal: the GCP
-// calibration's roll is the weak part of the pose). A patrol's measurement gets the roll learnt
-// so far; its own fit (six re-runs of every station's stereo step) runs on a thread after the
-// measurement, for the next patrol, so the patrol does not wait for it.
-class RollLearner {
- public:
-  ~RollLearner() { Wait(); }
-  void Apply(const std::vector<measure::PipelineCamera>& cameras, double surface_up_m,
-             const measure::StationPipelineOptions& options,
-             std::vector<measure::StationResult>* stations) {
-    Wait();
-    Reset(cameras);
-    const int n = measure::ApplyLearntRoll(cameras, surface_up_m, options, state_, stations);
-    if (n > 0) spdlog::debug("roll self-calibration: learnt roll applied to {} camera(s)", n);
-  }
-  // `stations` as measured (before Apply).
-  void Learn(std::vector<measure::PipelineCamera> cameras, double surface_up_m,
-             measure::StationPipelineOptions options,
-             std::vector<measure::StationResult> stations) {
-    Wait();
-    worker_ = std::thread([this, cameras = std::move(cameras), surface_up_m, options,
-                           stations = std::move(stations)]() mutable {
-      try {
-        const auto fits =
-            measure::SelfCalibrateRoll(cameras, surface_up_m, options, {}, &stations, &state_);
-        for (const measure::RollFit& f : fits) {
-          spdlog::info(
-              "roll self-calibration: {} {} ({} anchors in {} views, std error {:.3f} deg): "
-              "roll correction {:+.3f} deg for the next patrol",
-              cameras[f.camera].id, f.measured ? "fitted" : "not fitted", f.anchors, f.views,
-              f.std_error_deg, f.roll_correction_deg);
-        }
-      } catch (const std::exception& e) {
-        spdlog::error("roll self-calibration failed: {}", e.what());
-      }
-    });
-  }
-
- private:
-  void Wait() {
-    if (worker_.joinable()) worker_.join();
-  }
-  // The state is by camera index: a different camera list starts over.
-  void Reset(const std::vector<measure::PipelineCamera>& cameras) {
-    std::vector<std::string> ids;
-    ids.reserve(cameras.size());
-    for (const auto& c : cameras) ids.push_back(c.id);
-    if (ids != ids_) state_ = {};
-    ids_ = std::move(ids);
-  }
-  measure::RollSelfCalState state_;  // only the worker or (after Wait) the caller touches it
-  std::vector<std::string> ids_;
-  std::thread worker_;
-};
+// Beside the database (the state directory under systemd); none for an in-memory database.
+std::string RollStatePath(const Config& config) {
+  const std::string& db = config.storage.database;
+  if (db.empty() || db == ":memory:") return "";
+  return (std::filesystem::path(db).parent_path() / "roll_selfcal.json").string();
+}
 
 // One patrol: each station through the station pipeline as it arrives, fused at the end.
 class PipelinePatrol : public PatrolMeasurement {
@@ -174,7 +125,7 @@ class PipelinePatrol : public PatrolMeasurement {
 
 class PipelineMeasurer : public StationMeasurer {
  public:
-  explicit PipelineMeasurer(const Config& config) {
+  explicit PipelineMeasurer(const Config& config) : roll_(RollStatePath(config)) {
     if (config.site.calibration_file.empty()) return;
     std::ifstream in(config.site.calibration_file);
     if (!in) {
