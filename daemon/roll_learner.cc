@@ -69,9 +69,10 @@ RollLearner::RollLearner(std::string path) : path_(std::move(path)) {
   try {
     stored_ = RollStateFromJson(nlohmann::json::parse(in), path_);
     for (const auto& [id, r] : stored_) {
-      spdlog::info("roll self-calibration: {} roll correction {:+.3f} deg from {} patrol(s) "
-                   "loaded from {}",
-                   id, r.learnt.roll_correction_deg, r.learnt.patrols, path_);
+      spdlog::info(
+          "roll self-calibration: {} roll correction {:+.3f} deg from {} patrol(s) "
+          "loaded from {}",
+          id, r.learnt.roll_correction_deg, r.learnt.patrols, path_);
     }
   } catch (const std::exception& e) {
     spdlog::error("roll self-calibration: {} ignored, starting over: {}", path_, e.what());
@@ -93,9 +94,10 @@ void RollLearner::Sync(const std::vector<measure::PipelineCamera>& cameras) {
     auto it = stored_.find(ids[k]);
     if (it == stored_.end()) continue;
     if (std::abs(it->second.calibration_roll_deg - rolls[k]) > 1e-9) {
-      spdlog::info("roll self-calibration: {}'s calibration roll changed ({:.4f} -> {:.4f} deg): "
-                   "its learnt roll starts over",
-                   ids[k], it->second.calibration_roll_deg, rolls[k]);
+      spdlog::info(
+          "roll self-calibration: {}'s calibration roll changed ({:.4f} -> {:.4f} deg): "
+          "its learnt roll starts over",
+          ids[k], it->second.calibration_roll_deg, rolls[k]);
       continue;
     }
     state_.cameras[k] = it->second.learnt;

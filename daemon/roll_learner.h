@@ -6,11 +6,10 @@
 #pragma once
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "measure/roll_selfcal.h"
 #include "measure/station_pipeline.h"
@@ -46,8 +45,7 @@ class RollLearner {
             std::vector<measure::StationResult>* stations);
   // `stations` as measured (before Apply). Fits on a thread, then saves the state.
   void Learn(std::vector<measure::PipelineCamera> cameras, double surface_up_m,
-             measure::StationPipelineOptions options,
-             std::vector<measure::StationResult> stations);
+             measure::StationPipelineOptions options, std::vector<measure::StationResult> stations);
   // Waits for a running fit, then the learnt rolls by camera id (for tests and logs).
   std::map<std::string, StoredRoll> Learnt();
 

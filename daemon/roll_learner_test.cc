@@ -1,9 +1,9 @@
 #include "daemon/roll_learner.h"
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <fstream>
-
-#include <gtest/gtest.h>
 
 namespace icewatch::daemon {
 namespace {
@@ -32,9 +32,10 @@ std::vector<measure::PipelineCamera> Cameras(double west_roll, double east_roll)
 class RollLearnerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("roll_learner_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("roll_learner_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     path_ = (dir_ / "roll_selfcal.json").string();
@@ -98,8 +99,8 @@ TEST_F(RollLearnerTest, LoadsTheStoredRollAndKeepsItAcrossARestart) {
 }
 
 TEST_F(RollLearnerTest, ANewCalibrationRollStartsThatCameraOver) {
-  Write(RollStateToJson({{"cam-west", Roll(-0.046, 1e-4, 3, 0.09)},
-                         {"cam-east", Roll(0.15, 1e-4, 3, -0.27)}})
+  Write(RollStateToJson(
+            {{"cam-west", Roll(-0.046, 1e-4, 3, 0.09)}, {"cam-east", Roll(0.15, 1e-4, 3, -0.27)}})
             .dump());
   RollLearner learner(path_);
   std::vector<measure::StationResult> stations;

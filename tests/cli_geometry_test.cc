@@ -97,7 +97,12 @@ TEST(CliGeometry, BadInputExits2NamingTheArgument) {
         Case{"geo baseline --lat1 46 --lon1 9 --h1 0 --lat2 46", "--lon2"},
         Case{"geo wgs84 --e 1 --n x --u 0 --origin-lat 46 --origin-lon 9 "
              "--origin-h 0",
-             "--n"}}) {
+             "--n"},
+        // Checked before the scenario is read: no benchmark runs.
+        Case{"bench accuracy --seeds 1,x", "--seeds 1,x: 'x'"},
+        Case{"bench accuracy --seeds 2,2", "seed 2 given twice"},
+        Case{"bench accuracy --seed 1 --seeds 1,2", "--seed and --seeds"},
+        Case{"bench accuracy --seeds 1,2 --diagnostics /tmp/p", "--diagnostics"}}) {
     const RunResult r = Icewatch(c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
     EXPECT_NE(r.out.find(c.names), std::string::npos) << c.args << "\n" << r.out;

@@ -1,13 +1,17 @@
 // icewatch bench accuracy|speed: the issue-5 benchmarks with the simulated cameras in-process.
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
-#include <set>
-#include <string>
-
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "bench/accuracy.h"
+#include "bench/accuracy_seeds.h"
 #include "bench/speed.h"
 #include "tools/common/args.h"
 #include "tools/icewatch/commands.h"
@@ -18,11 +22,14 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
-    "                               [--seed N] [--json OUT] [--gsd M] [--epochs N]\n"
+    "                               [--seed N | --seeds N,M,...] [--json OUT] [--gsd M]\n"
+    "                               [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
+    "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
+    "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"})\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
@@ -44,9 +51,34 @@ void WriteJson(const std::string& path, const nlohmann::json& j) {
   if (!out) throw std::runtime_error("--json " + path + ": write failed");
 }
 
+// --seeds 1,2,3: distinct seeds >= 0; empty when not given.
+std::vector<unsigned> ParseSeeds(const tools::Args& args) {
+  const auto list = args.OptStr("seeds");
+  if (!list) return {};
+  if (args.OptStr("seed")) throw tools::UsageError("--seed and --seeds: give one of them");
+  std::vector<unsigned> seeds;
+  std::stringstream in(*list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    char* end = nullptr;
+    const long v = std::strtol(item.c_str(), &end, 10);
+    if (item.empty() || *end != '\0' || v < 0 || v > 1000000) {
+      throw tools::UsageError("--seeds " + *list + ": '" + item +
+                              "' is not a seed (integers 0..1000000, comma-separated)");
+    }
+    if (std::find(seeds.begin(), seeds.end(), static_cast<unsigned>(v)) != seeds.end()) {
+      throw tools::UsageError("--seeds " + *list + ": seed " + item + " given twice");
+    }
+    seeds.push_back(static_cast<unsigned>(v));
+  }
+  if (seeds.empty()) throw tools::UsageError("--seeds: no seed given");
+  return seeds;
+}
+
 int RunAccuracyCmd(const tools::Args& args) {
-  args.RejectUnknown({"help", "scenario", "method", "seed", "json", "gsd", "epochs", "keyframes",
-                      "cell", "quiet", "diagnostics", "no-roll-selfcal", "dump-frames"});
+  args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
+                      "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
+                      "dump-frames"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -73,11 +105,27 @@ int RunAccuracyCmd(const tools::Args& args) {
   if (options.dump_frames && options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
   }
+  const std::vector<unsigned> seeds = ParseSeeds(args);
+  if (!seeds.empty() && !options.diagnostics_prefix.empty()) {
+    throw tools::UsageError("--diagnostics takes one run: use --seed, not --seeds");
+  }
   const sim::Scenario scenario = LoadScenarioArg(args);
   cv::setNumThreads(1);
-  const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
-  std::fputs(bench::AccuracyTable(report).c_str(), stdout);
-  if (auto path = args.OptStr("json")) WriteJson(*path, bench::AccuracyJson(report));
+  if (seeds.empty()) {
+    const bench::AccuracyReport report = bench::RunAccuracy(scenario, options);
+    std::fputs(bench::AccuracyTable(report).c_str(), stdout);
+    if (auto path = args.OptStr("json")) WriteJson(*path, bench::AccuracyJson(report));
+    return 0;
+  }
+  std::vector<bench::SeededReport> runs;
+  for (const unsigned s : seeds) {
+    options.seed = s;
+    runs.push_back({s, bench::RunAccuracy(scenario, options)});
+    std::printf("seed %u\n%s\n", s, bench::AccuracyTable(runs.back().report).c_str());
+    std::fflush(stdout);
+  }
+  std::fputs(bench::SeedsTable(runs).c_str(), stdout);
+  if (auto path = args.OptStr("json")) WriteJson(*path, bench::SeedsJson(runs));
   return 0;
 }
 
@@ -112,8 +160,9 @@ int RunBench(const Argv& argv) {
     std::fputs(kUsage, argv.empty() ? stderr : stdout);
     return argv.empty() ? 2 : 0;
   }
-  const std::string sub = argv[0];
-  const tools::Args args(Argv(argv.begin() + 1, argv.end()), {"help", "quiet", "no-roll-selfcal", "dump-frames"});
+  const std::string& sub = argv[0];
+  const tools::Args args(Argv(argv.begin() + 1, argv.end()),
+                         {"help", "quiet", "no-roll-selfcal", "dump-frames"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
