@@ -79,20 +79,19 @@ std::string SeedsTable(const std::vector<SeededReport>& runs) {
     std::snprintf(buf, sizeof(buf), " %6.3f / %6.3f\n", worst_pct, worst_rmse);
     out += buf;
   }
-  std::snprintf(buf, sizeof(buf), "%-22s", "max area error %");
-  out += buf;
-  for (const auto& r : runs) {
-    std::snprintf(buf, sizeof(buf), " %15.3f", r.report.max_area_error_pct_of_reservoir);
+  // One summary row: the label, then one figure per seed.
+  const auto seed_row = [&](const char* label, double AccuracyReport::*figure) {
+    std::snprintf(buf, sizeof(buf), "%-22s", label);
     out += buf;
-  }
+    for (const auto& r : runs) {
+      std::snprintf(buf, sizeof(buf), " %15.3f", r.report.*figure);
+      out += buf;
+    }
+  };
+  seed_row("max area error %", &AccuracyReport::max_area_error_pct_of_reservoir);
   std::snprintf(buf, sizeof(buf), " %15.3f (seed %u)\n", s.worst_area_error_pct, s.worst_area_seed);
   out += buf;
-  std::snprintf(buf, sizeof(buf), "%-22s", "median edge RMSE m");
-  out += buf;
-  for (const auto& r : runs) {
-    std::snprintf(buf, sizeof(buf), " %15.3f", r.report.median_edge_rmse_m);
-    out += buf;
-  }
+  seed_row("median edge RMSE m", &AccuracyReport::median_edge_rmse_m);
   std::snprintf(buf, sizeof(buf), " %15.3f (median over seeds; worst %.3f)\n",
                 s.median_of_median_rmse_m, s.worst_median_rmse_m);
   out += buf;
