@@ -125,6 +125,77 @@ SegVsTruth CompareSegmentation(const cv::Mat1b& mask, const cv::Mat1b& roi,
   return out;
 }
 
+// The true camera (truth pointing and intrinsics) at the place of a measured view.
+measure::CameraView TrueViewLike(const measure::CameraView& view,
+                                 const sim::ScenarioCamera& truth_cam,
+                                 const sim::TruePointing& truth) {
+  const sim::TrueIntrinsics kt = sim::TrueIntrinsicsAt(truth_cam, truth.zoom);
+  measure::CameraView tv;
+  tv.center_in_enu = view.center_in_enu;
+  tv.angles = {measure::DegToRad(truth.azimuth_deg), measure::DegToRad(truth.depression_deg),
+               measure::DegToRad(truth.roll_deg)};
+  tv.intrinsics = view.intrinsics;
+  tv.intrinsics.fx = tv.intrinsics.fy = kt.f_px;
+  tv.intrinsics.cx = kt.cx;
+  tv.intrinsics.cy = kt.cy;
+  tv.intrinsics.k1 = kt.k1;
+  tv.intrinsics.k2 = kt.k2;
+  return tv;
+}
+
+// Mean depression error (deg) of a view against the true camera over a pixel grid on the
+// surface; NaN if no pixel of the grid reaches it.
+double MeanDepressionError(const measure::CameraView& view, const measure::CameraView& truth_view,
+                           double surface_up_m) {
+  const double h = view.center_in_enu.z() - surface_up_m;
+  const Eigen::Vector2d foot = view.center_in_enu.head<2>();
+  double sum = 0.0;
+  int n = 0;
+  for (int v = 16; v < view.intrinsics.height; v += 64) {
+    for (int u = 16; u < view.intrinsics.width; u += 64) {
+      const Eigen::Vector2d px(u, v);
+      const auto hp = measure::IntersectSurface(view.center_in_enu,
+                                                measure::EnuRayFromPixel(view, px), surface_up_m);
+      const auto ht = measure::IntersectSurface(
+          truth_view.center_in_enu, measure::EnuRayFromPixel(truth_view, px), surface_up_m);
+      if (!hp.ok() || !ht.ok()) continue;
+      sum += std::atan2(h, (hp.point_in_enu.head<2>() - foot).norm()) -
+             std::atan2(h, (ht.point_in_enu.head<2>() - foot).norm());
+      ++n;
+    }
+  }
+  return n > 0 ? measure::RadToDeg(sum / n) : std::nan("");
+}
+
+// Scorer diagnostics: a keyframe's shoreline fit and its depression error before and after.
+void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult& fit,
+                      const measure::KeyframeStore::Keyframe& key,
+                      const measure::PipelineCamera& camera, const measure::StationFrame& frame,
+                      const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
+                      double surface_up_m) {
+  measure::CameraView after =
+      measure::ViewFromCalibration(camera.center_in_enu, camera.lens, camera.calibration,
+                                   frame.pan_deg, frame.tilt_deg, frame.zoom);
+  after.angles = {measure::DegToRad(key.pointing.azimuth_deg),
+                  measure::DegToRad(key.pointing.depression_deg),
+                  measure::DegToRad(key.pointing.roll_deg)};
+  measure::CameraView before = after;
+  if (fit.accepted) {
+    before.angles.azimuth_rad -= measure::DegToRad(fit.correction_deg[0]);
+    before.angles.depression_rad -= measure::DegToRad(fit.correction_deg[1]);
+    before.angles.roll_rad -= measure::DegToRad(fit.correction_deg[2]);
+  }
+  const measure::CameraView tv = TrueViewLike(after, truth_cam, truth);
+  std::fprintf(stderr,
+               "[bench]  %s keyframe shoreline fit: %s, %d samples, rms %.2f px, correction "
+               "az %+.4f dep %+.4f roll %+.4f deg (sigma dep %.4f); mean dep error %+.4f -> "
+               "%+.4f deg\n",
+               name.c_str(), fit.accepted ? "accepted" : fit.reason.c_str(), fit.samples,
+               fit.rms_px, fit.correction_deg[0], fit.correction_deg[1], fit.correction_deg[2],
+               fit.sigma_deg[1], MeanDepressionError(before, tv, surface_up_m),
+               MeanDepressionError(after, tv, surface_up_m));
+}
+
 // Scorer diagnostics: the view's ground error at its own edge pixels against the true camera
 // (truth pointing and intrinsics). The radial error is read as a depression error and fitted as
 // a + b x + c y over normalised image coordinates (b: roll-like, c: focal-like); the bearing
@@ -132,17 +203,7 @@ SegVsTruth CompareSegmentation(const cv::Mat1b& mask, const cv::Mat1b& roi,
 void PrintViewGroundError(const std::string& name, const measure::StationCameraResult& c,
                           const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
                           double surface_up_m) {
-  const sim::TrueIntrinsics kt = sim::TrueIntrinsicsAt(truth_cam, truth.zoom);
-  measure::CameraView tv;
-  tv.center_in_enu = c.view.center_in_enu;
-  tv.angles = {measure::DegToRad(truth.azimuth_deg), measure::DegToRad(truth.depression_deg),
-               measure::DegToRad(truth.roll_deg)};
-  tv.intrinsics = c.view.intrinsics;
-  tv.intrinsics.fx = tv.intrinsics.fy = kt.f_px;
-  tv.intrinsics.cx = kt.cx;
-  tv.intrinsics.cy = kt.cy;
-  tv.intrinsics.k1 = kt.k1;
-  tv.intrinsics.k2 = kt.k2;
+  const measure::CameraView tv = TrueViewLike(c.view, truth_cam, truth);
   const double h = c.view.center_in_enu.z() - surface_up_m;
   const Eigen::Vector2d foot = c.view.center_in_enu.head<2>();
   Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
@@ -380,15 +441,23 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       for (const auto& pose : st.poses) {
         SimCamera& cam = cams[pose.camera];
         std::vector<measure::StationFrame> frames;
+        sim::TruePointing first_truth;  // scorer diagnostics
         for (int k = 0; k < options.keyframe_captures; ++k) {
           const double side = (k % 2 == 0) ? -1.0 : 1.0;
           cam.MoveTo({pose.pan_deg + side * 0.5, pose.tilt_deg + side * 0.5, pose.zoom});
           const Capture cap = cam.MoveAndCapture({pose.pan_deg, pose.tilt_deg, pose.zoom}, render);
+          if (k == 0) first_truth = cap.frame.pointing;
           frames.push_back({pose.camera, cap.frame.image, cap.reported.pan_deg,
                             cap.reported.tilt_deg, cap.reported.zoom});
         }
+        measure::ShorelineFitResult fit;
         auto key = measure::BuildKeyframe(frames, pipe_cams[pose.camera], site.shoreline,
-                                          site.surface_up_m, options.pipeline);
+                                          site.surface_up_m, options.pipeline, &fit);
+        if (options.verbose && key && options.pipeline.keyframe_shoreline_fit) {
+          PrintKeyframeFit(st.name + " " + pipe_cams[pose.camera].id, fit, *key,
+                           pipe_cams[pose.camera], frames.front(), scenario.cameras[pose.camera],
+                           first_truth, site.surface_up_m);
+        }
         if (key) keyframes.Set(st.name, pipe_cams[pose.camera].id, std::move(*key));
       }
     }

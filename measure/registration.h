@@ -107,6 +107,9 @@ class KeyframeStore {
     cv::Mat land_mask;  // CV_8U
     Pointing pointing;  // its (refined) pointing
     PinholeIntrinsics intrinsics;
+    // > 0: the pointing is absolute (fitted to the surveyed shoreline), with this depression
+    // sigma; 0: relative to the reported captures only.
+    double absolute_depression_sigma_deg = 0.0;
   };
   void Set(const std::string& station, const std::string& camera, Keyframe keyframe);
   const Keyframe* Find(const std::string& station, const std::string& camera) const;

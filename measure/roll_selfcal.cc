@@ -195,10 +195,14 @@ SlopeFit RobustSlope(std::vector<std::vector<Anchor>>* views, const RollSelfCalO
 
 namespace {
 
+// Views with an absolute pose (fitted to the shoreline, directly or through their keyframe) have
+// their own roll already: neither fitted nor corrected.
 void AddRoll(int camera, double delta_rad, std::vector<StationResult>* stations) {
   for (StationResult& st : *stations) {
     for (StationCameraResult& c : st.cameras) {
-      if (c.camera == camera) c.view.angles.roll_rad += delta_rad;
+      if (c.camera == camera && c.absolute_depression_sigma_deg <= 0.0) {
+        c.view.angles.roll_rad += delta_rad;
+      }
     }
   }
 }
@@ -264,7 +268,7 @@ std::vector<RollFit> SelfCalibrateRoll(const std::vector<PipelineCamera>& camera
         for (std::size_t j = 0; j < st.cameras.size() && st.cameras.size() >= 2; ++j) {
           const StationCameraResult& c = st.cameras[j];
           const StationCameraResult& other = st.cameras[(j + 1) % st.cameras.size()];
-          if (c.camera != static_cast<int>(k)) continue;
+          if (c.camera != static_cast<int>(k) || c.absolute_depression_sigma_deg > 0.0) continue;
           views.push_back(AnchorsOf(c, other, cameras[other.camera].error, surface_up_m));
         }
       }

@@ -74,6 +74,7 @@ void StationPipelineOptions::Check() const {
   mask_edge.Check();
   registration.Check();
   triangulation.Check();
+  shoreline_fit.Check();
   if (roi_step_px < 1 || roi_step_px > 32) {
     throw std::invalid_argument("StationPipelineOptions.roi_step_px: must be in 1..32, got " +
                                 std::to_string(roi_step_px));
@@ -200,6 +201,14 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
   if (land != nullptr) upsample(2, land);
 }
 
+ViewErrorModel ErrorOf(const PipelineCamera& camera, const StationCameraResult& view) {
+  ViewErrorModel e = camera.error;
+  if (view.absolute_depression_sigma_deg > 0.0) {
+    e.depression_deg = std::min(e.depression_deg, view.absolute_depression_sigma_deg);
+  }
+  return e;
+}
+
 void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, double surface_up_m,
                                  const StationPipelineOptions& options, StationResult* station) {
   if (station->cameras.size() < 2) return;
@@ -216,10 +225,12 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
       const std::size_t b = (a + 1) % station->cameras.size();
       StationCameraResult& ra = station->cameras[a];
       const StationCameraResult& rb = station->cameras[b];
-      ra.triangulated =
-          TriangulateEdge(ra.edges, ra.view, cameras[ra.camera].error, rb.view,
-                          cameras[rb.camera].error, rb.mask, surface_up_m, options.triangulation);
-      if (ra.triangulated.correction_samples >= options.min_correction_samples &&
+      ra.triangulated = TriangulateEdge(ra.edges, ra.view, ErrorOf(cameras[ra.camera], ra), rb.view,
+                                        ErrorOf(cameras[rb.camera], rb), rb.mask, surface_up_m,
+                                        options.triangulation);
+      // An absolute pose is better than the anchors (bench/ACCURACY_NOTES.md finding 16).
+      if (ra.absolute_depression_sigma_deg <= 0.0 &&
+          ra.triangulated.correction_samples >= options.min_correction_samples &&
           std::abs(ra.triangulated.depression_correction_a_rad) <= max_corr) {
         corrections[a] = ra.triangulated.depression_correction_a_rad;
       }
@@ -256,6 +267,18 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
         keyframes->Refine(station, cam.id, gray, PointingOf(res.view.angles), options.registration);
     if (res.refinement && res.refinement->accepted) {
       res.view.angles = AnglesOf(res.refinement->refined);
+      const KeyframeStore::Keyframe* key = keyframes->Find(station, cam.id);
+      if (key != nullptr) res.absolute_depression_sigma_deg = key->absolute_depression_sigma_deg;
+    }
+  }
+  const bool refined = res.refinement && res.refinement->accepted;
+  if (options.method == PipelineMethod::kStereoRefined && options.frame_shoreline_fit && !refined) {
+    res.shoreline_fit =
+        FitViewToShoreline(f.image, res.view, shoreline, surface_up_m, options.shoreline_fit);
+    if (res.shoreline_fit->accepted) {
+      res.view.angles = res.shoreline_fit->angles;
+      res.absolute_depression_sigma_deg =
+          std::max(res.shoreline_fit->sigma_deg[1], options.frame_absolute_depression_sigma_deg);
     }
   }
   timing->refinement_s += Seconds(t0);
@@ -343,7 +366,8 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
 std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFrame>& frames,
                                                      const PipelineCamera& camera,
                                                      const Ring2& shoreline, double surface_up_m,
-                                                     const StationPipelineOptions& options) {
+                                                     const StationPipelineOptions& options,
+                                                     ShorelineFitResult* fit) {
   if (frames.empty()) return std::nullopt;
   const StationFrame& f0 = frames.front();
   const CameraView v0 = ViewFromCalibration(camera.center_in_enu, camera.lens, camera.calibration,
@@ -375,6 +399,18 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   }
   const Eigen::Vector3d mean = sum / n;
   key.pointing = {p0.azimuth_deg - mean.x(), p0.depression_deg - mean.y(), p0.roll_deg - mean.z()};
+  if (options.keyframe_shoreline_fit) {
+    CameraView v = v0;
+    v.angles = AnglesOf(key.pointing);
+    const ShorelineFitResult r =
+        FitViewToShoreline(f0.image, v, shoreline, surface_up_m, options.shoreline_fit);
+    if (r.accepted) {
+      key.pointing = PointingOf(r.angles);
+      key.absolute_depression_sigma_deg =
+          std::max(r.sigma_deg[1], options.absolute_depression_sigma_deg);
+    }
+    if (fit != nullptr) *fit = r;
+  }
   return key;
 }
 
@@ -388,7 +424,7 @@ IceMap MergePatrol(const std::vector<StationResult>& stations,
       IceObservation o;
       o.view = c.view;  // already depression-corrected
       o.mask = c.mask;
-      o.error = cameras[c.camera].error;
+      o.error = ErrorOf(cameras[c.camera], c);
       obs.push_back(std::move(o));
       if (!c.triangulated.polylines.empty()) edges.push_back(c.triangulated);
     }

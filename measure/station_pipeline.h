@@ -5,20 +5,20 @@
 // The patrol's merge (MergePatrol) fuses every station on the shoreline-bounded BEV ice map.
 #pragma once
 
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <opencv2/core.hpp>
 
 #include "measure/calibration.h"
 #include "measure/edge_triangulation.h"
 #include "measure/ice_edge.h"
 #include "measure/ice_map.h"
-#include "measure/registration.h"
 #include "measure/mask_edge_refine.h"
+#include "measure/registration.h"
 #include "measure/segmentation.h"
+#include "measure/shoreline_fit.h"
 
 namespace icewatch::measure {
 
@@ -78,6 +78,19 @@ struct StationPipelineOptions {
   double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
   int stereo_iterations = 2;    // A corrects from B and B from A, repeated
+  // BuildKeyframe: the keyframe's pose fitted to the surveyed shoreline in its image (absolute,
+  // sub-pixel) after the mean of its captures (relative to the reported pose, 0.05 deg / sqrt(K)).
+  bool keyframe_shoreline_fit = true;
+  ShorelineFitOptions shoreline_fit;
+  // A frame registered to such a keyframe has an absolute depression good to about this (the fit's
+  // own sigma is smaller, but the calibration's focal scale moves the rows away from the shore):
+  // it is not corrected from the stereo anchors, and its monocular ranges are weighted by it.
+  double absolute_depression_sigma_deg = 0.01;
+  // A frame without an accepted refinement (no keyframe, or registration failed, e.g. in fog) is
+  // fitted to the shoreline itself; its surface at the shore may be ice or slush, not open water
+  // (0.35 px off on snow in shoreline_fit_sim_test, still ~10x better than the head's pointing).
+  bool frame_shoreline_fit = true;
+  double frame_absolute_depression_sigma_deg = 0.015;
   void Check() const;           // throws std::invalid_argument naming the field
 };
 
@@ -103,6 +116,10 @@ struct StationCameraResult {
   SegmentationStats segmentation;
   std::vector<EdgePolyline> edges;
   std::optional<PoseCorrection> refinement;
+  std::optional<ShorelineFitResult> shoreline_fit;  // the frame's own fit (frame_shoreline_fit)
+  // > 0: fitted to the shoreline (its own frame, or its keyframe), so the depression is absolute to
+  // this sigma (ErrorOf); 0: relative to the reported pose.
+  double absolute_depression_sigma_deg = 0.0;
   double depression_correction_deg = 0.0;
   int correction_samples = 0;
   TriangulatedEdge triangulated;  // this camera's edge triangulated with the other camera
@@ -118,6 +135,9 @@ struct StationResult {
 // point more than land_margin_m outside it) of a view, ray-cast every step_px pixels.
 void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surface_up_m,
                     int step_px, double land_margin_m, cv::Mat1b* roi, cv::Mat1b* land);
+
+// A view's error model: its camera's, with the smaller depression sigma of an absolute pose.
+ViewErrorModel ErrorOf(const PipelineCamera& camera, const StationCameraResult& view);
 
 // Processes one station. keyframes: used for refinement (kStereoRefined) when one is stored
 // for (station, camera); may be null.
@@ -136,11 +156,14 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
 // Reference keyframe of one station and camera from K frames taken on separate moves: the first
 // is the image, its pointing is the reported one corrected by the mean registered offset of all
 // K (the per-move pointing errors average out; approach from alternating directions to cancel
-// backlash too). Returns nullopt if no frame registers.
+// backlash too); then, with keyframe_shoreline_fit, that pointing fitted to the shoreline in
+// the first frame (kept only if the fit is accepted; `fit`, if given, receives it). Returns
+// nullopt if no frame registers.
 std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFrame>& frames,
                                                      const PipelineCamera& camera,
                                                      const Ring2& shoreline, double surface_up_m,
-                                                     const StationPipelineOptions& options);
+                                                     const StationPipelineOptions& options,
+                                                     ShorelineFitResult* fit = nullptr);
 
 // Fuses all stations on the BEV ice map.
 IceMap MergePatrol(const std::vector<StationResult>& stations,

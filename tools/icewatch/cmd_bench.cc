@@ -28,6 +28,7 @@ constexpr const char* kUsage =
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
+    "                               [--no-shoreline-fit]  (poses not fitted to the shoreline)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
     "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"})\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
@@ -78,7 +79,7 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "dump-frames"});
+                      "no-shoreline-fit", "dump-frames"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -101,6 +102,8 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.verbose = !args.Flag("quiet");
   options.diagnostics_prefix = args.Str("diagnostics", "");
   options.roll_selfcal = !args.Flag("no-roll-selfcal");
+  options.pipeline.keyframe_shoreline_fit = !args.Flag("no-shoreline-fit");
+  options.pipeline.frame_shoreline_fit = options.pipeline.keyframe_shoreline_fit;
   options.dump_frames = args.Flag("dump-frames");
   if (options.dump_frames && options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
@@ -162,7 +165,7 @@ int RunBench(const Argv& argv) {
   }
   const std::string& sub = argv[0];
   const tools::Args args(Argv(argv.begin() + 1, argv.end()),
-                         {"help", "quiet", "no-roll-selfcal", "dump-frames"});
+                         {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;

@@ -1,0 +1,144 @@
+// The shoreline fit against the simulator: a view rendered at a known true pose (the measuring
+// camera model set to the scenario's true installation, so the true pose is the answer), the fit
+// started from a perturbed pose, must land on the true depression and roll.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "measure/shoreline_fit.h"
+#include "sim/renderer.h"
+#include "sim/scenario.h"
+
+namespace icewatch::measure {
+namespace {
+
+const std::string kScenario = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
+
+struct Case {
+  int camera;
+  double target_e, target_n;  // aim, ENU
+  double gsd_m;               // lateral footprint at the aim (sets the zoom)
+  int epoch;                  // scenario ice epoch the frame is rendered in
+  double daz, ddep, droll;    // start pose minus true pose, degrees
+  double tolerance_px;        // depression error allowed, in this view's pixels
+};
+
+struct Fixture {
+  sim::Scenario scenario = sim::LoadScenario(kScenario);
+  Ring2 shoreline;
+  Fixture() {
+    for (const auto& p : scenario.reservoir) shoreline.push_back(p);
+  }
+};
+
+const Fixture& Shared() {
+  static const Fixture f;
+  return f;
+}
+
+CameraView TrueView(const sim::ScenarioCamera& c, const Case& k, double surface_up_m,
+                    sim::TruePointing* pointing) {
+  LensDatasheet lens;
+  lens.width = c.sensor.width;
+  lens.height = c.sensor.height;
+  lens.pixel_um = c.sensor.pixel_um;
+  lens.zoom_curve_mm = c.lens.zoom_curve_mm;
+  lens.k1 = c.lens.k1;
+  lens.k2 = c.lens.k2;
+  const MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
+  const LensCalibration calib{c.truth.focal_scale, c.truth.principal_offset_px};
+  const AimResult aim =
+      AimAtGroundPoint(c.enu, mount, lens, calib, {k.target_e, k.target_n, surface_up_m}, k.gsd_m);
+  CameraView view;
+  view.center_in_enu = c.enu;
+  view.angles = ViewAnglesFromPtz(mount, aim.pan_deg, aim.tilt_deg);
+  view.angles.roll_rad = DegToRad(c.truth.roll_deg);
+  view.intrinsics = IntrinsicsAtZoom(lens, calib, aim.zoom);
+  pointing->azimuth_deg = RadToDeg(view.angles.azimuth_rad);
+  pointing->depression_deg = RadToDeg(view.angles.depression_rad);
+  pointing->roll_deg = c.truth.roll_deg;
+  pointing->zoom = aim.zoom;
+  return view;
+}
+
+class ShorelineFitSim : public ::testing::TestWithParam<Case> {};
+
+TEST_P(ShorelineFitSim, RecoversTrueDepressionAndRoll) {
+  const Case k = GetParam();
+  const Fixture& fx = Shared();
+  const auto& cam = fx.scenario.cameras.at(static_cast<std::size_t>(k.camera));
+  sim::TruePointing truth;
+  const CameraView true_view = TrueView(cam, k, fx.scenario.surface_up_m, &truth);
+  sim::RenderOptions ro;
+  ro.noise_seed = 11;
+  ro.truth_mask = false;
+  const sim::Renderer renderer(fx.scenario, ro);
+  const auto t = fx.scenario.ice.at(static_cast<std::size_t>(k.epoch)).from + std::chrono::hours(6);
+  const sim::RenderedFrame frame = renderer.Render(cam, truth, t);
+
+  CameraView start = true_view;
+  start.angles.azimuth_rad += DegToRad(k.daz);
+  start.angles.depression_rad += DegToRad(k.ddep);
+  start.angles.roll_rad += DegToRad(k.droll);
+  const ShorelineFitResult fit =
+      FitViewToShoreline(frame.image, start, fx.shoreline, fx.scenario.surface_up_m);
+  ASSERT_TRUE(fit.accepted) << fit.reason;
+  const double dep_err = RadToDeg(fit.angles.depression_rad - true_view.angles.depression_rad);
+  const double roll_err = RadToDeg(fit.angles.roll_rad - true_view.angles.roll_rad);
+  const double az_err = RadToDeg(fit.angles.azimuth_rad - true_view.angles.azimuth_rad);
+  std::printf(
+      "camera %d zoom %.2f epoch %d: %d samples, rms %.2f px; errors az %.4f dep %.4f "
+      "roll %.4f deg (start %.3f %.3f %.3f), sigma dep %.4f roll %.4f\n",
+      k.camera, truth.zoom, k.epoch, fit.samples, fit.rms_px, az_err, dep_err, roll_err, k.daz,
+      k.ddep, k.droll, fit.sigma_deg[1], fit.sigma_deg[2]);
+  // One pixel of this view in degrees: the fit must be a small fraction of it.
+  const double px_deg = RadToDeg(1.0 / true_view.intrinsics.fy);
+  EXPECT_LT(std::abs(dep_err), k.tolerance_px * px_deg);
+  EXPECT_LT(std::abs(roll_err), 0.02);
+  // Azimuth is weak on a nearly straight shore: it must not get worse than the prior allows.
+  EXPECT_LT(std::abs(az_err), std::abs(k.daz) + 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Views, ShorelineFitSim,
+    ::testing::Values(
+        // Zoomed on the north shore (the far views the accuracy depends on), open water.
+        // Measured (noise and JPEG on): 0.01-0.2 px off in depression on open water.
+        Case{0, 20, 95, 0.05, 0, 0.03, 0.08, -0.05, 0.25},
+        Case{1, -60, 95, 0.05, 0, -0.04, -0.07, 0.06, 0.25},
+        // Wide, across the reservoir.
+        Case{0, 40, 40, 0.12, 0, 0.02, -0.05, 0.04, 0.25},
+        Case{1, -100, 60, 0.12, 0, 0.0, 0.06, -0.03, 0.25},
+        // Snow on the ice to the shore: the step is the slush margin against the gravel
+        // (measured 0.35 px): keyframes are better taken over open water.
+        Case{0, 20, 95, 0.05, 2, 0.03, 0.05, 0.03, 0.6}),
+    [](const ::testing::TestParamInfo<Case>& i) { return "case" + std::to_string(i.index); });
+
+TEST(ShorelineFit, NoShoreInTheFrameIsNotAccepted) {
+  const Fixture& fx = Shared();
+  const auto& cam = fx.scenario.cameras.at(0);
+  sim::TruePointing truth;
+  const CameraView view = TrueView(cam, Case{0, 0, 0, 0.05, 0, 0, 0, 0, 0}, 0.0, &truth);
+  const cv::Mat flat(view.intrinsics.height, view.intrinsics.width, CV_8UC3,
+                     cv::Scalar(150, 160, 170));
+  const ShorelineFitResult fit = FitViewToShoreline(flat, view, fx.shoreline, 0.0);
+  EXPECT_FALSE(fit.accepted);
+  EXPECT_NE(fit.reason.find("shoreline samples"), std::string::npos) << fit.reason;
+  EXPECT_DOUBLE_EQ(fit.angles.depression_rad, view.angles.depression_rad);
+}
+
+TEST(ShorelineFit, OptionsCheckNamesTheField) {
+  ShorelineFitOptions o;
+  o.passes = 0;
+  try {
+    o.Check();
+    FAIL() << "expected an exception";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("passes"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace icewatch::measure

@@ -1,0 +1,116 @@
+// One station through ProcessStation against the simulator: frames rendered at known true poses,
+// the heads reporting poses 0.04-0.06 deg off, no keyframes. Each frame's own shoreline fit must
+// make its pose absolute (and so exempt from the stereo depression correction) and bring the
+// depression back to the truth.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "measure/station_pipeline.h"
+#include "sim/renderer.h"
+#include "sim/scenario.h"
+
+namespace icewatch::measure {
+namespace {
+
+const std::string kScenario = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
+
+// The measuring side's camera with the scenario's true installation as its calibration, so the
+// true pose is the right answer.
+PipelineCamera TrueCamera(const sim::ScenarioCamera& c) {
+  PipelineCamera pc;
+  pc.id = c.id;
+  pc.center_in_enu = c.enu;
+  pc.lens.width = c.sensor.width;
+  pc.lens.height = c.sensor.height;
+  pc.lens.pixel_um = c.sensor.pixel_um;
+  pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
+  pc.lens.k1 = c.lens.k1;
+  pc.lens.k2 = c.lens.k2;
+  pc.calibration.mount = {c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
+  pc.calibration.principal_offset_px = c.truth.principal_offset_px;
+  pc.calibration.focal_scale_by_zoom = {{0.0, c.truth.focal_scale}};
+  pc.error.bearing_deg = 0.015;
+  pc.error.depression_deg = 0.05;
+  return pc;
+}
+
+struct Station {
+  std::vector<PipelineCamera> cameras;
+  std::vector<StationFrame> frames;
+  std::vector<double> true_depression_deg;
+  Ring2 shoreline;
+  double surface_up_m = 0.0;
+};
+
+// Both cameras aimed at `target` in the snow epoch; reported pan/tilt off by (dpan, dtilt).
+Station RenderStation(const Eigen::Vector2d& target, double dpan, double dtilt) {
+  const sim::Scenario scenario = sim::LoadScenario(kScenario);
+  sim::RenderOptions ro;
+  ro.noise_seed = 3;
+  ro.truth_mask = false;
+  const sim::Renderer renderer(scenario, ro);
+  Station st;
+  st.surface_up_m = scenario.surface_up_m;
+  for (const auto& p : scenario.reservoir) st.shoreline.push_back(p);
+  const auto t = scenario.ice.at(2).from + std::chrono::hours(6);
+  for (std::size_t k = 0; k < scenario.cameras.size(); ++k) {
+    const sim::ScenarioCamera& c = scenario.cameras[k];
+    const PipelineCamera pc = TrueCamera(c);
+    const AimResult aim =
+        AimAtGroundPoint(c.enu, pc.calibration.mount, pc.lens, pc.calibration.LensAt(0.0),
+                         {target.x(), target.y(), st.surface_up_m}, 0.06);
+    const CameraView truth =
+        ViewFromCalibration(c.enu, pc.lens, pc.calibration, aim.pan_deg, aim.tilt_deg, aim.zoom);
+    sim::TruePointing tp;
+    tp.azimuth_deg = RadToDeg(truth.angles.azimuth_rad);
+    tp.depression_deg = RadToDeg(truth.angles.depression_rad);
+    tp.roll_deg = RadToDeg(truth.angles.roll_rad);
+    tp.zoom = aim.zoom;
+    const sim::RenderedFrame f = renderer.Render(c, tp, t);
+    st.cameras.push_back(pc);
+    st.frames.push_back(
+        {static_cast<int>(k), f.image, aim.pan_deg + dpan, aim.tilt_deg + dtilt, aim.zoom});
+    st.true_depression_deg.push_back(tp.depression_deg);
+  }
+  return st;
+}
+
+TEST(StationPipelineSim, FramesWithoutKeyframesAreFittedToTheShoreline) {
+  const Station st = RenderStation({0.0, -20.0}, 0.04, -0.06);
+  StationPipelineOptions options;  // stereo-refined, frame_shoreline_fit on
+  const StationResult with_fit =
+      ProcessStation("s", st.frames, st.cameras, st.shoreline, st.surface_up_m, nullptr, options);
+  options.frame_shoreline_fit = false;
+  const StationResult without =
+      ProcessStation("s", st.frames, st.cameras, st.shoreline, st.surface_up_m, nullptr, options);
+  ASSERT_EQ(with_fit.cameras.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    SCOPED_TRACE(st.cameras[k].id);
+    const StationCameraResult& c = with_fit.cameras[k];
+    ASSERT_TRUE(c.shoreline_fit.has_value());
+    ASSERT_TRUE(c.shoreline_fit->accepted) << c.shoreline_fit->reason;
+    EXPECT_GT(c.absolute_depression_sigma_deg, 0.0);
+    EXPECT_EQ(c.depression_correction_deg, 0.0);  // an absolute pose is not corrected
+    EXPECT_LT(ErrorOf(st.cameras[k], c).depression_deg, st.cameras[k].error.depression_deg);
+    const double err = RadToDeg(c.view.angles.depression_rad) - st.true_depression_deg[k];
+    const double err_without =
+        RadToDeg(without.cameras[k].view.angles.depression_rad) - st.true_depression_deg[k];
+    std::printf(
+        "%s: depression error %+.4f deg with the frame's shoreline fit (%d samples), "
+        "%+.4f without (stereo correction %+.4f deg)\n",
+        st.cameras[k].id.c_str(), err, c.shoreline_fit->samples, err_without,
+        without.cameras[k].depression_correction_deg);
+    // The reported depression was 0.06 deg off; on snow the fit is ~0.3 px (0.003-0.005 deg)
+    // off (shoreline_fit_sim_test). Near stations like this one the anchors do as well; far
+    // ones they do not (bench/ACCURACY_NOTES.md finding 16).
+    EXPECT_LT(std::abs(err), 0.006);
+    EXPECT_FALSE(without.cameras[k].shoreline_fit.has_value());
+    EXPECT_EQ(without.cameras[k].absolute_depression_sigma_deg, 0.0);
+  }
+}
+
+}  // namespace
+}  // namespace icewatch::measure
