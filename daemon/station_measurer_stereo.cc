@@ -1,5 +1,6 @@
-// measurement.method "stereo": the measure/ pipeline per station (ROI, segmentation, edge,
-// stereo depression anchors), fused over the patrol on the BEV ice map.
+// measurement.method "stereo": the measure/ pipeline per station (each frame's pose fitted to
+// the surveyed shoreline, ROI, segmentation, edge, stereo triangulation), fused over the patrol
+// on the BEV ice map.
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -49,7 +50,10 @@ class PipelinePatrol : public PatrolMeasurement {
       index_[c.id] = static_cast<int>(cameras_.size());
       cameras_.push_back(pc);
     }
-    options_.method = measure::PipelineMethod::kStereo;  // no reference keyframes stored yet
+    // Refined without keyframes (none stored yet): each frame's own shoreline fit makes its pose
+    // absolute (measure/shoreline_fit.h); a frame whose fit fails keeps its reported pose and
+    // the stereo anchors' depression correction.
+    options_.method = measure::PipelineMethod::kStereoRefined;
   }
 
   std::vector<CameraObservationStats> AddStation(const StationObservations& st) override {
@@ -80,6 +84,17 @@ class PipelinePatrol : public PatrolMeasurement {
                         {"decision", r.segmentation.decision},
                         {"edges", r.edges.size()},
                         {"depression_correction_deg", r.depression_correction_deg}};
+      if (r.shoreline_fit) {
+        const measure::ShorelineFitResult& f = *r.shoreline_fit;
+        s.segmentation["shoreline_fit"] = {{"accepted", f.accepted},
+                                           {"reason", f.reason},
+                                           {"samples", f.samples},
+                                           {"rms_px", f.rms_px},
+                                           {"correction_deg",
+                                            {{"azimuth", f.correction_deg[0]},
+                                             {"depression", f.correction_deg[1]},
+                                             {"roll", f.correction_deg[2]}}}};
+      }
       for (const auto& f : frames) {
         if (f.camera != r.camera) continue;
         s.overlay = f.image.clone();

@@ -11,6 +11,7 @@
 #include "measure/edge_triangulation.h"
 #include "measure/georef.h"
 #include "measure/ptz_pose.h"
+#include "measure/sim_camera_testing.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -19,16 +20,7 @@ namespace {
 
 const char* kScenario = ICEWATCH_SHARED_DIR "/scenarios/reservoir-a.json";
 
-LensDatasheet LensOf(const sim::ScenarioCamera& c) {
-  LensDatasheet lens;
-  lens.width = c.sensor.width;
-  lens.height = c.sensor.height;
-  lens.pixel_um = c.sensor.pixel_um;
-  lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-  lens.k1 = c.lens.k1;
-  lens.k2 = c.lens.k2;
-  return lens;
-}
+using testing::LensOf;
 
 struct Shot {
   CameraView view;
@@ -39,8 +31,8 @@ struct Shot {
 // Aims a camera (with its true installation) at a ground point and renders it noise-free.
 Shot Render(const sim::Scenario& s, const sim::Renderer& renderer, const sim::ScenarioCamera& c,
             const Eigen::Vector2d& target, double gsd_m, sim::Clock::time_point t) {
-  const MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
-  const LensCalibration calib{c.truth.focal_scale, c.truth.principal_offset_px};
+  const MountOffsets mount = testing::TrueMount(c);
+  const LensCalibration calib = testing::TrueLensCalibration(c);
   const LensDatasheet lens = LensOf(c);
   const AimResult aim =
       AimAtGroundPoint(c.enu, mount, lens, calib, {target.x(), target.y(), s.surface_up_m}, gsd_m);

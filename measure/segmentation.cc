@@ -303,6 +303,7 @@ void SegmentationOptions::Check() const {
           "must be in [0, 20]");
   Require(min_component_fraction >= 0 && min_component_fraction < 0.5, "min_component_fraction",
           min_component_fraction, "must be in [0, 0.5)");
+  Require(max_shore_rescue_px >= 0, "max_shore_rescue_px", max_shore_rescue_px, "must be >= 0");
   Require(kmeans_attempts >= 1 && kmeans_attempts <= 20, "kmeans_attempts", kmeans_attempts,
           "must be in [1, 20]");
 }
@@ -458,6 +459,43 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       // neither grow nor shrink the ice, as beyond the frame.
       const int border = cv::BORDER_CONSTANT | cv::BORDER_ISOLATED;
       cv::morphologyEx(ice, grown, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
+      // The ROI's border (the shore) is not an ice/water boundary: an opening with the land
+      // counted as ice keeps ice that is thin only because it meets the shore (a far view sees
+      // where an edge meets the shore as a sliver of a few rows). Such rescued ice is kept where
+      // it touches ice the plain opening kept and is small (max_shore_rescue_px): not long
+      // lines along the shore. For the closing the land counts as water, as before, so a water
+      // strip along the shore is not filled.
+      if (options.max_shore_rescue_px > 0) {
+        cv::Mat1b shore_ice = ice.clone();
+        shore_ice.setTo(255, roi_w == 0);
+        cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
+        cv::Mat1b rescued = shore_ice & roi_w & ~grown;
+        if (cv::countNonZero(rescued) > 0) {
+          cv::Mat1b kept_near;
+          cv::dilate(grown, kept_near, cv::Mat());
+          cv::Mat1i cc;
+          const int n = cv::connectedComponents(rescued, cc, 8, CV_32S);
+          std::vector<unsigned char> touches(static_cast<std::size_t>(n), 0);
+          std::vector<int> size(static_cast<std::size_t>(n), 0);
+          for (int r = 0; r < cc.rows; ++r) {
+            const int* l = cc.ptr<int>(r);
+            const unsigned char* kn = kept_near.ptr<unsigned char>(r);
+            for (int c = 0; c < cc.cols; ++c) {
+              if (l[c] > 0 && kn[c] != 0) touches[l[c]] = 1;
+              ++size[l[c]];
+            }
+          }
+          for (int r = 0; r < cc.rows; ++r) {
+            const int* l = cc.ptr<int>(r);
+            unsigned char* g = grown.ptr<unsigned char>(r);
+            for (int c = 0; c < cc.cols; ++c) {
+              if (l[c] > 0 && touches[l[c]] && size[l[c]] <= options.max_shore_rescue_px) {
+                g[c] = 255;
+              }
+            }
+          }
+        }
+      }
       cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
       cv::bitwise_and(ice, roi_w, ice);
       lab_w.setTo(kSegWater, roi_w);

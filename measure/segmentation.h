@@ -42,6 +42,14 @@ struct SegmentationOptions {
   // share of the ROI (smaller islands are absorbed by their surroundings).
   int morph_radius = 2;
   double min_component_fraction = 0.002;
+  // The shore (the ROI's border) is not an ice/water boundary: ice the opening removed only
+  // because it is thin against the shore is put back where it touches ice the opening kept and
+  // is at most this many work pixels (the corner where an ice edge meets the shore, seen from
+  // afar as a sliver of a few rows), not a long line along the shore (mixed shore pixels, a
+  // water strip at the resolution limit). 0 disables it. reservoir-a, seeds 1-3: 100 / 200 /
+  // unlimited gave 2026-12-20 seed 1 RMSE 0.19 / 0.10 / 0.10 m and a worst 2026-12-05 area error
+  // of 0.26 / 0.26 / 0.35 % (bench/ACCURACY_NOTES.md finding 18).
+  int max_shore_rescue_px = 200;
   // Deterministic clustering.
   int kmeans_attempts = 3;
   unsigned seed = 12345;

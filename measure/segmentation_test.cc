@@ -142,6 +142,67 @@ TEST(Segmentation, FogLeadInSnowBesideShoreLandIsWater) {
   }
 }
 
+// A far view of the shore: land above row 100 (outside the ROI); the surface is one class
+// (`band_ice` ? water : ice) with ice below row 250 (so the frame splits either way), except a
+// band `band_rows` tall along the shore from column band_from to 1500 of the other class, which
+// with `joined` also fills columns >= 1500 from the shore down (the sheet whose edge meets the
+// shore there). 1920 px wide: the clustering and the morphology run at 960 (a 6-row band is 3
+// work rows).
+cv::Mat ShoreBandFrame(int band_rows, bool band_ice, int band_from, bool joined, unsigned seed) {
+  cv::Mat img(400, 1920, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      cv::Vec3d bgr;
+      if (r < 100) {
+        const double g = ((r / 3 + c / 3) % 2) ? 120 : 95;  // grass and gravel
+        bgr = cv::Vec3d(g - 15, g, g + 5);
+      } else {
+        const bool in_band =
+            (r < 100 + band_rows && c >= band_from && c < 1500) || (joined && c >= 1500);
+        const bool ice = r >= 250 || (in_band == band_ice);
+        bgr = ice ? cv::Vec3d(206, 203, 199) : cv::Vec3d(175, 160, 148);
+      }
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(bgr[0] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[1] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[2] + noise(rng)));
+    }
+  }
+  return img;
+}
+
+// Share of the band's pixels (columns band_from..1480) that came out as `label`.
+double BandShare(const cv::Mat1b& mask, int rows, int band_from, unsigned char label) {
+  const cv::Mat1b band = mask(cv::Rect(band_from, 100, 1480 - band_from, rows));
+  return static_cast<double>(cv::countNonZero(band == label)) / static_cast<double>(band.total());
+}
+
+// The ROI's border is the shore, not an ice/water boundary: the morphology must not erode a thin
+// ice sliver against it where it continues an ice sheet (a far view of an edge meeting the shore;
+// before this rule the 4- and 6-row slivers came out all water), nor fill a thin water strip
+// along it. A thin ice line along the shore is still removed, joined to a sheet or not (mixed
+// shore pixels, a water strip at the resolution limit).
+TEST(Segmentation, ThinBandsAlongTheShoreSurviveTheMorphology) {
+  cv::Mat1b roi(400, 1920, static_cast<unsigned char>(0));
+  roi.rowRange(100, roi.rows).setTo(255);
+  for (int rows : {4, 6}) {
+    const auto sliver = SegmentIce(ShoreBandFrame(rows, true, 1440, true, 7), roi, PipelineLike());
+    ASSERT_TRUE(sliver.stats.split) << sliver.stats.decision;
+    EXPECT_GT(BandShare(sliver.mask, rows, 1440, kSegIce), 0.9) << "ice sliver of " << rows;
+  }
+  for (int rows : {4, 6, 10}) {
+    const auto strip = SegmentIce(ShoreBandFrame(rows, false, 0, true, 8), roi, PipelineLike());
+    ASSERT_TRUE(strip.stats.split) << strip.stats.decision;
+    EXPECT_GT(BandShare(strip.mask, rows, 0, kSegWater), 0.9) << "water strip of " << rows;
+  }
+  for (bool joined : {false, true}) {
+    const auto line = SegmentIce(ShoreBandFrame(4, true, 0, joined, 9), roi, PipelineLike());
+    EXPECT_GT(BandShare(line.mask, 4, 0, kSegWater), 0.9)
+        << "a 4-row ice line along the shore, " << (joined ? "joined" : "not joined");
+  }
+}
+
 TEST(Segmentation, RealOpenWaterHasNoIce) {
   const cv::Mat img = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water.jpg");
   const cv::Mat roi = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water_roi.png", 0);

@@ -162,11 +162,18 @@ bool MeasureBoundary(const cv::Mat& image, const ShorePoint& sp, double search_p
   // of the bilinear profile is flat between their centres, so its centroid is the midpoint.
   std::vector<double> g(static_cast<std::size_t>(n), 0.0);
   for (int i = 1; i + 1 < n; ++i) g[i] = (c[i + 1] - c[i - 1]).norm() / (2 * kProfileStepPx);
+  // The step is the first gradient peak (from the surface side) of at least half the largest
+  // one within 12 px past the departure: a wet or slush margin before the shore ramps its colour
+  // over a metre or two (weaker) and is passed over; land texture far behind is not reached.
   const int span = static_cast<int>(std::lround(3.0 / kProfileStepPx));
-  int peak = first;
-  for (int i = std::max(1, first - span); i <= std::min(n - 2, first + span); ++i) {
-    if (g[i] > g[peak]) peak = i;
+  const int lo = std::max(1, first - span), hi = std::min(n - 2, first + 4 * span);
+  double largest = 0.0;
+  for (int i = lo; i <= hi; ++i) largest = std::max(largest, g[i]);
+  int peak = -1;
+  for (int i = lo; i <= hi && peak < 0; ++i) {
+    if (g[i] >= 0.5 * largest && g[i] >= g[i - 1] && g[i] >= g[i + 1]) peak = i;
   }
+  if (peak < 0) return false;
   const double floor = 0.5 * g[peak];
   const int half = static_cast<int>(std::lround(1.5 / kProfileStepPx));
   double sum = 0.0, moment = 0.0;

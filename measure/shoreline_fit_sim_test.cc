@@ -8,6 +8,7 @@
 #include <string>
 
 #include "measure/shoreline_fit.h"
+#include "measure/sim_camera_testing.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -40,15 +41,9 @@ const Fixture& Shared() {
 
 CameraView TrueView(const sim::ScenarioCamera& c, const Case& k, double surface_up_m,
                     sim::TruePointing* pointing) {
-  LensDatasheet lens;
-  lens.width = c.sensor.width;
-  lens.height = c.sensor.height;
-  lens.pixel_um = c.sensor.pixel_um;
-  lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-  lens.k1 = c.lens.k1;
-  lens.k2 = c.lens.k2;
-  const MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
-  const LensCalibration calib{c.truth.focal_scale, c.truth.principal_offset_px};
+  const LensDatasheet lens = testing::LensOf(c);
+  const MountOffsets mount = testing::TrueMount(c);
+  const LensCalibration calib = testing::TrueLensCalibration(c);
   const AimResult aim =
       AimAtGroundPoint(c.enu, mount, lens, calib, {k.target_e, k.target_n, surface_up_m}, k.gsd_m);
   CameraView view;

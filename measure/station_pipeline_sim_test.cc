@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <string>
 
+#include "measure/sim_camera_testing.h"
 #include "measure/station_pipeline.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
@@ -23,15 +24,8 @@ PipelineCamera TrueCamera(const sim::ScenarioCamera& c) {
   PipelineCamera pc;
   pc.id = c.id;
   pc.center_in_enu = c.enu;
-  pc.lens.width = c.sensor.width;
-  pc.lens.height = c.sensor.height;
-  pc.lens.pixel_um = c.sensor.pixel_um;
-  pc.lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-  pc.lens.k1 = c.lens.k1;
-  pc.lens.k2 = c.lens.k2;
-  pc.calibration.mount = {c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg, c.truth.roll_deg};
-  pc.calibration.principal_offset_px = c.truth.principal_offset_px;
-  pc.calibration.focal_scale_by_zoom = {{0.0, c.truth.focal_scale}};
+  pc.lens = testing::LensOf(c);
+  pc.calibration = testing::TrueCalibration(c);
   pc.error.bearing_deg = 0.015;
   pc.error.depression_deg = 0.05;
   return pc;
@@ -87,6 +81,8 @@ TEST(StationPipelineSim, FramesWithoutKeyframesAreFittedToTheShoreline) {
   const StationResult without =
       ProcessStation("s", st.frames, st.cameras, st.shoreline, st.surface_up_m, nullptr, options);
   ASSERT_EQ(with_fit.cameras.size(), 2u);
+  std::printf("refinement stage (both frames' shoreline fits): %.1f ms wall\n",
+              1e3 * with_fit.timings.refinement_s);
   for (std::size_t k = 0; k < 2; ++k) {
     SCOPED_TRACE(st.cameras[k].id);
     const StationCameraResult& c = with_fit.cameras[k];
