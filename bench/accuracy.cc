@@ -562,10 +562,12 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                        sv.roi_on_land);
           std::fprintf(stderr,
                        "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s, "
-                       "dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
+                       "shoreline fit %s, dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
                        st.name.c_str(), pipe_cams[c.camera].id.c_str(), e0.x(), e0.y(), e1.x(),
-                       e1.y(),
-                       c.refinement ? c.refinement->reason.c_str() : "-",
+                       e1.y(), c.refinement ? c.refinement->reason.c_str() : "-",
+                       !c.shoreline_fit            ? "-"
+                       : c.shoreline_fit->accepted ? "accepted"
+                                                   : c.shoreline_fit->reason.c_str(),
                        c.depression_correction_deg, c.correction_samples,
                        c.triangulated.stereo_points, c.triangulated.mono_points,
                        c.segmentation.ice_fraction, c.segmentation.decision.c_str());

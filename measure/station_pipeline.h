@@ -91,6 +91,8 @@ struct StationPipelineOptions {
   // (0.35 px off on snow in shoreline_fit_sim_test, still ~10x better than the head's pointing).
   bool frame_shoreline_fit = true;
   double frame_absolute_depression_sigma_deg = 0.015;
+  // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
+  double frame_azimuth_prior_deg = 0.05;
   void Check() const;           // throws std::invalid_argument naming the field
 };
 
