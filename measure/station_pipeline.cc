@@ -275,8 +275,7 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
   if (options.method == PipelineMethod::kStereoRefined && options.frame_shoreline_fit && !refined) {
     ShorelineFitOptions fit_options = options.shoreline_fit;
     fit_options.azimuth_prior_deg = options.frame_azimuth_prior_deg;
-    res.shoreline_fit =
-        FitViewToShoreline(f.image, res.view, shoreline, surface_up_m, fit_options);
+    res.shoreline_fit = FitViewToShoreline(f.image, res.view, shoreline, surface_up_m, fit_options);
     if (res.shoreline_fit->accepted) {
       res.view.angles = res.shoreline_fit->angles;
       res.absolute_depression_sigma_deg =
