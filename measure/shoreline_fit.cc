@@ -69,8 +69,8 @@ std::vector<ShorePoint> ProjectShoreline(const CameraView& view, const Ring2& sh
   const double f = view.intrinsics.fx;
   Eigen::Vector2d last_kept(-1e9, -1e9);
   for (std::size_t i = 0; i < shoreline.size(); ++i) {
-    const Eigen::Vector2d a = shoreline[i];
-    const Eigen::Vector2d b = shoreline[(i + 1) % shoreline.size()];
+    const Eigen::Vector2d& a = shoreline[i];
+    const Eigen::Vector2d& b = shoreline[(i + 1) % shoreline.size()];
     const double length = (b - a).norm();
     if (length < 1e-6) continue;
     const Eigen::Vector2d along = (b - a) / length;
@@ -136,6 +136,7 @@ bool MeasureBoundary(const cv::Mat& image, const ShorePoint& sp, double search_p
   }
   // The reference must be one surface, not a mix with land or a second edge.
   std::vector<double> spread;
+  spread.reserve(ref.size());
   for (const auto& r : ref) spread.push_back((r - surface).norm());
   std::nth_element(spread.begin(), spread.begin() + spread.size() / 2, spread.end());
   if (spread[spread.size() / 2] > 0.5 * min_step) return false;
