@@ -13,6 +13,7 @@
 #include <string>
 #include <thread>
 
+#include "daemon/store.h"
 #include "tests/camsim_http.h"
 #include "tests/e2e_camsim/camsim_site.h"
 
@@ -65,6 +66,19 @@ TEST_F(E2eCamsimTest, PatrolMeasuresAreaNearTheScenarioTruth) {
   // for an accepted fit, but the fit runs and says so per camera).
   EXPECT_TRUE(d.WaitForLog("roll self-calibration: cam-east", seconds(30))) << d.Log();
   EXPECT_EQ(d.StopAndWait(SIGTERM, seconds(15)), 0) << d.Log();
+  // Every measured frame's pose was fitted to the surveyed shoreline (measure/shoreline_fit),
+  // and the fit is in its observation's stats.
+  daemon::Store store(dir_ + "/state/icewatch.db");
+  const auto observations = store.Observations(m["id"].get<std::int64_t>());
+  ASSERT_FALSE(observations.empty());
+  for (const auto& o : observations) {
+    if (o.status != "ok") continue;
+    const Json seg = Json::parse(o.segmentation_json);
+    ASSERT_TRUE(seg.contains("shoreline_fit")) << o.station << " " << o.camera_id << ": " << seg;
+    EXPECT_TRUE(seg["shoreline_fit"]["accepted"].get<bool>())
+        << o.station << " " << o.camera_id << ": " << seg["shoreline_fit"];
+    EXPECT_GT(seg["shoreline_fit"]["samples"].get<int>(), 30);
+  }
 }
 
 // A camera that answers HTTP 500 in the middle of a patrol: the station fails and is recorded,
