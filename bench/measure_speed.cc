@@ -17,6 +17,7 @@
 #include "measure/georef.h"
 #include "measure/ice_map.h"
 #include "measure/ptz_pose.h"
+#include "measure/sim_camera_testing.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -38,16 +39,9 @@ struct Shot {
 
 Shot Render(const sim::Scenario& s, const sim::Renderer& renderer, const sim::ScenarioCamera& c,
             const Eigen::Vector2d& target, double gsd_m, sim::Clock::time_point t) {
-  const measure::MountOffsets mount{c.truth.pan_zero_azimuth_deg, c.truth.tilt_offset_deg,
-                                    c.truth.roll_deg};
-  const measure::LensCalibration calib{c.truth.focal_scale, c.truth.principal_offset_px};
-  measure::LensDatasheet lens;
-  lens.width = c.sensor.width;
-  lens.height = c.sensor.height;
-  lens.pixel_um = c.sensor.pixel_um;
-  lens.zoom_curve_mm = c.lens.zoom_curve_mm;
-  lens.k1 = c.lens.k1;
-  lens.k2 = c.lens.k2;
+  const measure::MountOffsets mount = measure::testing::TrueMount(c);
+  const measure::LensCalibration calib = measure::testing::TrueLensCalibration(c);
+  const measure::LensDatasheet lens = measure::testing::LensOf(c);
   const measure::AimResult aim = measure::AimAtGroundPoint(
       c.enu, mount, lens, calib, {target.x(), target.y(), s.surface_up_m}, gsd_m);
   Shot shot;

@@ -165,6 +165,39 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
   }
 }
 
+// Ice that an opening with the land (outside roi) counted as ice keeps and the plain opening
+// (`opened`) removed is put back into `opened` where it touches kept ice and is at most max_area.
+void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& kernel, int border,
+                    int max_area, cv::Mat1b opened) {
+  cv::Mat1b shore_ice = ice.clone();
+  shore_ice.setTo(255, roi == 0);
+  cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, kernel, cv::Point(-1, -1), 1, border);
+  const cv::Mat1b rescued = shore_ice & roi & ~opened;
+  if (cv::countNonZero(rescued) == 0) return;
+  cv::Mat1b kept_near;
+  cv::dilate(opened, kept_near, cv::Mat());
+  cv::Mat1i cc;
+  cv::Mat stats, centroids;
+  const int n = cv::connectedComponentsWithStats(rescued, cc, stats, centroids, 8, CV_32S);
+  std::vector<unsigned char> touches(static_cast<std::size_t>(n), 0);
+  for (int r = 0; r < cc.rows; ++r) {
+    const int* l = cc[r];
+    const unsigned char* kn = kept_near[r];
+    for (int c = 0; c < cc.cols; ++c) {
+      if (l[c] > 0 && kn[c] != 0) touches[l[c]] = 1;
+    }
+  }
+  for (int r = 0; r < cc.rows; ++r) {
+    const int* l = cc[r];
+    unsigned char* o = opened[r];
+    for (int c = 0; c < cc.cols; ++c) {
+      if (l[c] > 0 && touches[l[c]] && stats.at<int>(l[c], cv::CC_STAT_AREA) <= max_area) {
+        o[c] = 255;
+      }
+    }
+  }
+}
+
 // One clustering attempt with k clusters: the least blue cluster is the ice candidate and every
 // other neutral cluster is ice too (a wet, darker margin or the shaded part of a sheet: with
 // k >= 3 it takes a cluster of its own); water is what shows the sky's blue, the non-neutral
@@ -466,35 +499,7 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       // lines along the shore. For the closing the land counts as water, as before, so a water
       // strip along the shore is not filled.
       if (options.max_shore_rescue_px > 0) {
-        cv::Mat1b shore_ice = ice.clone();
-        shore_ice.setTo(255, roi_w == 0);
-        cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
-        cv::Mat1b rescued = shore_ice & roi_w & ~grown;
-        if (cv::countNonZero(rescued) > 0) {
-          cv::Mat1b kept_near;
-          cv::dilate(grown, kept_near, cv::Mat());
-          cv::Mat1i cc;
-          const int n = cv::connectedComponents(rescued, cc, 8, CV_32S);
-          std::vector<unsigned char> touches(static_cast<std::size_t>(n), 0);
-          std::vector<int> size(static_cast<std::size_t>(n), 0);
-          for (int r = 0; r < cc.rows; ++r) {
-            const int* l = cc.ptr<int>(r);
-            const unsigned char* kn = kept_near.ptr<unsigned char>(r);
-            for (int c = 0; c < cc.cols; ++c) {
-              if (l[c] > 0 && kn[c] != 0) touches[l[c]] = 1;
-              ++size[l[c]];
-            }
-          }
-          for (int r = 0; r < cc.rows; ++r) {
-            const int* l = cc.ptr<int>(r);
-            unsigned char* g = grown.ptr<unsigned char>(r);
-            for (int c = 0; c < cc.cols; ++c) {
-              if (l[c] > 0 && touches[l[c]] && size[l[c]] <= options.max_shore_rescue_px) {
-                g[c] = 255;
-              }
-            }
-          }
-        }
+        RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, grown);
       }
       cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
       cv::bitwise_and(ice, roi_w, ice);

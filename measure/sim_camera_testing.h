@@ -1,6 +1,6 @@
 // The measuring side's model of a simulated camera with the scenario's TRUE installation
 // (mount offsets, focal scale, principal point), so a view rendered at a true pose is the right
-// answer: for the tests that check measure/ against the renderer. Tests only (measure/ itself
+// answer: for the tests and benchmarks that check measure/ against the renderer (measure/ itself
 // never links sim/).
 #pragma once
 
