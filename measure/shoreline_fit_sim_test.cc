@@ -106,9 +106,13 @@ INSTANTIATE_TEST_SUITE_P(
         // Wide, across the reservoir.
         Case{0, 40, 40, 0.12, 0, 0.02, -0.05, 0.04, 0.25},
         Case{1, -100, 60, 0.12, 0, 0.0, 0.06, -0.03, 0.25},
-        // Snow on the ice to the shore: the step is the slush margin against the gravel
-        // (measured 0.35 px): keyframes are better taken over open water.
-        Case{0, 20, 95, 0.05, 2, 0.03, 0.05, 0.03, 0.6}),
+        // Snow on the ice to the shore, clear and in fog (900 m): the step is the slush margin
+        // against the gravel (measured -0.0049 / -0.0068 deg, 0.35-0.5 px, in both): keyframes
+        // are better taken over open water.
+        Case{0, 20, 95, 0.05, 2, 0.03, 0.05, 0.03, 0.6},
+        Case{1, -60, 95, 0.05, 2, -0.04, -0.05, 0.03, 0.75},
+        Case{0, 20, 95, 0.05, 3, 0.03, 0.05, 0.03, 0.6},
+        Case{1, -60, 95, 0.05, 3, -0.04, -0.05, 0.03, 0.75}),
     [](const ::testing::TestParamInfo<Case>& i) { return "case" + std::to_string(i.index); });
 
 TEST(ShorelineFit, NoShoreInTheFrameIsNotAccepted) {
