@@ -200,6 +200,17 @@ void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult
 // (truth pointing and intrinsics). The radial error is read as a depression error and fitted as
 // a + b x + c y over normalised image coordinates (b: roll-like, c: focal-like); the bearing
 // error as a mean. Convention-free, unlike comparing axis angles.
+// " (ecc-normalized, correlation 0.83, correction az/dep/roll ...)" for an accepted registration.
+std::string RegistrationDetail(const measure::StationCameraResult& c) {
+  if (!c.refinement || !c.refinement->accepted) return "";
+  const measure::PoseCorrection& r = *c.refinement;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " (%s, correlation %.3f, correction %+.4f/%+.4f/%+.4f deg)",
+                r.motion.method.c_str(), r.motion.correlation, r.dpan_deg, r.dtilt_deg,
+                r.droll_deg);
+  return buf;
+}
+
 void PrintViewGroundError(const std::string& name, const measure::StationCameraResult& c,
                           const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
                           double surface_up_m) {
@@ -561,10 +572,11 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                        sv.truth_ice_share, sv.missed_ice, sv.false_ice, sv.undecided,
                        sv.roi_on_land);
           std::fprintf(stderr,
-                       "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s, "
+                       "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s%s, "
                        "shoreline fit %s, dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
                        st.name.c_str(), pipe_cams[c.camera].id.c_str(), e0.x(), e0.y(), e1.x(),
                        e1.y(), c.refinement ? c.refinement->reason.c_str() : "-",
+                       RegistrationDetail(c).c_str(),
                        !c.shoreline_fit            ? "-"
                        : c.shoreline_fit->accepted ? "accepted"
                                                    : c.shoreline_fit->reason.c_str(),
