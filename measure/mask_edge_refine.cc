@@ -43,7 +43,6 @@ void MaskEdgeRefineOptions::Check() const {
           "0..5");
   Require(ice_share > 0.0 && ice_share < 1.0, "ice_share", ice_share, "0 < share < 1");
   Require(min_contrast >= 0.0, "min_contrast", min_contrast, ">= 0");
-  Require(passes >= 1 && passes <= 8, "passes", passes, "1..8");
 }
 
 namespace {
@@ -58,8 +57,8 @@ void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Rect&
   const cv::Rect region = (tile + cv::Point(-pad, -pad) + cv::Size(2 * pad, 2 * pad)) &
                           cv::Rect(0, 0, mask.cols, mask.rows);
   const cv::Mat1b m = mask(region);
-  const cv::Mat1b ice = m == kSegIce;
-  const cv::Mat1b water = m == kSegWater;
+  cv::Mat1b ice = m == kSegIce;
+  cv::Mat1b water = m == kSegWater;
   cv::Mat1b ice_near, water_near;
   cv::dilate(ice, ice_near, Square(options.band_px));
   cv::dilate(water, water_near, Square(options.band_px));
@@ -70,6 +69,10 @@ void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Rect&
   }
   // Local class means: box sums of the feature over each class divided by the class counts.
   cv::Mat1f ice_f, water_f;
+  if (options.means_outside_band) {
+    ice.setTo(0, water_near);
+    water.setTo(0, ice_near);
+  }
   ice.convertTo(ice_f, CV_32F, 1.0 / 255.0);
   water.convertTo(water_f, CV_32F, 1.0 / 255.0);
   const cv::Size box(2 * options.window_px + 1, 2 * options.window_px + 1);
@@ -102,9 +105,16 @@ void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Rect&
   }
 }
 
-// One pass: the band pixels of `mask` re-decided into `out` (a copy of `mask` on entry).
-void RefinePass(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
-                const MaskEdgeRefineOptions& options, cv::Mat1b* out, MaskEdgeRefineStats* stats) {
+}  // namespace
+
+cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
+                         const MaskEdgeRefineOptions& options, MaskEdgeRefineStats* stats) {
+  options.Check();
+  if (frame_bgr.empty() || frame_bgr.type() != CV_8UC3 || frame_bgr.size() != mask.size()) {
+    throw std::invalid_argument("RefineMaskEdge: the frame must be CV_8UC3 and the mask's size");
+  }
+  cv::Mat1b out = mask.clone();
+  if (stats != nullptr) *stats = {};
   // Edges are a small part of a frame: find the tiles that hold both classes (one pass over the
   // mask), then work only on those and their neighbours (a boundary on a tile border has its
   // band in both).
@@ -131,33 +141,9 @@ void RefinePass(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
       if (around != 3) continue;
       const cv::Rect tile = cv::Rect(tx * kTile, ty * kTile, kTile, kTile) &
                             cv::Rect(0, 0, mask.cols, mask.rows);
-      RefineTile(frame_bgr, mask, tile, options, out, stats);
+      RefineTile(frame_bgr, mask, tile, options, &out, stats);
     }
   }
-}
-
-}  // namespace
-
-cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
-                         const MaskEdgeRefineOptions& options, MaskEdgeRefineStats* stats) {
-  options.Check();
-  if (frame_bgr.empty() || frame_bgr.type() != CV_8UC3 || frame_bgr.size() != mask.size()) {
-    throw std::invalid_argument("RefineMaskEdge: the frame must be CV_8UC3 and the mask's size");
-  }
-  MaskEdgeRefineStats total;
-  cv::Mat1b current = mask;
-  cv::Mat1b out = mask.clone();
-  for (int pass = 0; pass < options.passes; ++pass) {
-    MaskEdgeRefineStats step;
-    RefinePass(frame_bgr, current, options, &out, &step);
-    total.band_pixels += step.band_pixels;
-    total.to_ice += step.to_ice;
-    total.to_water += step.to_water;
-    ++total.passes;
-    if (step.to_ice + step.to_water == 0) break;
-    current = out.clone();
-  }
-  if (stats != nullptr) *stats = total;
   return out;
 }
 

@@ -23,10 +23,13 @@ struct MaskEdgeRefineOptions {
   // Where the local class means differ by less than this (opponent colour, 8-bit levels) the
   // label is kept: no colour edge to snap to.
   double min_contrast = 6.0;
-  // Passes of the re-decision, each from the previous pass's mask (stops early when a pass
-  // changes nothing). The first pass's local means still hold the clustering's mislabelled edge
-  // pixels and its band is centred on the clustering's boundary; later passes are not.
-  int passes = 3;
+  // The local class means from the pixels outside the band only: the band's labels are the
+  // clustering's (about a pixel off), and its mislabelled, mixed pixels pull the two means
+  // towards each other. reservoir-a seed 1, dumped frames, signed offset of the ice edge against
+  // the truth (px, + = ice short; grey / snow / fog / glare epochs): with the band in the means
+  // -0.31 / +0.06 / +0.28 / -0.15, without -0.14 / -0.06 / 0.00 / -0.02 (re-deciding the band
+  // in 3 passes instead: -0.10 / 0.00 / 0.00 / 0.00 at 3x the time).
+  bool means_outside_band = true;
   void Check() const;  // throws std::invalid_argument naming the field and value
 };
 
@@ -34,12 +37,10 @@ struct MaskEdgeRefineStats {
   long band_pixels = 0;  // pixels examined
   long to_ice = 0;       // water -> ice
   long to_water = 0;     // ice -> water
-  int passes = 0;        // passes run
 };
 
 // frame_bgr: CV_8UC3; mask: SegLabel codes of the same size (kSegOutside pixels are never
-// changed, nor made). Stats count over all passes. Returns the refined mask (a new Mat); the input
-// is not modified.
+// changed, nor made). Returns the refined mask (a new Mat); the input is not modified.
 cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
                          const MaskEdgeRefineOptions& options = {},
                          MaskEdgeRefineStats* stats = nullptr);

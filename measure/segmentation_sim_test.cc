@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
 #include "measure/ice_edge.h"
+#include "measure/mask_edge_refine.h"
 #include "measure/segmentation.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
@@ -23,6 +25,34 @@ struct View {
   double east, north;  // ground point aimed at
   double zoom;
 };
+
+// Mean signed offset (px) of the mask's ice edge from the truth's along image columns, where
+// a column crosses the true edge once within +-10 rows: + = the ice comes out short.
+double SignedColumnOffset(const cv::Mat1b& mask, const cv::Mat1b& truth) {
+  double sum = 0.0;
+  long n = 0;
+  for (int c = 0; c < truth.cols; ++c) {
+    for (int r = 11; r + 11 < truth.rows; ++r) {
+      const unsigned char t0 = truth(r - 1, c), t1 = truth(r, c);
+      const bool crossing = (t0 == sim::kMaskWater && t1 == sim::kMaskIce) ||
+                            (t0 == sim::kMaskIce && t1 == sim::kMaskWater);
+      if (!crossing) continue;
+      bool clean = true;
+      for (int k = r - 10; k < r + 10 && clean; ++k) {
+        clean = (k == r - 1 || truth(k, c) == truth(k + 1, c)) && mask(k, c) != kSegOutside;
+      }
+      if (!clean) continue;
+      int best = 99;
+      for (int k = r - 10; k < r + 10; ++k) {
+        if (mask(k, c) != mask(k + 1, c) && std::abs(k + 1 - r) < std::abs(best)) best = k + 1 - r;
+      }
+      if (best == 99) continue;
+      sum += t1 == sim::kMaskIce ? best : -best;
+      ++n;
+    }
+  }
+  return n > 0 ? sum / static_cast<double>(n) : NAN;
+}
 
 struct Scored {
   double iou = 0, ice_fraction = 0, truth_ice_fraction = 0, edge_median = -1;
@@ -68,6 +98,26 @@ class SegmentationSim : public ::testing::Test {
     return s;
   }
 
+  // The pipeline's segmentation (small shares kept) then the mask-edge refinement.
+  static double RefinedEdgeOffset(const View& v, const MaskEdgeRefineOptions& refine) {
+    const auto& cam = scenario_->cameras.at(static_cast<size_t>(v.camera));
+    const double de = v.east - cam.enu.x(), dn = v.north - cam.enu.y();
+    sim::TruePointing p;
+    p.azimuth_deg = std::atan2(de, dn) * 180.0 / M_PI;
+    p.depression_deg =
+        std::atan2(cam.enu.z() - scenario_->surface_up_m, std::hypot(de, dn)) * 180.0 / M_PI;
+    p.zoom = v.zoom;
+    const auto& epoch = scenario_->ice.at(static_cast<size_t>(v.epoch));
+    const auto f = renderer_->Render(cam, p, epoch.from + std::chrono::hours(12));
+    const cv::Mat1b truth = f.truth_mask;
+    const cv::Mat1b roi = (truth == sim::kMaskWater) | (truth == sim::kMaskIce);
+    SegmentationOptions so;
+    so.min_cluster_fraction = 0.002;
+    so.min_component_fraction = 0.0005;
+    const auto seg = SegmentIce(f.image, roi, so);
+    return SignedColumnOffset(RefineMaskEdge(f.image, seg.mask, refine), truth);
+  }
+
   static sim::Scenario* scenario_;
   static sim::Renderer* renderer_;
 };
@@ -102,6 +152,29 @@ TEST_F(SegmentationSim, GreyIceWithGlareAndLowSun) {
   EXPECT_GT(s.truth_ice_fraction, 0.02);
   EXPECT_GT(s.iou, 0.90);
   EXPECT_LT(s.edge_median, 2.0);
+}
+
+TEST_F(SegmentationSim, RefinedEdgeLiesWithinAPixelOfTheTruthInEveryCondition) {
+  // Fog (the lead from both cameras, the south-east water), grey ice, glare and snow. Measured
+  // (signed, + = ice short): +0.83, -0.63, +0.42, +0.06, +0.06, -0.41, -0.63, +0.08 px, mean
+  // -0.03; the per-view spread is what the clustering, JPEG's half-resolution colour and the
+  // slush margin leave (bench/ACCURACY_NOTES.md finding 19).
+  MaskEdgeRefineOptions refine;
+  refine.ice_share = 0.55;  // as the pipeline
+  double sum = 0.0;
+  int n = 0;
+  for (const View& v :
+       {View{3, 1, -45, 48, 0.17}, View{3, 1, 110, -75, 0.1}, View{3, 0, -45, 30, 0.12},
+        View{1, 0, -120, 40, 0.15}, View{1, 1, -100, 60, 0.15}, View{4, 1, 0.38, 4.15, 0.25},
+        View{2, 0, -39.47, 72.69, 0.25}, View{4, 0, 20, -30, 0.2}}) {
+    const double offset = RefinedEdgeOffset(v, refine);
+    std::printf("epoch %d camera %d aim (%g, %g) zoom %g: signed edge offset %+.3f px\n", v.epoch,
+                v.camera, v.east, v.north, v.zoom, offset);
+    EXPECT_LT(std::abs(offset), 1.0) << "epoch " << v.epoch << " aim " << v.east << "," << v.north;
+    sum += offset;
+    ++n;
+  }
+  EXPECT_LT(std::abs(sum / n), 0.2);
 }
 
 }  // namespace
