@@ -88,9 +88,12 @@ struct StationPipelineOptions {
   double absolute_depression_sigma_deg = 0.01;
   // A frame without an accepted refinement (no keyframe, or registration failed, e.g. in fog) is
   // fitted to the shoreline itself; its surface at the shore may be ice or slush, not open water
-  // (0.35 px off on snow in shoreline_fit_sim_test, still ~10x better than the head's pointing).
+  // (-0.005 / -0.007 deg on snow, clear or in fog, in shoreline_fit_sim_test: still ~10x better
+  // than the head's pointing). reservoir-a seeds 1-3, 2027-01-10 (fog) RMSE with 0.015 / 0.008 /
+  // 0.004 deg: 0.323 / 0.321 / 0.331, 0.426 / 0.380 / 0.376, 0.426 / 0.416 / 0.414 m; the
+  // other epochs unchanged.
   bool frame_shoreline_fit = true;
-  double frame_absolute_depression_sigma_deg = 0.015;
+  double frame_absolute_depression_sigma_deg = 0.008;
   // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
   double frame_azimuth_prior_deg = 0.05;
   void Check() const;           // throws std::invalid_argument naming the field
