@@ -69,7 +69,8 @@ class SegmentationSim : public ::testing::Test {
     delete scenario_;
   }
 
-  static Scored Run(const View& v) {
+  // The view aimed at its ground point, rendered at noon of its epoch.
+  static sim::RenderedFrame RenderView(const View& v) {
     const auto& cam = scenario_->cameras.at(static_cast<size_t>(v.camera));
     const double de = v.east - cam.enu.x(), dn = v.north - cam.enu.y();
     sim::TruePointing p;
@@ -78,7 +79,11 @@ class SegmentationSim : public ::testing::Test {
         std::atan2(cam.enu.z() - scenario_->surface_up_m, std::hypot(de, dn)) * 180.0 / M_PI;
     p.zoom = v.zoom;
     const auto& epoch = scenario_->ice.at(static_cast<size_t>(v.epoch));
-    const auto f = renderer_->Render(cam, p, epoch.from + std::chrono::hours(12));
+    return renderer_->Render(cam, p, epoch.from + std::chrono::hours(12));
+  }
+
+  static Scored Run(const View& v) {
+    const auto f = RenderView(v);
     const cv::Mat1b truth = f.truth_mask;
     const cv::Mat1b roi = (truth == sim::kMaskWater) | (truth == sim::kMaskIce);
     const auto seg = SegmentIce(f.image, roi);
@@ -100,15 +105,7 @@ class SegmentationSim : public ::testing::Test {
 
   // The pipeline's segmentation (small shares kept) then the mask-edge refinement.
   static double RefinedEdgeOffset(const View& v, const MaskEdgeRefineOptions& refine) {
-    const auto& cam = scenario_->cameras.at(static_cast<size_t>(v.camera));
-    const double de = v.east - cam.enu.x(), dn = v.north - cam.enu.y();
-    sim::TruePointing p;
-    p.azimuth_deg = std::atan2(de, dn) * 180.0 / M_PI;
-    p.depression_deg =
-        std::atan2(cam.enu.z() - scenario_->surface_up_m, std::hypot(de, dn)) * 180.0 / M_PI;
-    p.zoom = v.zoom;
-    const auto& epoch = scenario_->ice.at(static_cast<size_t>(v.epoch));
-    const auto f = renderer_->Render(cam, p, epoch.from + std::chrono::hours(12));
+    const auto f = RenderView(v);
     const cv::Mat1b truth = f.truth_mask;
     const cv::Mat1b roi = (truth == sim::kMaskWater) | (truth == sim::kMaskIce);
     SegmentationOptions so;
