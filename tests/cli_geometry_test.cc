@@ -102,7 +102,10 @@ TEST(CliGeometry, BadInputExits2NamingTheArgument) {
         Case{"bench accuracy --seeds 1,x", "--seeds 1,x: 'x'"},
         Case{"bench accuracy --seeds 2,2", "seed 2 given twice"},
         Case{"bench accuracy --seed 1 --seeds 1,2", "--seed and --seeds"},
-        Case{"bench accuracy --seeds 1,2 --diagnostics /tmp/p", "--diagnostics"}}) {
+        Case{"bench accuracy --seeds 1,2 --diagnostics /tmp/p", "--diagnostics"},
+        Case{"bench accuracy --seeds 1,2 --jobs 0 --quiet", "--jobs must be in 1..64"},
+        Case{"bench accuracy --seed 1 --jobs 2 --quiet", "--jobs needs --seeds"},
+        Case{"bench accuracy --seeds 1,2 --jobs 2", "--jobs > 1 needs --quiet"}}) {
     const RunResult r = Icewatch(c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
     EXPECT_NE(r.out.find(c.names), std::string::npos) << c.args << "\n" << r.out;
@@ -167,6 +170,24 @@ TEST(CliGeometry, GeoRoundTripAndBaseline) {
   EXPECT_NEAR(b["horizontal_m"].get<double>(), std::hypot(east, north), 1e-3);
   EXPECT_NEAR(b["azimuth_deg"].get<double>(), std::atan2(east, north) * 180 / M_PI, 0.01);
   EXPECT_LT(b["geodesic_m"].get<double>(), b["horizontal_m"].get<double>());
+}
+
+// Seeds run in parallel give the sequential run's figures (a cheap run: mono, the first two
+// epochs, a coarse patrol).
+TEST(CliGeometry, BenchSeedsInParallelMatchTheSequentialRun) {
+  const std::string base =
+      "bench accuracy --scenario " + std::string(ICEWATCH_SHARED_DIR) +
+      "/scenarios/reservoir-a.json --method mono --epochs 2 --gsd 0.3 --cell 0.5 "
+      "--keyframes 1 --quiet --seeds 1,2";
+  const RunResult one = Icewatch(base + " --jobs 1");
+  const RunResult two = Icewatch(base + " --jobs 2");
+  ASSERT_EQ(one.exit_code, 0) << one.out;
+  ASSERT_EQ(two.exit_code, 0) << two.out;
+  // The seeds table (after the last per-seed table): area / RMSE per epoch and seed, no times.
+  auto summary = [](const std::string& out) { return out.substr(out.rfind("\nfrom ")); };
+  EXPECT_EQ(summary(one.out), summary(two.out));
+  EXPECT_NE(summary(one.out).find("2026-12-05"), std::string::npos) << one.out;
+  EXPECT_NE(one.out.find("seed 2\n"), std::string::npos);
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 // icewatch bench accuracy|speed: the issue-5 benchmarks with the simulated cameras in-process.
 #include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -7,7 +8,9 @@
 #include <opencv2/core.hpp>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "bench/accuracy.h"
@@ -22,7 +25,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
-    "                               [--seed N | --seeds N,M,...] [--json OUT] [--gsd M]\n"
+    "                               [--seed N | --seeds N,M,... [--jobs J]] [--json OUT] [--gsd "
+    "M]\n"
     "                               [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
@@ -30,7 +34,8 @@ constexpr const char* kUsage =
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "                               [--no-shoreline-fit]  (poses not fitted to the shoreline)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
-    "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"})\n"
+    "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"});\n"
+    "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
@@ -79,7 +84,7 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "no-shoreline-fit", "dump-frames"});
+                      "no-shoreline-fit", "dump-frames", "jobs"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -112,6 +117,15 @@ int RunAccuracyCmd(const tools::Args& args) {
   if (!seeds.empty() && !options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--diagnostics takes one run: use --seed, not --seeds");
   }
+  const long jobs = args.Int("jobs", 1);
+  if (jobs < 1 || jobs > 64) {
+    throw tools::UsageError("--jobs must be in 1..64, got " + std::to_string(jobs));
+  }
+  if (jobs > 1 && seeds.empty()) throw tools::UsageError("--jobs needs --seeds");
+  if (jobs > 1 && options.verbose) {
+    throw tools::UsageError(
+        "--jobs > 1 needs --quiet (parallel runs' diagnostics would interleave)");
+  }
   const sim::Scenario scenario = LoadScenarioArg(args);
   cv::setNumThreads(1);
   if (seeds.empty()) {
@@ -120,12 +134,40 @@ int RunAccuracyCmd(const tools::Args& args) {
     if (auto path = args.OptStr("json")) WriteJson(*path, bench::AccuracyJson(report));
     return 0;
   }
-  std::vector<bench::SeededReport> runs;
-  for (const unsigned s : seeds) {
-    options.seed = s;
-    runs.push_back({s, bench::RunAccuracy(scenario, options)});
-    std::printf("seed %u\n%s\n", s, bench::AccuracyTable(runs.back().report).c_str());
-    std::fflush(stdout);
+  std::vector<bench::SeededReport> runs(seeds.size());
+  if (jobs == 1) {
+    for (std::size_t i = 0; i < seeds.size(); ++i) {
+      options.seed = seeds[i];
+      runs[i] = {seeds[i], bench::RunAccuracy(scenario, options)};
+      std::printf("seed %u\n%s\n", seeds[i], bench::AccuracyTable(runs[i].report).c_str());
+      std::fflush(stdout);
+    }
+  } else {
+    // Each run is independent (its own renderer, cameras and pipeline scratch per thread).
+    std::atomic<std::size_t> next{0};
+    std::vector<std::string> errors(seeds.size());
+    auto worker = [&] {
+      for (std::size_t i = next++; i < seeds.size(); i = next++) {
+        bench::AccuracyOptions mine = options;
+        mine.seed = seeds[i];
+        try {
+          runs[i] = {seeds[i], bench::RunAccuracy(scenario, mine)};
+        } catch (const std::exception& e) {
+          errors[i] = e.what();
+        }
+      }
+    };
+    std::vector<std::thread> pool;
+    for (long j = 0; j < std::min<long>(jobs, static_cast<long>(seeds.size())); ++j) {
+      pool.emplace_back(worker);
+    }
+    for (std::thread& t : pool) t.join();
+    for (std::size_t i = 0; i < seeds.size(); ++i) {
+      if (!errors[i].empty()) {
+        throw std::runtime_error("seed " + std::to_string(seeds[i]) + ": " + errors[i]);
+      }
+      std::printf("seed %u\n%s\n", seeds[i], bench::AccuracyTable(runs[i].report).c_str());
+    }
   }
   std::fputs(bench::SeedsTable(runs).c_str(), stdout);
   if (auto path = args.OptStr("json")) WriteJson(*path, bench::SeedsJson(runs));
