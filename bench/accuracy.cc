@@ -196,10 +196,6 @@ void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult
                MeanDepressionError(after, tv, surface_up_m));
 }
 
-// Scorer diagnostics: the view's ground error at its own edge pixels against the true camera
-// (truth pointing and intrinsics). The radial error is read as a depression error and fitted as
-// a + b x + c y over normalised image coordinates (b: roll-like, c: focal-like); the bearing
-// error as a mean. Convention-free, unlike comparing axis angles.
 // " (ecc-normalized, correlation 0.83, correction az/dep/roll ...)" for an accepted registration.
 std::string RegistrationDetail(const measure::StationCameraResult& c) {
   if (!c.refinement || !c.refinement->accepted) return "";
@@ -211,6 +207,10 @@ std::string RegistrationDetail(const measure::StationCameraResult& c) {
   return buf;
 }
 
+// Scorer diagnostics: the view's ground error at its own edge pixels against the true camera
+// (truth pointing and intrinsics). The radial error is read as a depression error and fitted as
+// a + b x + c y over normalised image coordinates (b: roll-like, c: focal-like); the bearing
+// error as a mean. Convention-free, unlike comparing axis angles.
 void PrintViewGroundError(const std::string& name, const measure::StationCameraResult& c,
                           const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
                           double surface_up_m) {

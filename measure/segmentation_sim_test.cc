@@ -11,6 +11,7 @@
 #include "measure/ice_edge.h"
 #include "measure/mask_edge_refine.h"
 #include "measure/segmentation.h"
+#include "measure/station_pipeline.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -103,16 +104,14 @@ class SegmentationSim : public ::testing::Test {
     return s;
   }
 
-  // The pipeline's segmentation (small shares kept) then the mask-edge refinement.
-  static double RefinedEdgeOffset(const View& v, const MaskEdgeRefineOptions& refine) {
+  // The pipeline's segmentation then its mask-edge refinement, with the pipeline's options.
+  static double RefinedEdgeOffset(const View& v) {
     const auto f = RenderView(v);
     const cv::Mat1b truth = f.truth_mask;
     const cv::Mat1b roi = (truth == sim::kMaskWater) | (truth == sim::kMaskIce);
-    SegmentationOptions so;
-    so.min_cluster_fraction = 0.002;
-    so.min_component_fraction = 0.0005;
-    const auto seg = SegmentIce(f.image, roi, so);
-    return SignedColumnOffset(RefineMaskEdge(f.image, seg.mask, refine), truth);
+    const StationPipelineOptions pipeline;
+    const auto seg = SegmentIce(f.image, roi, pipeline.segmentation);
+    return SignedColumnOffset(RefineMaskEdge(f.image, seg.mask, pipeline.mask_edge), truth);
   }
 
   static sim::Scenario* scenario_;
@@ -156,15 +155,13 @@ TEST_F(SegmentationSim, RefinedEdgeLiesWithinAPixelOfTheTruthInEveryCondition) {
   // (signed, + = ice short): +0.83, -0.63, +0.42, +0.06, +0.06, -0.41, -0.63, +0.08 px, mean
   // -0.03; the per-view spread is what the clustering, JPEG's half-resolution colour and the
   // slush margin leave (bench/ACCURACY_NOTES.md finding 19).
-  MaskEdgeRefineOptions refine;
-  refine.ice_share = 0.55;  // as the pipeline
   double sum = 0.0;
   int n = 0;
   for (const View& v :
        {View{3, 1, -45, 48, 0.17}, View{3, 1, 110, -75, 0.1}, View{3, 0, -45, 30, 0.12},
         View{1, 0, -120, 40, 0.15}, View{1, 1, -100, 60, 0.15}, View{4, 1, 0.38, 4.15, 0.25},
         View{2, 0, -39.47, 72.69, 0.25}, View{4, 0, 20, -30, 0.2}}) {
-    const double offset = RefinedEdgeOffset(v, refine);
+    const double offset = RefinedEdgeOffset(v);
     std::printf("epoch %d camera %d aim (%g, %g) zoom %g: signed edge offset %+.3f px\n", v.epoch,
                 v.camera, v.east, v.north, v.zoom, offset);
     EXPECT_LT(std::abs(offset), 1.0) << "epoch " << v.epoch << " aim " << v.east << "," << v.north;

@@ -25,9 +25,8 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
-    "                               [--seed N | --seeds N,M,... [--jobs J]] [--json OUT] [--gsd "
-    "M]\n"
-    "                               [--epochs N]\n"
+    "                               [--seed N | --seeds N,M,... [--jobs J]] [--json OUT]\n"
+    "                               [--gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
