@@ -143,13 +143,13 @@ measure::CameraView TrueViewLike(const measure::CameraView& view,
   return tv;
 }
 
-// Mean depression error (deg) of a view against the true camera over a pixel grid on the
-// surface; NaN if no pixel of the grid reaches it.
-double MeanDepressionError(const measure::CameraView& view, const measure::CameraView& truth_view,
-                           double surface_up_m) {
+// Mean depression and bearing errors (deg) of a view against the true camera over a pixel grid
+// on the surface; NaN if no pixel of the grid reaches it.
+Eigen::Vector2d MeanGroundAngleError(const measure::CameraView& view,
+                                     const measure::CameraView& truth_view, double surface_up_m) {
   const double h = view.center_in_enu.z() - surface_up_m;
   const Eigen::Vector2d foot = view.center_in_enu.head<2>();
-  double sum = 0.0;
+  double dep_sum = 0.0, bearing_sum = 0.0;
   int n = 0;
   for (int v = 16; v < view.intrinsics.height; v += 64) {
     for (int u = 16; u < view.intrinsics.width; u += 64) {
@@ -159,12 +159,16 @@ double MeanDepressionError(const measure::CameraView& view, const measure::Camer
       const auto ht = measure::IntersectSurface(
           truth_view.center_in_enu, measure::EnuRayFromPixel(truth_view, px), surface_up_m);
       if (!hp.ok() || !ht.ok()) continue;
-      sum += std::atan2(h, (hp.point_in_enu.head<2>() - foot).norm()) -
-             std::atan2(h, (ht.point_in_enu.head<2>() - foot).norm());
+      const Eigen::Vector2d gp = hp.point_in_enu.head<2>() - foot;
+      const Eigen::Vector2d gt = ht.point_in_enu.head<2>() - foot;
+      dep_sum += std::atan2(h, gp.norm()) - std::atan2(h, gt.norm());
+      bearing_sum +=
+          std::remainder(std::atan2(gp.x(), gp.y()) - std::atan2(gt.x(), gt.y()), 2 * M_PI);
       ++n;
     }
   }
-  return n > 0 ? measure::RadToDeg(sum / n) : std::nan("");
+  if (n == 0) return Eigen::Vector2d::Constant(std::nan(""));
+  return Eigen::Vector2d(measure::RadToDeg(dep_sum / n), measure::RadToDeg(bearing_sum / n));
 }
 
 // Scorer diagnostics: a keyframe's shoreline fit and its depression error before and after.
@@ -186,14 +190,15 @@ void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult
     before.angles.roll_rad -= measure::DegToRad(fit.correction_deg[2]);
   }
   const measure::CameraView tv = TrueViewLike(after, truth_cam, truth);
+  const Eigen::Vector2d e0 = MeanGroundAngleError(before, tv, surface_up_m);
+  const Eigen::Vector2d e1 = MeanGroundAngleError(after, tv, surface_up_m);
   std::fprintf(stderr,
                "[bench]  %s keyframe shoreline fit: %s, %d samples, rms %.2f px, correction "
                "az %+.4f dep %+.4f roll %+.4f deg (sigma dep %.4f); mean dep error %+.4f -> "
-               "%+.4f deg\n",
+               "%+.4f deg, bearing %+.4f -> %+.4f deg\n",
                name.c_str(), fit.accepted ? "accepted" : fit.reason.c_str(), fit.samples,
                fit.rms_px, fit.correction_deg[0], fit.correction_deg[1], fit.correction_deg[2],
-               fit.sigma_deg[1], MeanDepressionError(before, tv, surface_up_m),
-               MeanDepressionError(after, tv, surface_up_m));
+               fit.sigma_deg[1], e0.x(), e1.x(), e0.y(), e1.y());
 }
 
 // " (ecc-normalized, correlation 0.83, correction az/dep/roll ...)" for an accepted registration.
@@ -253,6 +258,79 @@ void PrintViewGroundError(const std::string& name, const measure::StationCameraR
                name.c_str(), n, measure::RadToDeg(fit(0)), measure::RadToDeg(fit(1)),
                measure::RadToDeg(fit(2)), measure::RadToDeg(bearing_sum / n), radial_abs / n,
                measure::RadToDeg(dep_sum / n), c.depression_correction_deg, c.correction_samples);
+}
+
+// Scorer diagnostics: every view's edge points against the true ice edge, signed along the
+// edge's normal (+ = the point lies inside the true ice: the view's ice comes out short), binned
+// by how the view sees the edge (|n.u|: 0 side-on, 1 radial) and its range; once through the
+// true camera (the segmentation's own error) and once through the measured pose (total).
+void PrintEdgeNormalErrors(const std::vector<measure::StationResult>& results,
+                           const std::vector<std::vector<sim::TruePointing>>& truths,
+                           const sim::Scenario& scenario, const std::vector<sim::Polygon>& polygons,
+                           double surface_up_m) {
+  constexpr int kBins = 3, kRanges = 3;
+  double sum[2][kBins][kRanges] = {}, sum2[2][kBins][kRanges] = {};
+  int n[kBins][kRanges] = {};
+  for (std::size_t s = 0; s < results.size(); ++s) {
+    for (std::size_t k = 0; k < results[s].cameras.size(); ++k) {
+      const auto& c = results[s].cameras[k];
+      const measure::CameraView tv = TrueViewLike(c.view, scenario.cameras[c.camera], truths[s][k]);
+      for (const auto& line : c.edges) {
+        for (const auto& q : line.points) {
+          const Eigen::Vector2d px(q.x, q.y);
+          const auto ht = measure::IntersectSurface(tv.center_in_enu,
+                                                    measure::EnuRayFromPixel(tv, px), surface_up_m);
+          const auto hm = measure::IntersectSurface(
+              c.view.center_in_enu, measure::EnuRayFromPixel(c.view, px), surface_up_m);
+          if (!ht.ok() || !hm.ok()) continue;
+          const Eigen::Vector2d pt = ht.point_in_enu.head<2>();
+          const Eigen::Vector2d pm = hm.point_in_enu.head<2>();
+          // Nearest truth segment to the true-camera point; its left is the ice.
+          double best = 1e9;
+          Eigen::Vector2d a0 = Eigen::Vector2d::Zero(), a1 = Eigen::Vector2d::UnitX();
+          for (const auto& poly : polygons) {
+            for (const auto& ring : poly) {
+              for (std::size_t i = 0; i < ring.size(); ++i) {
+                const double d = SegmentDistance(pt, ring[i], ring[(i + 1) % ring.size()]);
+                if (d < best) {
+                  best = d;
+                  a0 = ring[i];
+                  a1 = ring[(i + 1) % ring.size()];
+                }
+              }
+            }
+          }
+          if (best > 5.0) continue;
+          const Eigen::Vector2d t = (a1 - a0).normalized();
+          const Eigen::Vector2d inward(-t.y(), t.x());
+          const Eigen::Vector2d u = (pt - c.view.center_in_enu.head<2>()).normalized();
+          const double range = (pt - c.view.center_in_enu.head<2>()).norm();
+          const int bin = std::min(kBins - 1, static_cast<int>(std::abs(inward.dot(u)) * kBins));
+          const int rb = range < 100 ? 0 : range < 200 ? 1 : 2;
+          const double et = (pt - a0).dot(inward), em = (pm - a0).dot(inward);
+          sum[0][bin][rb] += et;
+          sum2[0][bin][rb] += et * et;
+          sum[1][bin][rb] += em;
+          sum2[1][bin][rb] += em * em;
+          ++n[bin][rb];
+        }
+      }
+    }
+  }
+  for (int b = 0; b < kBins; ++b) {
+    for (int r = 0; r < kRanges; ++r) {
+      if (n[b][r] == 0) continue;
+      auto rms = [&](int i) { return std::sqrt(sum2[i][b][r] / n[b][r]); };
+      std::fprintf(stderr,
+                   "[bench]  edge points |n.u| %.2f-%.2f range %s: %6d, true camera mean %+.3f "
+                   "rms %.3f m; measured pose mean %+.3f rms %.3f m\n",
+                   static_cast<double>(b) / kBins, static_cast<double>(b + 1) / kBins,
+                   r == 0   ? "<100"
+                   : r == 1 ? "100-200"
+                            : ">200",
+                   n[b][r], sum[0][b][r] / n[b][r], rms(0), sum[1][b][r] / n[b][r], rms(1));
+    }
+  }
 }
 
 }  // namespace
@@ -614,6 +692,9 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
           }
         }
       }
+    }
+    if (options.verbose) {
+      PrintEdgeNormalErrors(results, epoch_truths, scenario, epoch.polygons, site.surface_up_m);
     }
     const measure::IceMap map =
         measure::MergePatrol(results, pipe_cams, site.shoreline, site.surface_up_m, map_opts);

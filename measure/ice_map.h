@@ -18,7 +18,11 @@ namespace icewatch::measure {
 struct IceMapOptions {
   double cell_m = 0.25;              // BEV cell size
   int shoreline_supersample = 4;     // per cell side, for partial shoreline cells
-  double mask_sigma_px = 1.0;        // smoothing of each mask before sampling (sub-pixel edge)
+  // Smoothing of each mask before its bilinear sampling. Small: the masks' edges are already
+  // refined to a fraction of a pixel, and a wider blur rounds a far view's corners and thin
+  // bands by a pixel, half a metre there (reservoir-a, 3 seeds, median edge RMSE 0.262 / 0.305 /
+  // 0.343 m with 1.0, 0.248 / 0.286 / 0.320 with 0.4; bench/ACCURACY_NOTES.md finding 21).
+  double mask_sigma_px = 0.4;
   double min_valid = 0.3;            // smoothed validity needed for a pixel to vote
   double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
   double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons
