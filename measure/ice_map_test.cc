@@ -173,6 +173,30 @@ TEST(IceMap, ObliqueStationWithDepressionCorrection) {
   EXPECT_GT(corrected.area_sigma_m2, 0.0);
 }
 
+// A band of ice 0.9 m wide across the line of sight at 170 m from a 10 m high camera is one image
+// row: a mask blurred over a pixel before sampling loses three quarters of it (9 of 36 m2 left),
+// the default keeps it to a row's quantisation (32 m2).
+TEST(IceMap, ThinFarBandKeepsItsArea) {
+  const auto band = [](const Eigen::Vector2d& g) {
+    return std::abs(g.x()) < 20 && g.y() >= 150 && g.y() < 150.9;
+  };
+  CameraView v;
+  v.center_in_enu = {0, -20, 10};
+  v.angles = {0.0, std::atan2(10.0, 170.0), 0.0};
+  v.intrinsics.width = 1280;
+  v.intrinsics.height = 720;
+  v.intrinsics.fx = v.intrinsics.fy = 3500.0;
+  v.intrinsics.cx = 639.5;
+  v.intrinsics.cy = 359.5;
+  const double truth = 40 * 0.9;
+  const std::vector<IceObservation> obs = {Observe(v, band)};
+  const IceMap sharp = BuildIceMap(kReservoir, 0.0, obs, {});
+  EXPECT_NEAR(sharp.ice_area_m2, truth, 0.15 * truth);  // a row is 0.8 m there
+  IceMapOptions blurred;
+  blurred.mask_sigma_px = 1.0;
+  EXPECT_LT(BuildIceMap(kReservoir, 0.0, obs, {}, blurred).ice_area_m2, 0.5 * truth);
+}
+
 TEST(IceMap, EdgeAreaSigmaOfAStraightEdge) {
   // 11 points 1 m apart along east, each with 0.1 m sigma north: sqrt(sum (0.1 l_i)^2).
   TriangulatedEdge e;
