@@ -668,8 +668,17 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                      res.timings.segmentation_s, res.timings.edge_s, res.timings.correspondence_s);
       }
     }
+    if (options.oracle_poses) {
+      for (std::size_t s = 0; s < results.size(); ++s) {
+        for (std::size_t k = 0; k < results[s].cameras.size(); ++k) {
+          auto& c = results[s].cameras[k];
+          c.view = TrueViewLike(c.view, scenario.cameras[c.camera], epoch_truths[s][k]);
+        }
+      }
+    }
     const auto t0 = std::chrono::steady_clock::now();
-    if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal) {
+    if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal &&
+        !options.oracle_poses) {
       const auto fits = measure::SelfCalibrateRoll(pipe_cams, site.surface_up_m, pipeline,
                                                    options.roll, &results, &roll_state);
       for (const auto& f : fits) {

@@ -43,6 +43,9 @@ struct AccuracyOptions {
   // {frame,roi,mask,truth}.png (frame BGR; ROI 255 inside; pipeline mask x 100, truth x 60), so one
   // frame's segmentation can be replayed offline.
   bool dump_frames = false;
+  // Scorer diagnostic: every view's measured pose and intrinsics replaced by the true camera's
+  // before the merge, so the figures show what the segmentation and the fusion alone allow.
+  bool oracle_poses = false;
   void Check() const;
 };
 

@@ -165,20 +165,15 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
   }
 }
 
-// Ice that an opening with the land (outside roi) counted as ice keeps and the plain opening
-// (`opened`) removed is put back into `opened` where it touches kept ice and is at most max_area.
-void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& kernel, int border,
-                    int max_area, cv::Mat1b opened) {
-  cv::Mat1b shore_ice = ice.clone();
-  shore_ice.setTo(255, roi == 0);
-  cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, kernel, cv::Point(-1, -1), 1, border);
-  const cv::Mat1b rescued = shore_ice & roi & ~opened;
-  if (cv::countNonZero(rescued) == 0) return;
+// Puts the components of `removed` (ice an opening took) back into `opened` where they touch
+// ice the opening kept and are at most max_area pixels.
+void PutBackTouching(const cv::Mat1b& removed, int max_area, cv::Mat1b opened) {
+  if (cv::countNonZero(removed) == 0) return;
   cv::Mat1b kept_near;
   cv::dilate(opened, kept_near, cv::Mat());
   cv::Mat1i cc;
   cv::Mat stats, centroids;
-  const int n = cv::connectedComponentsWithStats(rescued, cc, stats, centroids, 8, CV_32S);
+  const int n = cv::connectedComponentsWithStats(removed, cc, stats, centroids, 8, CV_32S);
   std::vector<unsigned char> touches(static_cast<std::size_t>(n), 0);
   for (int r = 0; r < cc.rows; ++r) {
     const int* l = cc[r];
@@ -196,6 +191,16 @@ void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& k
       }
     }
   }
+}
+
+// Ice that an opening with the land (outside roi) counted as ice keeps and the plain opening
+// (`opened`) removed is put back into `opened` where it touches kept ice and is at most max_area.
+void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& kernel, int border,
+                    int max_area, cv::Mat1b opened) {
+  cv::Mat1b shore_ice = ice.clone();
+  shore_ice.setTo(255, roi == 0);
+  cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, kernel, cv::Point(-1, -1), 1, border);
+  PutBackTouching(shore_ice & roi & ~opened, max_area, opened);
 }
 
 // One clustering attempt with k clusters: the least blue cluster is the ice candidate and every
@@ -337,6 +342,7 @@ void SegmentationOptions::Check() const {
   Require(min_component_fraction >= 0 && min_component_fraction < 0.5, "min_component_fraction",
           min_component_fraction, "must be in [0, 0.5)");
   Require(max_shore_rescue_px >= 0, "max_shore_rescue_px", max_shore_rescue_px, "must be >= 0");
+  Require(max_tip_rescue_px >= 0, "max_tip_rescue_px", max_tip_rescue_px, "must be >= 0");
   Require(kmeans_attempts >= 1 && kmeans_attempts <= 20, "kmeans_attempts", kmeans_attempts,
           "must be in [1, 20]");
 }
@@ -500,6 +506,9 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       // strip along the shore is not filled.
       if (options.max_shore_rescue_px > 0) {
         RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, grown);
+      }
+      if (options.max_tip_rescue_px > 0) {
+        PutBackTouching(ice & roi_w & ~grown, options.max_tip_rescue_px, grown);
       }
       cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
       cv::bitwise_and(ice, roi_w, ice);

@@ -50,6 +50,10 @@ struct SegmentationOptions {
   // unlimited gave 2026-12-20 seed 1 RMSE 0.19 / 0.10 / 0.10 m and a worst 2026-12-05 area error
   // of 0.26 / 0.26 / 0.35 % (bench/ACCURACY_NOTES.md finding 18).
   int max_shore_rescue_px = 200;
+  // Ice the opening removed that touches ice it kept and is at most this many work pixels is put
+  // back: the thin tip of a floe or a lead's narrow end, a few rows tall in a far view, is ice
+  // (0 disables it).
+  int max_tip_rescue_px = 200;
   // Deterministic clustering.
   int kmeans_attempts = 3;
   unsigned seed = 12345;

@@ -203,6 +203,53 @@ TEST(Segmentation, ThinBandsAlongTheShoreSurviveTheMorphology) {
   }
 }
 
+// Open water with a floe (rows 200.., columns 900..1400) whose west tip tapers from 8 rows to
+// none over 120 columns (a far view of a floe's pointed end, as in reservoir-a's 2027-02-25),
+// and, apart from it, a thin ice line 4 rows tall and 150 columns long.
+cv::Mat FloeTipFrame(unsigned seed) {
+  cv::Mat img(400, 1920, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      const bool floe = r >= 200 && c >= 900 && c < 1400;
+      const double half = c >= 780 && c < 900 ? 4.0 * (c - 780) / 120.0 : 0.0;
+      const bool tip = std::abs(r - 205.0) < half;
+      const bool line = r >= 100 && r < 104 && c >= 300 && c < 450;
+      const cv::Vec3d bgr = floe || tip || line ? cv::Vec3d(150, 152, 152) : cv::Vec3d(120, 96, 70);
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(bgr[0] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[1] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[2] + noise(rng)));
+    }
+  }
+  return img;
+}
+
+// The opening must not eat a floe's thin tip where it continues the floe (without this rule the
+// opening takes all of it); a thin line of ice on its own is still removed.
+TEST(Segmentation, AFloesThinTipSurvivesTheMorphology) {
+  const auto res = SegmentIce(FloeTipFrame(10), cv::Mat(), PipelineLike());
+  ASSERT_TRUE(res.stats.split) << res.stats.decision;
+  long tip = 0, tip_ice = 0;
+  for (int c = 820; c < 900; ++c) {  // the tip where it is over 2.6 rows tall
+    const double half = 4.0 * (c - 780) / 120.0;
+    for (int r = 0; r < res.mask.rows; ++r) {
+      if (std::abs(r - 205.0) >= half - 0.5) continue;
+      ++tip;
+      tip_ice += res.mask(r, c) == kSegIce;
+    }
+  }
+  EXPECT_GT(static_cast<double>(tip_ice) / tip, 0.8);
+  const cv::Mat1b line = res.mask(cv::Rect(300, 100, 150, 4));
+  EXPECT_EQ(cv::countNonZero(line == kSegIce), 0);
+
+  SegmentationOptions without = PipelineLike();
+  without.max_tip_rescue_px = 0;
+  const auto old = SegmentIce(FloeTipFrame(10), cv::Mat(), without);
+  const cv::Mat1b thin_part = old.mask(cv::Rect(780, 195, 100, 21));
+  EXPECT_EQ(cv::countNonZero(thin_part == kSegIce), 0) << "the opening alone keeps the tip";
+}
+
 TEST(Segmentation, RealOpenWaterHasNoIce) {
   const cv::Mat img = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water.jpg");
   const cv::Mat roi = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water_roi.png", 0);

@@ -32,6 +32,7 @@ constexpr const char* kUsage =
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "                               [--no-shoreline-fit]  (poses not fitted to the shoreline)\n"
+    "                               [--oracle-poses]  (diagnostic: true poses before the merge)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
     "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"});\n"
     "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
@@ -83,7 +84,7 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "no-shoreline-fit", "dump-frames", "jobs"});
+                      "no-shoreline-fit", "dump-frames", "jobs", "oracle-poses"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -109,6 +110,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.pipeline.keyframe_shoreline_fit = !args.Flag("no-shoreline-fit");
   options.pipeline.frame_shoreline_fit = options.pipeline.keyframe_shoreline_fit;
   options.dump_frames = args.Flag("dump-frames");
+  options.oracle_poses = args.Flag("oracle-poses");
   if (options.dump_frames && options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
   }
@@ -205,8 +207,9 @@ int RunBench(const Argv& argv) {
     return argv.empty() ? 2 : 0;
   }
   const std::string& sub = argv[0];
-  const tools::Args args(Argv(argv.begin() + 1, argv.end()),
-                         {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames"});
+  const tools::Args args(
+      Argv(argv.begin() + 1, argv.end()),
+      {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames", "oracle-poses"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
