@@ -165,12 +165,12 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
   }
 }
 
-// Puts the components of `removed` (ice an opening took) back into `opened` where they touch
+// Puts the components of `removed` (ice an opening took) back into *opened where they touch
 // ice the opening kept and are at most max_area pixels.
-void PutBackTouching(const cv::Mat1b& removed, int max_area, cv::Mat1b opened) {
+void PutBackTouching(const cv::Mat1b& removed, int max_area, cv::Mat1b* opened) {
   if (cv::countNonZero(removed) == 0) return;
   cv::Mat1b kept_near;
-  cv::dilate(opened, kept_near, cv::Mat());
+  cv::dilate(*opened, kept_near, cv::Mat());
   cv::Mat1i cc;
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(removed, cc, stats, centroids, 8, CV_32S);
@@ -184,7 +184,7 @@ void PutBackTouching(const cv::Mat1b& removed, int max_area, cv::Mat1b opened) {
   }
   for (int r = 0; r < cc.rows; ++r) {
     const int* l = cc[r];
-    unsigned char* o = opened[r];
+    unsigned char* o = (*opened)[r];
     for (int c = 0; c < cc.cols; ++c) {
       if (l[c] > 0 && touches[l[c]] && stats.at<int>(l[c], cv::CC_STAT_AREA) <= max_area) {
         o[c] = 255;
@@ -196,11 +196,11 @@ void PutBackTouching(const cv::Mat1b& removed, int max_area, cv::Mat1b opened) {
 // Ice that an opening with the land (outside roi) counted as ice keeps and the plain opening
 // (`opened`) removed is put back into `opened` where it touches kept ice and is at most max_area.
 void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& kernel, int border,
-                    int max_area, cv::Mat1b opened) {
+                    int max_area, cv::Mat1b* opened) {
   cv::Mat1b shore_ice = ice.clone();
   shore_ice.setTo(255, roi == 0);
   cv::morphologyEx(shore_ice, shore_ice, cv::MORPH_OPEN, kernel, cv::Point(-1, -1), 1, border);
-  PutBackTouching(shore_ice & roi & ~opened, max_area, opened);
+  PutBackTouching(shore_ice & roi & ~*opened, max_area, opened);
 }
 
 // One clustering attempt with k clusters: the least blue cluster is the ice candidate and every
@@ -505,10 +505,10 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       // lines along the shore. For the closing the land counts as water, as before, so a water
       // strip along the shore is not filled.
       if (options.max_shore_rescue_px > 0) {
-        RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, grown);
+        RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, &grown);
       }
       if (options.max_tip_rescue_px > 0) {
-        PutBackTouching(ice & roi_w & ~grown, options.max_tip_rescue_px, grown);
+        PutBackTouching(ice & roi_w & ~grown, options.max_tip_rescue_px, &grown);
       }
       cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
       cv::bitwise_and(ice, roi_w, ice);
