@@ -22,6 +22,10 @@ void IceMapOptions::Check() const {
   positive(cell_m, "cell_m");
   positive(mask_sigma_px, "mask_sigma_px");
   positive(max_range_m, "max_range_m");
+  if (shore_fill_cells < 1 || shore_fill_cells > 8) {
+    throw std::invalid_argument("IceMapOptions.shore_fill_cells: must be in 1..8, got " +
+                                std::to_string(shore_fill_cells));
+  }
   if (!(area_ramp > 0.0 && area_ramp <= 1.0)) {
     throw std::invalid_argument("IceMapOptions.area_ramp: must be in (0, 1], got " +
                                 std::to_string(area_ramp));
@@ -373,26 +377,31 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     if (r_lo <= r_hi) cv::parallel_for_(cv::Range(r_lo, r_hi + 1), project_rows);
   }
 
-  // Shoreline cells whose centre lies on land get no vote (the masks exclude land): they take
-  // the fused value of their observed neighbours, so full cover reaches the shoreline.
-  {
+  // Shoreline cells whose centre lies on land get no vote (the masks exclude land, and the ROI
+  // stops a pixel or so inside the shoreline): unobserved cells within shore_fill_cells of the
+  // outside take the fused value of their observed neighbours, ring by ring from the outside
+  // in, so full cover reaches the shoreline.
+  struct Fill {
+    int r, col;
+    float w, wi;
+  };
+  std::vector<Fill> fills;
+  for (int ring = 1; ring <= options.shore_fill_cells; ++ring) {
     // Updates are applied after the scan so that every cell reads unfilled neighbours.
-    struct Fill {
-      int r, col;
-      float w, wi;
-    };
-    std::vector<Fill> fills;
+    fills.clear();
     for (int r = 1; r + 1 < rows; ++r) {
       const float* pin = inside.ptr<float>(r);
       const float* pw = sum_w.ptr<float>(r);
       for (int col = 1; col + 1 < cols; ++col) {
         if (!(pin[col] > 0.0f) || pw[col] > 0.0f) continue;
         float min_inside = 1.0f;
-        for (int dr = -1; dr <= 1; ++dr) {
+        for (int dr = std::max(-ring, -r); dr <= std::min(ring, rows - 1 - r); ++dr) {
           const float* q = inside.ptr<float>(r + dr);
-          min_inside = std::min({min_inside, q[col - 1], q[col], q[col + 1]});
+          for (int dc = std::max(-ring, -col); dc <= std::min(ring, cols - 1 - col); ++dc) {
+            min_inside = std::min(min_inside, q[col + dc]);
+          }
         }
-        if (min_inside > 0.0f) continue;  // not on the shoreline
+        if (min_inside > 0.0f) continue;  // farther from the shoreline
         float w = 0.0f, wi = 0.0f;
         for (int dr = -1; dr <= 1; ++dr) {
           for (int dc = -1; dc <= 1; ++dc) {
@@ -400,7 +409,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
             wi += sum_ice(r + dr, col + dc);
           }
         }
-        fills.push_back({r, col, w, wi});
+        if (w > 0.0f) fills.push_back({r, col, w, wi});
       }
     }
     for (const Fill& f : fills) {

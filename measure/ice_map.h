@@ -33,6 +33,8 @@ struct IceMapOptions {
   // lost area everywhere (2026-12-05: -1213 m2 against -216 m2 from the hard decision); the ramp
   // keeps the sub-cell interpolation only across the edge, where p is the smoothed masks' mix.
   double area_ramp = 0.5;
+  // Unobserved cells this close to the outside (cells) take their observed neighbours' value.
+  int shore_fill_cells = 2;
   void Check() const;
 };
 

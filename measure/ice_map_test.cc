@@ -197,6 +197,29 @@ TEST(IceMap, ThinFarBandKeepsItsArea) {
   EXPECT_LT(BuildIceMap(kReservoir, 0.0, obs, {}, blurred).ice_area_m2, 0.5 * truth);
 }
 
+// The ROI stops a little inside the shoreline (its erosion, the ray-cast step; here a 0.45 m
+// band): the fill from the observed neighbours carries full cover out to the shoreline.
+TEST(IceMap, FullCoverReachesAShorelineTheMaskStopsShortOf) {
+  const auto inner = [](const Eigen::Vector2d& g) {
+    return g.x() >= -99.55 && g.x() <= 99.55 && g.y() >= 0.45 && g.y() <= 249.55;
+  };
+  IceObservation o = Observe(TopDownView(), [](const Eigen::Vector2d&) { return true; });
+  for (int r = 0; r < o.mask.rows; ++r) {
+    for (int c = 0; c < o.mask.cols; ++c) {
+      const GroundHit hit = GroundPointFromPixel(o.view, {c, r}, 0.0);
+      if (hit.ok() && !inner(hit.point_in_enu.head<2>())) o.mask(r, c) = 0;
+    }
+  }
+  // Measured: coverage 0.998 / ice 49,900 m2 with the default (2 cells), 0.996 / 49,800 m2
+  // with one cell.
+  const IceMap map = BuildIceMap(kReservoir, 0.0, {o}, {});
+  EXPECT_GT(map.coverage, 0.9975);
+  EXPECT_NEAR(map.ice_area_m2, 50000.0, 0.0025 * 50000.0);
+  IceMapOptions one_ring;
+  one_ring.shore_fill_cells = 1;
+  EXPECT_LT(BuildIceMap(kReservoir, 0.0, {o}, {}, one_ring).coverage, 0.9965);
+}
+
 TEST(IceMap, EdgeAreaSigmaOfAStraightEdge) {
   // 11 points 1 m apart along east, each with 0.1 m sigma north: sqrt(sum (0.1 l_i)^2).
   TriangulatedEdge e;
