@@ -41,6 +41,26 @@ double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const
   return (a + t * d - p).norm();
 }
 
+// The truth polygons' edge segment nearest to p (brute force: scorer diagnostics only).
+struct NearestSegment {
+  double distance = 1e9;
+  Eigen::Vector2d a = Eigen::Vector2d::Zero(), b = Eigen::Vector2d::UnitX();  // ring order
+};
+NearestSegment NearestTruthSegment(const Eigen::Vector2d& p,
+                                   const std::vector<sim::Polygon>& polygons) {
+  NearestSegment best;
+  for (const auto& poly : polygons) {
+    for (const auto& ring : poly) {
+      for (std::size_t i = 0; i < ring.size(); ++i) {
+        const Eigen::Vector2d& b = ring[(i + 1) % ring.size()];
+        const double d = SegmentDistance(p, ring[i], b);
+        if (d < best.distance) best = {d, ring[i], b};
+      }
+    }
+  }
+  return best;
+}
+
 struct TruthSample {
   Eigen::Vector2d p;
   Eigen::Vector2d normal;
@@ -286,28 +306,16 @@ void PrintEdgeNormalErrors(const std::vector<measure::StationResult>& results,
           const Eigen::Vector2d pt = ht.point_in_enu.head<2>();
           const Eigen::Vector2d pm = hm.point_in_enu.head<2>();
           // Nearest truth segment to the true-camera point; its left is the ice.
-          double best = 1e9;
-          Eigen::Vector2d a0 = Eigen::Vector2d::Zero(), a1 = Eigen::Vector2d::UnitX();
-          for (const auto& poly : polygons) {
-            for (const auto& ring : poly) {
-              for (std::size_t i = 0; i < ring.size(); ++i) {
-                const double d = SegmentDistance(pt, ring[i], ring[(i + 1) % ring.size()]);
-                if (d < best) {
-                  best = d;
-                  a0 = ring[i];
-                  a1 = ring[(i + 1) % ring.size()];
-                }
-              }
-            }
-          }
-          if (best > 5.0) continue;
-          const Eigen::Vector2d t = (a1 - a0).normalized();
+          const NearestSegment seg = NearestTruthSegment(pt, polygons);
+          if (seg.distance > 5.0) continue;
+          const Eigen::Vector2d t = (seg.b - seg.a).normalized();
           const Eigen::Vector2d inward(-t.y(), t.x());
-          const Eigen::Vector2d u = (pt - c.view.center_in_enu.head<2>()).normalized();
-          const double range = (pt - c.view.center_in_enu.head<2>()).norm();
+          const Eigen::Vector2d to_point = pt - c.view.center_in_enu.head<2>();
+          const Eigen::Vector2d u = to_point.normalized();
+          const double range = to_point.norm();
           const int bin = std::min(kBins - 1, static_cast<int>(std::abs(inward.dot(u)) * kBins));
           const int rb = range < 100 ? 0 : range < 200 ? 1 : 2;
-          const double et = (pt - a0).dot(inward), em = (pm - a0).dot(inward);
+          const double et = (pt - seg.a).dot(inward), em = (pm - seg.a).dot(inward);
           sum[0][bin][rb] += et;
           sum2[0][bin][rb] += et * et;
           sum[1][bin][rb] += em;
@@ -623,16 +631,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
           std::vector<double> d_st, d_mo;
           for (const auto& line : c.triangulated.polylines) {
             for (const auto& p : line) {
-              double best = 1e9;
-              for (const auto& poly : epoch.polygons) {
-                for (const auto& ring : poly) {
-                  for (std::size_t i = 0; i < ring.size(); ++i) {
-                    best = std::min(best, SegmentDistance(p.point_en, ring[i],
-                                                          ring[(i + 1) % ring.size()]));
-                  }
-                }
-              }
-              (p.source == measure::EdgePointSource::kStereo ? d_st : d_mo).push_back(best);
+              (p.source == measure::EdgePointSource::kStereo ? d_st : d_mo)
+                  .push_back(NearestTruthSegment(p.point_en, epoch.polygons).distance);
             }
           }
           std::fprintf(stderr,

@@ -228,7 +228,8 @@ cv::Mat FloeTipFrame(unsigned seed) {
 // The opening must not eat a floe's thin tip where it continues the floe (without this rule the
 // opening takes all of it); a thin line of ice on its own is still removed.
 TEST(Segmentation, AFloesThinTipSurvivesTheMorphology) {
-  const auto res = SegmentIce(FloeTipFrame(10), cv::Mat(), PipelineLike());
+  const cv::Mat frame = FloeTipFrame(10);
+  const auto res = SegmentIce(frame, cv::Mat(), PipelineLike());
   ASSERT_TRUE(res.stats.split) << res.stats.decision;
   long tip = 0, tip_ice = 0;
   for (int c = 820; c < 900; ++c) {  // the tip where it is over 2.6 rows tall
@@ -245,7 +246,7 @@ TEST(Segmentation, AFloesThinTipSurvivesTheMorphology) {
 
   SegmentationOptions without = PipelineLike();
   without.max_tip_rescue_px = 0;
-  const auto old = SegmentIce(FloeTipFrame(10), cv::Mat(), without);
+  const auto old = SegmentIce(frame, cv::Mat(), without);
   const cv::Mat1b thin_part = old.mask(cv::Rect(780, 195, 100, 21));
   EXPECT_EQ(cv::countNonZero(thin_part == kSegIce), 0) << "the opening alone keeps the tip";
 }
