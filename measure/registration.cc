@@ -110,6 +110,8 @@ void RegistrationOptions::Check() const {
   Require(min_correlation > 0 && min_correlation < 1, "min_correlation", min_correlation,
           "must be in (0, 1)");
   Require(max_correction_deg > 0, "max_correction_deg", max_correction_deg, "must be > 0");
+  Require(max_image_rotation_deg > 0, "max_image_rotation_deg", max_image_rotation_deg,
+          "must be > 0");
   Require(min_mask_fraction >= 0 && min_mask_fraction < 1, "min_mask_fraction", min_mask_fraction,
           "must be in [0, 1)");
   Require(min_inliers >= 3, "min_inliers", min_inliers, "must be >= 3");
@@ -269,6 +271,12 @@ PoseCorrection MotionToPoseCorrection(const ImageMotion& motion, const PinholeIn
   c.dtilt_deg = c.refined.depression_deg - frame_reported.depression_deg;
   c.droll_deg = Wrap180(c.refined.roll_deg - frame_reported.roll_deg);
   c.quality = std::clamp(motion.correlation, 0.0, 1.0);
+  if (std::abs(motion.rotation_deg) > options.max_image_rotation_deg) {
+    c.reason = "implausible image rotation " + std::to_string(motion.rotation_deg) +
+               " deg (|.| > max_image_rotation_deg " +
+               std::to_string(options.max_image_rotation_deg) + ")";
+    return c;
+  }
   const double worst =
       std::max({std::abs(c.dpan_deg), std::abs(c.dtilt_deg), std::abs(c.droll_deg)});
   if (worst > options.max_correction_deg) {

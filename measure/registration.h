@@ -32,6 +32,11 @@ struct RegistrationOptions {
   int max_points = 60000;           // land pixels used per level (strongest gradients first)
   double min_correlation = 0.80;    // ECC correlation below this: rejected (or fallback)
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
+  // A pan/tilt head does not turn about its optical axis between moves: the content of a frame
+  // re-taken at a station rotates by about dpan sin(depression), hundredths of a degree. More is a
+  // false match (reservoir-a fog, seed 2: locally normalised fits at -0.13 / -0.14 deg that moved
+  // the bearing 0.2 deg the wrong way; the direct fits of every epoch stay within +-0.05).
+  double max_image_rotation_deg = 0.06;
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame
   // When the direct alignment fails, retry it on locally contrast-normalised images (each pixel
   // minus its Gaussian local mean, over the local standard deviation): fog blends the land with

@@ -150,7 +150,9 @@ TEST(Registration, RecoversPanTiltRollOfRotatedCamera) {
     const Pointing reported{20.0, dep, 0.3};  // the head claims it did not move
     const ImageMotion m = EstimateImageMotion(key, frame, cv::Mat(), k);
     ASSERT_TRUE(m.ok) << m.failure;
-    const PoseCorrection c = MotionToPoseCorrection(m, k, key_true, reported);
+    RegistrationOptions o;  // the roll step turns the content by 0.1 deg (no PTZ head does)
+    o.max_image_rotation_deg = 0.2;
+    const PoseCorrection c = MotionToPoseCorrection(m, k, key_true, reported, o);
     ASSERT_TRUE(c.accepted) << c.reason;
     EXPECT_NEAR(c.dpan_deg, 0.12, 0.003) << "depression " << dep;
     EXPECT_NEAR(c.dtilt_deg, -0.07, 0.003) << "depression " << dep;
@@ -171,6 +173,28 @@ TEST(Registration, RejectsImplausibleCorrection) {
   m.ok = false;
   m.failure = std::string(3, 'x');  // not a literal: GCC 12 -Wrestrict false positive
   EXPECT_FALSE(MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0}).accepted);
+}
+
+// A head that only pans and tilts turns the content of a re-taken frame by hundredths of a
+// degree; a fit that turns it by a tenth is a false match (fog), whatever its correlation.
+TEST(Registration, RejectsAnImageRotationThePanTiltHeadCannotMake) {
+  const PinholeIntrinsics k{1000, 1000, 320, 180};
+  ImageMotion m;
+  m.ok = true;
+  m.correlation = 0.9;
+  const double a = 0.1 * M_PI / 180.0;
+  m.rotation_deg = 0.1;  // about the principal point
+  m.keyframe_to_frame =
+      cv::Matx23d(std::cos(a), -std::sin(a), 320 - 320 * std::cos(a) + 180 * std::sin(a),
+                  std::sin(a), std::cos(a), 180 - 320 * std::sin(a) - 180 * std::cos(a));
+  PoseCorrection c = MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0});
+  EXPECT_FALSE(c.accepted);
+  EXPECT_NE(c.reason.find("implausible image rotation"), std::string::npos) << c.reason;
+  RegistrationOptions loose;
+  loose.max_image_rotation_deg = 0.2;
+  c = MotionToPoseCorrection(m, k, {0, 5, 0}, {0, 5, 0}, loose);
+  EXPECT_TRUE(c.accepted) << c.reason;
+  EXPECT_NEAR(c.droll_deg, -0.1, 0.005);  // the content turns against the camera
 }
 
 TEST(Registration, KeyframeStoreRefines) {
