@@ -191,8 +191,20 @@ Eigen::Vector2d MeanGroundAngleError(const measure::CameraView& view,
   return Eigen::Vector2d(measure::RadToDeg(dep_sum / n), measure::RadToDeg(bearing_sum / n));
 }
 
+// " (gcp-3, correction az/dep ... deg, rms ... px)" for an accepted marker anchor.
+std::string AnchorDetail(const measure::MarkerAnchorResult& a) {
+  if (!a.accepted) return "";
+  std::string ids;
+  for (const auto& id : a.gcp_ids) ids += (ids.empty() ? "" : "+") + id;
+  char buf[160];
+  std::snprintf(buf, sizeof buf, " (%s, correction %+.4f/%+.4f deg, rms %.2f px)", ids.c_str(),
+                a.correction_deg[0], a.correction_deg[1], a.rms_px);
+  return buf;
+}
+
 // Scorer diagnostics: a keyframe's shoreline fit and its depression error before and after.
 void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult& fit,
+                      const measure::MarkerAnchorResult& anchor,
                       const measure::KeyframeStore::Keyframe& key,
                       const measure::PipelineCamera& camera, const measure::StationFrame& frame,
                       const sim::ScenarioCamera& truth_cam, const sim::TruePointing& truth,
@@ -209,16 +221,21 @@ void PrintKeyframeFit(const std::string& name, const measure::ShorelineFitResult
     before.angles.depression_rad -= measure::DegToRad(fit.correction_deg[1]);
     before.angles.roll_rad -= measure::DegToRad(fit.correction_deg[2]);
   }
+  if (anchor.accepted) {
+    before.angles.azimuth_rad -= measure::DegToRad(anchor.correction_deg[0]);
+    before.angles.depression_rad -= measure::DegToRad(anchor.correction_deg[1]);
+  }
   const measure::CameraView tv = TrueViewLike(after, truth_cam, truth);
   const Eigen::Vector2d e0 = MeanGroundAngleError(before, tv, surface_up_m);
   const Eigen::Vector2d e1 = MeanGroundAngleError(after, tv, surface_up_m);
   std::fprintf(stderr,
                "[bench]  %s keyframe shoreline fit: %s, %d samples, rms %.2f px, correction "
                "az %+.4f dep %+.4f roll %+.4f deg (sigma dep %.4f); mean dep error %+.4f -> "
-               "%+.4f deg, bearing %+.4f -> %+.4f deg\n",
+               "%+.4f deg, bearing %+.4f -> %+.4f deg; marker anchor %s%s\n",
                name.c_str(), fit.accepted ? "accepted" : fit.reason.c_str(), fit.samples,
                fit.rms_px, fit.correction_deg[0], fit.correction_deg[1], fit.correction_deg[2],
-               fit.sigma_deg[1], e0.x(), e1.x(), e0.y(), e1.y());
+               fit.sigma_deg[1], e0.x(), e1.x(), e0.y(), e1.y(),
+               anchor.reason.empty() ? "-" : anchor.reason.c_str(), AnchorDetail(anchor).c_str());
 }
 
 // " (ecc-normalized, correlation 0.83, correction az/dep/roll ...)" for an accepted registration.
@@ -226,9 +243,11 @@ std::string RegistrationDetail(const measure::StationCameraResult& c) {
   if (!c.refinement || !c.refinement->accepted) return "";
   const measure::PoseCorrection& r = *c.refinement;
   char buf[160];
-  std::snprintf(buf, sizeof buf, " (%s, correlation %.3f, correction %+.4f/%+.4f/%+.4f deg)",
-                r.motion.method.c_str(), r.motion.correlation, r.dpan_deg, r.dtilt_deg,
-                r.droll_deg);
+  std::snprintf(buf, sizeof buf,
+                " (%s, correlation %.3f, correction %+.4f/%+.4f/%+.4f deg, image rotation %+.4f "
+                "deg)",
+                r.motion.method.c_str(), r.motion.correlation, r.dpan_deg, r.dtilt_deg, r.droll_deg,
+                r.motion.rotation_deg);
   return buf;
 }
 
@@ -467,6 +486,17 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   // 1. Calibration from the GCP targets.
   report.calibrations = CalibrateSimCameras(site, cams, options.calibration);
   log("calibrated " + std::to_string(report.calibrations.size()) + " cameras");
+  if (options.oracle_calibration) {
+    for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
+      auto& cal = report.calibrations[i].calibration;
+      const auto& t = scenario.cameras[i].truth;
+      cal.mount.pan_zero_azimuth_deg = t.pan_zero_azimuth_deg;
+      cal.mount.tilt_offset_deg = t.tilt_offset_deg;
+      cal.mount.roll_deg = t.roll_deg;
+      cal.principal_offset_px = t.principal_offset_px;
+      cal.focal_scale_by_zoom = {{0.0, t.focal_scale}};
+    }
+  }
   if (options.verbose) {
     // Scorer diagnostics: the solved offsets against the scenario's truth.
     for (std::size_t i = 0; i < report.calibrations.size(); ++i) {
@@ -505,6 +535,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     pl.center_in_enu = sc.center_in_enu;
     pl.lens = sc.lens;
     pl.calibration = pc.calibration;
+    for (const SiteGcp& g : site.gcps) pl.markers.push_back({g.id, g.marker_id, g.enu});
     // Residual error model: the calibrated pointing noise of one frame (from the residuals).
     double s2 = 0.0;
     for (const auto& r : pc.calibration.residuals) s2 += std::pow(r.residual_m / r.range_m, 2);
@@ -548,10 +579,11 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                             cap.reported.tilt_deg, cap.reported.zoom});
         }
         measure::ShorelineFitResult fit;
+        measure::MarkerAnchorResult anchor;
         auto key = measure::BuildKeyframe(frames, pipe_cams[pose.camera], site.shoreline,
-                                          site.surface_up_m, options.pipeline, &fit);
+                                          site.surface_up_m, options.pipeline, &fit, &anchor);
         if (options.verbose && key && options.pipeline.keyframe_shoreline_fit) {
-          PrintKeyframeFit(st.name + " " + pipe_cams[pose.camera].id, fit, *key,
+          PrintKeyframeFit(st.name + " " + pipe_cams[pose.camera].id, fit, anchor, *key,
                            pipe_cams[pose.camera], frames.front(), scenario.cameras[pose.camera],
                            first_truth, site.surface_up_m);
         }
@@ -651,13 +683,16 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                        sv.roi_on_land);
           std::fprintf(stderr,
                        "[bench]  %s %s: az/dep error %.4f/%.4f -> %.4f/%.4f deg, refine %s%s, "
-                       "shoreline fit %s, dep corr %.4f (%d), stereo %d mono %d, ice %.2f (%s)\n",
+                       "shoreline fit %s, marker anchor %s%s, dep corr %.4f (%d), stereo %d mono "
+                       "%d, ice %.2f (%s)\n",
                        st.name.c_str(), pipe_cams[c.camera].id.c_str(), e0.x(), e0.y(), e1.x(),
                        e1.y(), c.refinement ? c.refinement->reason.c_str() : "-",
                        RegistrationDetail(c).c_str(),
                        !c.shoreline_fit            ? "-"
                        : c.shoreline_fit->accepted ? "accepted"
                                                    : c.shoreline_fit->reason.c_str(),
+                       c.marker_anchor ? c.marker_anchor->reason.c_str() : "-",
+                       c.marker_anchor ? AnchorDetail(*c.marker_anchor).c_str() : "",
                        c.depression_correction_deg, c.correction_samples,
                        c.triangulated.stereo_points, c.triangulated.mono_points,
                        c.segmentation.ice_fraction, c.segmentation.decision.c_str());

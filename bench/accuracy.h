@@ -46,6 +46,9 @@ struct AccuracyOptions {
   // Scorer diagnostic: every view's measured pose and intrinsics replaced by the true camera's
   // before the merge, so the figures show what the segmentation and the fusion alone allow.
   bool oracle_poses = false;
+  // Scorer diagnostic: the GCP calibration replaced by the scenario's true mount offsets and
+  // intrinsics, so the figures show what per-move pointing noise and refinement alone leave.
+  bool oracle_calibration = false;
   void Check() const;
 };
 

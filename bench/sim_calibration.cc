@@ -36,26 +36,33 @@ namespace {
 // above-right (> 0), and records the marker of `gcp` if found. A head's backlash depends on the
 // direction of approach: had each place in the frame its own direction (as it does when the
 // camera just steps through them), the backlash would read as a focal scale.
-bool Observe(SimCamera& cam, const SiteGcp& gcp, double pan, double tilt, double zoom,
-             double approach, const measure::GcpDetectionOptions& detection,
+// Every other site marker the frame shows is recorded too, under the same frame index: markers
+// seen together measure the intrinsics free of the head's pointing error.
+bool Observe(SimCamera& cam, const SiteGcp& gcp, const std::vector<SiteGcp>& all_gcps, double pan,
+             double tilt, double zoom, double approach,
+             const measure::GcpDetectionOptions& detection, int frame,
              std::vector<measure::GcpObservation>* out) {
   sim::RenderOptions render;
   render.truth_mask = false;
   if (approach != 0.0) cam.MoveTo({pan + approach, tilt + approach, zoom});
   const Capture cap = cam.MoveAndCapture({pan, tilt, zoom}, render);
+  bool found = false;
   for (const auto& det : measure::DetectGcpMarkers(cap.frame.image, detection)) {
-    if (det.marker_id != gcp.marker_id) continue;
-    measure::GcpObservation o;
-    o.gcp_id = gcp.id;
-    o.gcp_in_enu = gcp.enu;
-    o.pixel = det.center_px;
-    o.pan_deg = cap.reported.pan_deg;
-    o.tilt_deg = cap.reported.tilt_deg;
-    o.zoom = cap.reported.zoom;
-    out->push_back(o);
-    return true;
+    for (const SiteGcp& g : all_gcps) {
+      if (det.marker_id != g.marker_id) continue;
+      measure::GcpObservation o;
+      o.gcp_id = g.id;
+      o.gcp_in_enu = g.enu;
+      o.pixel = det.center_px;
+      o.pan_deg = cap.reported.pan_deg;
+      o.tilt_deg = cap.reported.tilt_deg;
+      o.zoom = cap.reported.zoom;
+      o.frame = frame;
+      out->push_back(o);
+      found = found || g.marker_id == gcp.marker_id;
+    }
   }
-  return false;
+  return found;
 }
 
 }  // namespace
@@ -81,8 +88,8 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
           sc.center_in_enu, nominal.mount, sc.lens, nominal.LensAt(0.0), g.enu,
           options.coarse_gsd_m);
       ++res.frames;
-      if (!Observe(cameras[c], g, aim.pan_deg, aim.tilt_deg, aim.zoom, 0.0, options.detection,
-                   &coarse)) {
+      if (!Observe(cameras[c], g, site.gcps, aim.pan_deg, aim.tilt_deg, aim.zoom, 0.0,
+                   options.detection, res.frames, &coarse)) {
         ++res.missed;
       }
     }
@@ -121,9 +128,9 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
           // Putting the target right of centre means turning the camera left.
           ++res.frames;
           const double approach = (shot++ % 2 == 0 ? -1.0 : 1.0) * options.approach_deg;
-          if (!Observe(cameras[c], g, aim.pan_deg - off.x() * half_h,
+          if (!Observe(cameras[c], g, site.gcps, aim.pan_deg - off.x() * half_h,
                        aim.tilt_deg - off.y() * half_v, aim.zoom, approach, options.detection,
-                       &all)) {
+                       res.frames, &all)) {
             ++res.missed;
           }
         }

@@ -32,9 +32,13 @@ struct SimCalibrationOptions {
                                                 {0.65, -0.55}, {-0.65, 0.55}};
   // Zooms within 0.1 of each other share a focal scale: with ~0.05 deg pointing noise per frame
   // a scale per exact zoom would rest on a handful of frames.
+  // Each frame's pointing is a parameter (the head's ~0.05 deg per move, a datasheet figure), the
+  // markers' centres are good to ~0.3 px.
   measure::CalibrationOptions solver = [] {
     measure::CalibrationOptions o;
     o.zoom_group_tolerance = 0.1;
+    o.frame_pointing_sigma_deg = 0.05;
+    o.pixel_sigma_px = 0.3;
     return o;
   }();
   measure::GcpDetectionOptions detection;

@@ -47,6 +47,11 @@ class PipelinePatrol : public PatrolMeasurement {
       pc.lens = LensDatasheetOf(c.lens);
       auto cal = calibrations.find(c.id);
       pc.calibration = cal != calibrations.end() ? cal->second : DefaultCalibration(c);
+      // The i-th GCP carries ArUco marker i (the calibration's convention).
+      for (std::size_t i = 0; i < config.site.gcps.size(); ++i) {
+        pc.markers.push_back(
+            {config.site.gcps[i].id, static_cast<int>(i), config.site.gcps[i].enu});
+      }
       index_[c.id] = static_cast<int>(cameras_.size());
       cameras_.push_back(pc);
     }

@@ -1,11 +1,11 @@
 #include "measure/calibration.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <stdexcept>
-
-#include <Eigen/Dense>
 
 namespace icewatch::measure {
 
@@ -20,6 +20,8 @@ struct Model {
   Eigen::Vector3d center;
   const LensDatasheet* lens;
   std::vector<double> group_zoom;  // representative zoom per focal group
+  // Index of the first per-frame pointing parameter (pan, tilt per frame), -1 if none.
+  int frame0 = -1;
 
   int GroupOf(double zoom) const {
     int best = 0;
@@ -32,11 +34,16 @@ struct Model {
   }
 
   // Predicted pixel, or nullopt if behind the camera.
-  std::optional<Eigen::Vector2d> Predict(const Eigen::VectorXd& p, const GcpObservation& o) const {
+  // frame: the observation's frame slot (for the per-frame pointing), ignored without them.
+  std::optional<Eigen::Vector2d> Predict(const Eigen::VectorXd& p, const GcpObservation& o,
+                                         int frame = -1) const {
     CameraView view;
     view.center_in_enu = center;
-    view.angles.azimuth_rad = p[kPanZero] + DegToRad(o.pan_deg);
-    view.angles.depression_rad = DegToRad(o.tilt_deg) + p[kTiltOffset];
+    const bool pointing = frame0 >= 0 && frame >= 0;
+    view.angles.azimuth_rad =
+        p[kPanZero] + DegToRad(o.pan_deg) + (pointing ? p[frame0 + 2 * frame] : 0.0);
+    view.angles.depression_rad =
+        DegToRad(o.tilt_deg) + p[kTiltOffset] + (pointing ? p[frame0 + 2 * frame + 1] : 0.0);
     view.angles.roll_rad = p[kRoll];
     LensCalibration lc;
     lc.principal_offset_px = Eigen::Vector2d(p[kCx], p[kCy]);
@@ -62,6 +69,10 @@ void CalibrationOptions::Check() const {
   if (!(pixel_sigma_px > 0.0)) {
     throw std::invalid_argument("CalibrationOptions.pixel_sigma_px: must be > 0, got " +
                                 Num(pixel_sigma_px));
+  }
+  if (!(frame_pointing_sigma_deg >= 0.0)) {
+    throw std::invalid_argument("CalibrationOptions.frame_pointing_sigma_deg: must be >= 0, got " +
+                                Num(frame_pointing_sigma_deg));
   }
   if (!(principal_prior_sigma_px > 0.0)) {
     throw std::invalid_argument("CalibrationOptions.principal_prior_sigma_px: must be > 0, got " +
@@ -142,7 +153,23 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     }
   }
   const int n_groups = static_cast<int>(model.group_zoom.size());
-  const int n_params = kFocal0 + n_groups;
+  // Frame slots: one per distinct frame index, one per observation without one.
+  std::vector<int> slot(obs.size(), -1);
+  int n_frames = 0;
+  if (options.frame_pointing_sigma_deg > 0.0) {
+    std::map<int, int> by_index;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      if (obs[i].frame < 0) {
+        slot[i] = n_frames++;
+      } else {
+        auto [it, inserted] = by_index.emplace(obs[i].frame, n_frames);
+        if (inserted) ++n_frames;
+        slot[i] = it->second;
+      }
+    }
+    model.frame0 = kFocal0 + n_groups;
+  }
+  const int n_params = kFocal0 + n_groups + 2 * n_frames;
   Eigen::VectorXd p = Eigen::VectorXd::Zero(n_params);
   p[kPanZero] = DegToRad(options.initial_mount.pan_zero_azimuth_deg);
   p[kTiltOffset] = DegToRad(options.initial_mount.tilt_offset_deg);
@@ -181,13 +208,16 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   if (options.solve_focal) {
     for (int g = 0; g < n_groups; ++g) free.push_back(kFocal0 + g);
   }
+  const int n_free_core = static_cast<int>(free.size());
+  for (int f = 0; f < 2 * n_frames; ++f) free.push_back(model.frame0 + f);
   const int n_free = static_cast<int>(free.size());
   const int n_obs_res = 2 * static_cast<int>(obs.size());
-  const int n_prior = (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0);
+  const int n_prior =
+      (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0) + 2 * n_frames;
   const int n_res = n_obs_res + n_prior;
-  if (n_obs_res < n_free) {
+  if (n_obs_res < n_free_core) {
     throw std::invalid_argument("CalibrateCamera: " + std::to_string(obs.size()) +
-                                " observations cannot determine " + std::to_string(n_free) +
+                                " observations cannot determine " + std::to_string(n_free_core) +
                                 " parameters");
   }
 
@@ -195,7 +225,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   auto residuals = [&](const Eigen::VectorXd& q) {
     Eigen::VectorXd r(n_res);
     for (std::size_t i = 0; i < obs.size(); ++i) {
-      const auto px = model.Predict(q, obs[i]);
+      const auto px = model.Predict(q, obs[i], slot[i]);
       if (px) {
         r.segment<2>(2 * i) = (obs[i].pixel - *px) / options.pixel_sigma_px;
       } else {
@@ -210,6 +240,8 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     if (options.solve_focal) {
       for (int g = 0; g < n_groups; ++g) r[k++] = (q[kFocal0 + g] - 1.0) / options.focal_prior_sigma;
     }
+    const double pointing_sigma_rad = DegToRad(options.frame_pointing_sigma_deg);
+    for (int f = 0; f < 2 * n_frames; ++f) r[k++] = q[model.frame0 + f] / pointing_sigma_rad;
     return r;
   };
   auto jacobian = [&](const Eigen::VectorXd& q) {
@@ -261,7 +293,10 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     }
     if (out.converged) break;
   }
-  jtj = jacobian(p).transpose() * jacobian(p);
+  {
+    const Eigen::MatrixXd jac = jacobian(p);
+    jtj = jac.transpose() * jac;
+  }
 
   // Outputs.
   out.mount.pan_zero_azimuth_deg = RadToDeg(p[kPanZero]);
@@ -277,7 +312,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   out.sigma0 = dof > 0 ? std::sqrt(chi2 / dof) : 1.0;
   const Eigen::MatrixXd cov =
       jtj.ldlt().solve(Eigen::MatrixXd::Identity(n_free, n_free)) * out.sigma0 * out.sigma0;
-  for (int c = 0; c < n_free; ++c) {
+  for (int c = 0; c < n_free_core; ++c) {  // the per-frame pointing is not reported
     const int idx = free[c];
     std::string name;
     double value = p[idx], se = std::sqrt(std::max(0.0, cov(c, c)));
@@ -303,7 +338,11 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     CalibrationResidual res;
     res.gcp_id = obs[i].gcp_id;
     res.zoom = obs[i].zoom;
-    res.residual_px = r.segment<2>(2 * i) * options.pixel_sigma_px;
+    // Against the calibrated model alone (no per-frame pointing): the head's pointing error stays
+    // in the residual, as in the frames the calibration will be used for.
+    const auto px = model.Predict(p, obs[i]);
+    res.residual_px = px ? Eigen::Vector2d(obs[i].pixel - *px)
+                         : Eigen::Vector2d(r.segment<2>(2 * i) * options.pixel_sigma_px);
     res.residual_px_norm = res.residual_px.norm();
     res.range_m = (obs[i].gcp_in_enu - center_in_enu).norm();
     const double fx = IntrinsicsAtZoom(lens, out.LensAt(obs[i].zoom), obs[i].zoom).fx;

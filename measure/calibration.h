@@ -24,6 +24,9 @@ struct GcpObservation {
   double pan_deg = 0.0;
   double tilt_deg = 0.0;
   double zoom = 0.0;
+  // Observations with the same frame index >= 0 were seen in one frame, so they share that
+  // frame's pointing error; -1: a frame of its own.
+  int frame = -1;
 };
 
 struct CalibrationOptions {
@@ -36,6 +39,11 @@ struct CalibrationOptions {
   // Expected pixel noise of one observation (detection plus the head's pointing noise); only
   // the relative weight against the priors depends on it.
   double pixel_sigma_px = 2.0;
+  // > 0: every frame's pointing error (pan, tilt) is a parameter with this prior sigma, and
+  // pixel_sigma_px is the detection noise alone. Then the markers seen together in one frame
+  // measure the intrinsics free of the head's per-move error (one marker per frame only adds its
+  // pointing); 0: the pointing error is left in pixel_sigma_px.
+  double frame_pointing_sigma_deg = 0.0;
   // Weak priors: for a camera that only rotates, the principal offset is nearly the same as a
   // pan/tilt offset, and the focal scale of a zoom seen by few observations is weak.
   double principal_prior_sigma_px = 20.0;

@@ -90,6 +90,84 @@ TEST(CalibrationTest, RecoversKnownParametersWithinTheirStandardErrors) {
   }
 }
 
+// Frames that each show two markers 5 deg apart, the head off by 0.05 deg (1 sigma) on every
+// move: the pair's separation measures the focal scale, which one marker per frame cannot.
+TEST(CalibrationTest, MarkersSeenTogetherMeasureTheFocalScaleDespitePointingNoise) {
+  const LensDatasheet lens = TestLens();
+  const Eigen::Vector3d center(0, 0, 9.0);
+  CameraCalibration truth;
+  truth.mount = {3.0, 0.15, 0.05};
+  truth.principal_offset_px = Eigen::Vector2d(3.2, -2.1);
+  truth.focal_scale_by_zoom = {{0.3, 1.012}};
+  std::vector<Eigen::Vector3d> gcps;
+  for (int i = 0; i < 15; ++i) {
+    const double az = DegToRad(-35.0 + 5.0 * i);
+    gcps.emplace_back(200.0 * std::sin(az), 200.0 * std::cos(az), 0.5);
+  }
+  std::mt19937 rng(11);
+  std::normal_distribution<double> pointing(0.0, 0.05), detection(0.0, 0.3);
+  std::vector<GcpObservation> obs;
+  for (int f = 0; f + 1 < static_cast<int>(gcps.size()); ++f) {
+    const Eigen::Vector3d mid = 0.5 * (gcps[f] + gcps[f + 1]);
+    const AimResult aim = AimAtGroundPoint(center, truth.mount, lens, truth.LensAt(0.3), mid, 1.0);
+    const double e_pan = pointing(rng), e_tilt = pointing(rng);
+    for (int g : {f, f + 1}) {
+      GcpObservation o;
+      o.gcp_id = std::to_string(g);  // not "g" + ...: GCC 12 -Wrestrict false positive
+      o.gcp_in_enu = gcps[g];
+      o.zoom = 0.3;
+      o.pan_deg = aim.pan_deg;  // reported: the commanded pose
+      o.tilt_deg = aim.tilt_deg;
+      o.frame = f;
+      const Projection pr = PredictPixel(center, lens, truth, aim.pan_deg + e_pan,
+                                         aim.tilt_deg + e_tilt, 0.3, gcps[g]);
+      ASSERT_TRUE(pr.ok());
+      o.pixel = pr.pixel + Eigen::Vector2d(detection(rng), detection(rng));
+      obs.push_back(o);
+    }
+  }
+  // And each marker alone, off-centre (as a calibration also shoots them): its place in the frame
+  // moves with the pointing error, which a model without per-frame pointing reads as scale.
+  const Intrinsics k = IntrinsicsAtZoom(lens, truth.LensAt(0.3), 0.3);
+  const double half_h = RadToDeg(std::atan(0.5 * k.width / k.fx));
+  int frame = 100;
+  for (std::size_t g = 0; g < gcps.size(); ++g) {
+    const AimResult aim =
+        AimAtGroundPoint(center, truth.mount, lens, truth.LensAt(0.3), gcps[g], 1.0);
+    for (double off : {-0.6, 0.6}) {
+      GcpObservation o;
+      o.gcp_id = std::to_string(g);
+      o.gcp_in_enu = gcps[g];
+      o.zoom = 0.3;
+      o.pan_deg = aim.pan_deg - off * half_h;
+      o.tilt_deg = aim.tilt_deg;
+      o.frame = frame++;
+      const Projection pr = PredictPixel(center, lens, truth, o.pan_deg + pointing(rng),
+                                         o.tilt_deg + pointing(rng), 0.3, gcps[g]);
+      ASSERT_TRUE(pr.ok());
+      o.pixel = pr.pixel + Eigen::Vector2d(detection(rng), detection(rng));
+      obs.push_back(o);
+    }
+  }
+  CalibrationOptions options;
+  options.frame_pointing_sigma_deg = 0.05;
+  options.pixel_sigma_px = 0.3;
+  const CameraCalibration c = CalibrateCamera(center, lens, obs, options);
+  ASSERT_EQ(c.focal_scale_by_zoom.size(), 1u);
+  EXPECT_NEAR(c.focal_scale_by_zoom[0].second, 1.012, 0.001);
+  EXPECT_NEAR(c.sigma0, 1.0, 0.4);
+  // The reported residuals keep the head's pointing error (0.05 deg is ~8 px at this zoom).
+  EXPECT_GT(c.rms_px, 3.0);
+  EXPECT_EQ(c.parameter_names.size(), 6u);  // the per-frame pointing is not reported
+
+  // The same frames with the pointing error left in the pixel noise: the scale is off by more.
+  CalibrationOptions old_model;
+  old_model.pixel_sigma_px = 2.0;
+  const CameraCalibration o = CalibrateCamera(center, lens, obs, old_model);
+  EXPECT_GT(std::abs(o.focal_scale_by_zoom[0].second - 1.012),
+            2.0 * std::abs(c.focal_scale_by_zoom[0].second - 1.012));
+}
+
 TEST(CalibrationTest, StartsFromUnknownPanZero) {
   const LensDatasheet lens = TestLens();
   const Eigen::Vector3d center(10, -20, 8.0);

@@ -75,6 +75,7 @@ void StationPipelineOptions::Check() const {
   registration.Check();
   triangulation.Check();
   shoreline_fit.Check();
+  marker_anchor_options.Check();
   if (roi_step_px < 1 || roi_step_px > 32) {
     throw std::invalid_argument("StationPipelineOptions.roi_step_px: must be in 1..32, got " +
                                 std::to_string(roi_step_px));
@@ -282,6 +283,16 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
           std::max(res.shoreline_fit->sigma_deg[1], options.frame_absolute_depression_sigma_deg);
     }
   }
+  if (options.method == PipelineMethod::kStereoRefined && options.marker_anchor && !refined &&
+      !cam.markers.empty()) {
+    res.marker_anchor =
+        AnchorViewToMarkers(f.image, res.view, cam.markers, options.marker_anchor_options);
+    if (res.marker_anchor->accepted) {
+      res.view.angles = res.marker_anchor->angles;
+      res.absolute_depression_sigma_deg =
+          std::max(res.marker_anchor->sigma_deg[1], options.frame_absolute_depression_sigma_deg);
+    }
+  }
   timing->refinement_s += Seconds(t0);
 
   t0 = std::chrono::steady_clock::now();
@@ -368,7 +379,8 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
                                                      const PipelineCamera& camera,
                                                      const Ring2& shoreline, double surface_up_m,
                                                      const StationPipelineOptions& options,
-                                                     ShorelineFitResult* fit) {
+                                                     ShorelineFitResult* fit,
+                                                     MarkerAnchorResult* anchor) {
   if (frames.empty()) return std::nullopt;
   const StationFrame& f0 = frames.front();
   const CameraView v0 = ViewFromCalibration(camera.center_in_enu, camera.lens, camera.calibration,
@@ -411,6 +423,18 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
           std::max(r.sigma_deg[1], options.absolute_depression_sigma_deg);
     }
     if (fit != nullptr) *fit = r;
+  }
+  if (options.marker_anchor && !camera.markers.empty()) {
+    CameraView v = v0;
+    v.angles = AnglesOf(key.pointing);
+    const MarkerAnchorResult a =
+        AnchorViewToMarkers(f0.image, v, camera.markers, options.marker_anchor_options);
+    if (a.accepted) {
+      key.pointing = PointingOf(a.angles);
+      key.absolute_depression_sigma_deg =
+          std::max(a.sigma_deg[1], options.absolute_depression_sigma_deg);
+    }
+    if (anchor != nullptr) *anchor = a;
   }
   return key;
 }

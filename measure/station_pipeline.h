@@ -15,6 +15,7 @@
 #include "measure/edge_triangulation.h"
 #include "measure/ice_edge.h"
 #include "measure/ice_map.h"
+#include "measure/marker_anchor.h"
 #include "measure/mask_edge_refine.h"
 #include "measure/registration.h"
 #include "measure/segmentation.h"
@@ -37,6 +38,8 @@ struct PipelineCamera {
   LensDatasheet lens;
   CameraCalibration calibration;
   ViewErrorModel error;  // residual errors after refinement (weights, search bounds)
+  // The site's surveyed GCP targets: those a frame shows anchor its pointing (marker_anchor.h).
+  std::vector<SurveyedMarker> markers;
 };
 
 struct StationPipelineOptions {
@@ -96,6 +99,10 @@ struct StationPipelineOptions {
   double frame_absolute_depression_sigma_deg = 0.008;
   // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
   double frame_azimuth_prior_deg = 0.05;
+  // A keyframe, and a frame that did not register, that shows a surveyed GCP marker takes its
+  // azimuth and depression from the marker (after the shoreline fit, which still gives the roll).
+  bool marker_anchor = true;
+  MarkerAnchorOptions marker_anchor_options;
   void Check() const;           // throws std::invalid_argument naming the field
 };
 
@@ -122,6 +129,7 @@ struct StationCameraResult {
   std::vector<EdgePolyline> edges;
   std::optional<PoseCorrection> refinement;
   std::optional<ShorelineFitResult> shoreline_fit;  // the frame's own fit (frame_shoreline_fit)
+  std::optional<MarkerAnchorResult> marker_anchor;  // the frame's own anchor (marker_anchor)
   // > 0: fitted to the shoreline (its own frame, or its keyframe), so the depression is absolute to
   // this sigma (ErrorOf); 0: relative to the reported pose.
   double absolute_depression_sigma_deg = 0.0;
@@ -162,13 +170,15 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
 // is the image, its pointing is the reported one corrected by the mean registered offset of all
 // K (the per-move pointing errors average out; approach from alternating directions to cancel
 // backlash too); then, with keyframe_shoreline_fit, that pointing fitted to the shoreline in
-// the first frame (kept only if the fit is accepted; `fit`, if given, receives it). Returns
-// nullopt if no frame registers.
+// the first frame (kept only if the fit is accepted; `fit`, if given, receives it); then, with
+// marker_anchor, its azimuth and depression from the GCP markers it shows (`anchor` receives
+// that). Returns nullopt if no frame registers.
 std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFrame>& frames,
                                                      const PipelineCamera& camera,
                                                      const Ring2& shoreline, double surface_up_m,
                                                      const StationPipelineOptions& options,
-                                                     ShorelineFitResult* fit = nullptr);
+                                                     ShorelineFitResult* fit = nullptr,
+                                                     MarkerAnchorResult* anchor = nullptr);
 
 // Fuses all stations on the BEV ice map.
 IceMap MergePatrol(const std::vector<StationResult>& stations,

@@ -33,6 +33,7 @@ constexpr const char* kUsage =
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "                               [--no-shoreline-fit]  (poses not fitted to the shoreline)\n"
     "                               [--oracle-poses]  (diagnostic: true poses before the merge)\n"
+    "                               [--oracle-calibration]  (diagnostic: true mount + intrinsics)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
     "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"});\n"
     "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
@@ -84,7 +85,8 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "no-shoreline-fit", "dump-frames", "jobs", "oracle-poses"});
+                      "no-shoreline-fit", "dump-frames", "jobs", "oracle-poses",
+                      "oracle-calibration"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -111,6 +113,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.pipeline.frame_shoreline_fit = options.pipeline.keyframe_shoreline_fit;
   options.dump_frames = args.Flag("dump-frames");
   options.oracle_poses = args.Flag("oracle-poses");
+  options.oracle_calibration = args.Flag("oracle-calibration");
   if (options.dump_frames && options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
   }
@@ -207,9 +210,9 @@ int RunBench(const Argv& argv) {
     return argv.empty() ? 2 : 0;
   }
   const std::string& sub = argv[0];
-  const tools::Args args(
-      Argv(argv.begin() + 1, argv.end()),
-      {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames", "oracle-poses"});
+  const tools::Args args(Argv(argv.begin() + 1, argv.end()),
+                         {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames",
+                          "oracle-poses", "oracle-calibration"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
