@@ -1,6 +1,8 @@
 #include "bench/sim_calibration.h"
 
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 
 namespace icewatch::bench {
@@ -16,6 +18,14 @@ void SimCalibrationOptions::Check() const {
   if (!(wide_gsd_m >= 0.0)) {
     throw std::invalid_argument("SimCalibrationOptions.wide_gsd_m: must be >= 0 (0: no wide "
                                 "pass), got " + std::to_string(wide_gsd_m));
+  }
+  if (pair_frames < 0) {
+    throw std::invalid_argument("SimCalibrationOptions.pair_frames: must be >= 0, got " +
+                                std::to_string(pair_frames));
+  }
+  if (!(pair_fill > 0.0 && pair_fill < 1.0)) {
+    throw std::invalid_argument("SimCalibrationOptions.pair_fill: must be in (0, 1), got " +
+                                std::to_string(pair_fill));
   }
   if (frame_offsets.empty()) {
     throw std::invalid_argument("SimCalibrationOptions.frame_offsets: must not be empty");
@@ -63,6 +73,46 @@ bool Observe(SimCamera& cam, const SiteGcp& gcp, const std::vector<SiteGcp>& all
     }
   }
   return found;
+}
+
+struct PairAim {
+  double pan_deg = 0.0, tilt_deg = 0.0, zoom = 0.0;
+};
+
+// Where to point, and how far to zoom, to hold two GCPs in one frame (within pair_fill of the half
+// field of view each way); nullopt if then the farther marker is coarser than wide_gsd_m.
+std::optional<PairAim> AimAtPair(const SiteCamera& sc, const measure::CameraCalibration& first,
+                                 const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                                 const SimCalibrationOptions& options) {
+  auto direction = [&](const Eigen::Vector3d& p) {
+    const Eigen::Vector3d d = p - sc.center_in_enu;
+    return Eigen::Vector2d(std::atan2(d.x(), d.y()), std::atan2(d.z(), d.head<2>().norm()));
+  };
+  const Eigen::Vector2d da = direction(a), db = direction(b);
+  const double half_az = 0.5 * std::abs(std::remainder(da.x() - db.x(), 2.0 * M_PI));
+  const double half_el = 0.5 * std::abs(da.y() - db.y());
+  const double w = sc.lens.width, h = sc.lens.height;
+  // Focal length (pixels) that puts both at pair_fill of the half width / height.
+  double f = std::numeric_limits<double>::infinity();
+  if (half_az > 1e-6) f = std::min(f, options.pair_fill * 0.5 * w / std::tan(half_az));
+  if (half_el > 1e-6) f = std::min(f, options.pair_fill * 0.5 * h / std::tan(half_el));
+  const double range = std::max((a - sc.center_in_enu).norm(), (b - sc.center_in_enu).norm());
+  const double scale = first.LensAt(0.0).focal_scale;
+  const double f_max = sc.lens.zoom_curve_mm.back().second * 1e3 / sc.lens.pixel_um * scale;
+  f = std::min(f, f_max);
+  if (!std::isfinite(f) || range / f > options.wide_gsd_m) return std::nullopt;
+  const std::optional<double> zoom =
+      measure::InvertCurve(sc.lens.zoom_curve_mm, f * sc.lens.pixel_um * 1e-3 / scale);
+  if (!zoom) return std::nullopt;
+  // The optical axis along the mean of the two directions.
+  const double az = da.x() + 0.5 * std::remainder(db.x() - da.x(), 2.0 * M_PI);
+  const double el = 0.5 * (da.y() + db.y());
+  const Eigen::Vector3d mid =
+      sc.center_in_enu + 100.0 * Eigen::Vector3d(std::sin(az) * std::cos(el),
+                                                 std::cos(az) * std::cos(el), std::sin(el));
+  const measure::AimResult axis = measure::AimAtGroundPoint(
+      sc.center_in_enu, first.mount, sc.lens, first.LensAt(*zoom), mid, options.wide_gsd_m);
+  return PairAim{axis.pan_deg, axis.tilt_deg, *zoom};
 }
 
 }  // namespace
@@ -136,6 +186,27 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
         }
       }
     }
+    // Pair pass: the longest focal length that holds both, if both markers are big enough there.
+    for (std::size_t i = 0; i < site.gcps.size() && options.pair_frames > 0; ++i) {
+      for (std::size_t j = i + 1; j < site.gcps.size(); ++j) {
+        const std::optional<PairAim> aim =
+            AimAtPair(sc, first, site.gcps[i].enu, site.gcps[j].enu, options);
+        if (!aim) continue;
+        // A marker board may face away from this camera (reservoir-a: gcp-7 is edge-on to
+        // cam-east), and one frame of a pair may miss a marker: all are shot, the solver uses
+        // what they show.
+        for (int k = 0; k < options.pair_frames; ++k) {
+          ++res.frames;
+          ++res.pair_frames;
+          const double approach = (shot++ % 2 == 0 ? -1.0 : 1.0) * options.approach_deg;
+          std::vector<measure::GcpObservation> seen;
+          Observe(cameras[c], site.gcps[i], site.gcps, aim->pan_deg, aim->tilt_deg, aim->zoom,
+                  approach, options.detection, res.frames, &seen);
+          if (seen.size() >= 2) ++res.pair_frames_used;
+          all.insert(all.end(), seen.begin(), seen.end());
+        }
+      }
+    }
     measure::CalibrationOptions fine_opts = options.solver;
     fine_opts.initial_mount = first.mount;
     fine_opts.initial_from_data = false;
@@ -154,6 +225,8 @@ nlohmann::json CalibrationFileJson(const std::vector<SimCameraCalibration>& cali
     nlohmann::json cj = measure::CalibrationToJson(c.calibration);
     cj["frames"] = c.frames;
     cj["missed"] = c.missed;
+    cj["pair_frames"] = c.pair_frames;
+    cj["pair_frames_used"] = c.pair_frames_used;
     cams[c.camera_id] = cj;
   }
   j["cameras"] = cams;

@@ -24,6 +24,12 @@ struct SimCalibrationOptions {
   // bearing by c / fx), so only views at very different focal lengths separate them; and the
   // patrol's wide near-field views need a focal scale near zoom 0. 0 disables the pass.
   double wide_gsd_m = 0.05;
+  // A pair pass: every two GCPs that fit together in one frame (within pair_fill of the half
+  // field of view each way) with both markers at most wide_gsd_m per pixel are shot together
+  // pair_frames times. Their separation in the frame measures the focal scale free of the
+  // head's pointing error, which single markers cannot. 0 disables the pass.
+  int pair_frames = 4;
+  double pair_fill = 0.7;
   // Fine-pass frames are approached alternately from this far below-left and above-right.
   double approach_deg = 0.5;
   // Where the GCP is put in the frame in the fine pass: fractions of the half field of view
@@ -50,7 +56,9 @@ struct SimCameraCalibration {
   measure::CameraCalibration calibration;
   std::vector<measure::GcpObservation> observations;
   int frames = 0;
-  int missed = 0;  // frames where the aimed-at marker was not found
+  int missed = 0;       // frames where the aimed-at marker was not found (pair pass not counted)
+  int pair_frames = 0;  // shot by the pair pass
+  int pair_frames_used = 0;  // of those, showing two or more markers
 };
 
 // Moves the cameras (their clocks advance) and renders through them; the solver sees only the

@@ -2,9 +2,10 @@
 // the scenario truth to check the solved parameters and residuals against the error model.
 #include "bench/sim_calibration.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
 
 namespace icewatch::bench {
 namespace {
@@ -31,6 +32,16 @@ TEST(SimCalibrationTest, RecoversMountAndLensOfReservoirA) {
     SCOPED_TRACE(results[i].camera_id);
     EXPECT_LE(results[i].missed, results[i].frames / 5);
     EXPECT_TRUE(c.converged);
+    // gcp-6 and gcp-7 stand one above the other in cam-west's view: the pair pass shoots them
+    // together (gcp-7's board is edge-on to cam-east, which has no such pair).
+    if (results[i].camera_id == "cam-west") {
+      EXPECT_GE(results[i].pair_frames_used, 1);
+      std::map<int, int> per_frame;
+      for (const auto& o : results[i].observations) ++per_frame[o.frame];
+      int shared = 0;
+      for (const auto& [frame, count] : per_frame) shared += count >= 2 ? 1 : 0;
+      EXPECT_EQ(shared, results[i].pair_frames_used);
+    }
     // Per-axis pointing noise of one frame (per-move error, half the backlash, wind sway).
     const double sigma_deg =
         std::sqrt(ptz.repeatability_deg * ptz.repeatability_deg +
