@@ -90,11 +90,6 @@ void StationPipelineOptions::Check() const {
   if (stereo_iterations < 1 || stereo_iterations > 10) {
     throw std::invalid_argument("StationPipelineOptions.stereo_iterations: must be in 1..10");
   }
-  if (!(frame_max_azimuth_sigmas > 0.0)) {
-    throw std::invalid_argument(
-        "StationPipelineOptions.frame_max_azimuth_sigmas: must be > 0, got " +
-        std::to_string(frame_max_azimuth_sigmas));
-  }
 }
 
 void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surface_up_m,
@@ -282,13 +277,6 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
     ShorelineFitOptions fit_options = options.shoreline_fit;
     fit_options.azimuth_prior_deg = options.frame_azimuth_prior_deg;
     res.shoreline_fit = FitViewToShoreline(f.image, res.view, shoreline, surface_up_m, fit_options);
-    const double az_limit = options.frame_max_azimuth_sigmas * options.frame_azimuth_prior_deg;
-    if (res.shoreline_fit->accepted && std::abs(res.shoreline_fit->correction_deg[0]) > az_limit) {
-      res.shoreline_fit->accepted = false;
-      res.shoreline_fit->reason = "azimuth correction " +
-                                  std::to_string(res.shoreline_fit->correction_deg[0]) +
-                                  " deg beyond frame_max_azimuth_sigmas x the prior";
-    }
     if (res.shoreline_fit->accepted) {
       res.view.angles = res.shoreline_fit->angles;
       res.absolute_depression_sigma_deg =

@@ -99,11 +99,6 @@ struct StationPipelineOptions {
   double frame_absolute_depression_sigma_deg = 0.008;
   // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
   double frame_azimuth_prior_deg = 0.05;
-  // A frame fit that turns the azimuth by more than this many prior sigmas has followed something
-  // else than the shore (reservoir-a fog, seed 2: s12 cam-west +0.29 deg, its bearing then 0.34 deg
-  // off; s12 cam-east +0.12): not accepted. Fog RMSE seeds 1-3 with 3 / 2: 0.223 / 0.280 / 0.232,
-  // 0.223 / 0.268 / 0.230 m (0.224 / 0.279 / 0.232 without).
-  double frame_max_azimuth_sigmas = 2.0;
   // A keyframe, and a frame that did not register, that shows a surveyed GCP marker takes its
   // azimuth and depression from the marker (after the shoreline fit, which still gives the roll).
   bool marker_anchor = true;
