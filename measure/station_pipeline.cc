@@ -273,6 +273,17 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
     }
   }
   const bool refined = res.refinement && res.refinement->accepted;
+  if (options.method == PipelineMethod::kStereoRefined && options.unregistered_from_keyframe &&
+      !refined && keyframes != nullptr) {
+    const KeyframeStore::Keyframe* key = keyframes->Find(station, cam.id);
+    if (key != nullptr && key->reported_pointing) {
+      const Pointing& k = key->pointing;
+      const Pointing& r = *key->reported_pointing;
+      res.view.angles.azimuth_rad += DegToRad(std::remainder(k.azimuth_deg - r.azimuth_deg, 360.0));
+      res.view.angles.depression_rad += DegToRad(k.depression_deg - r.depression_deg);
+      res.view.angles.roll_rad += DegToRad(k.roll_deg - r.roll_deg);
+    }
+  }
   if (options.method == PipelineMethod::kStereoRefined && options.frame_shoreline_fit && !refined) {
     ShorelineFitOptions fit_options = options.shoreline_fit;
     fit_options.azimuth_prior_deg = options.frame_azimuth_prior_deg;
@@ -393,6 +404,7 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   key.land_mask = land;
   key.intrinsics = PinholeOf(v0.intrinsics);
   const Pointing p0 = PointingOf(v0.angles);
+  key.reported_pointing = p0;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // (refined - reported) per frame, degrees
   int n = 1;                                      // frame 0: zero by construction
   for (std::size_t k = 1; k < frames.size(); ++k) {

@@ -99,6 +99,9 @@ struct StationPipelineOptions {
   double frame_absolute_depression_sigma_deg = 0.008;
   // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
   double frame_azimuth_prior_deg = 0.05;
+  // A frame that did not register to its station's keyframe starts from its reported pose shifted
+  // as the keyframe's was (the calibration's error at that pose), before its own fit.
+  bool unregistered_from_keyframe = true;
   // A keyframe, and a frame that did not register, that shows a surveyed GCP marker takes its
   // azimuth and depression from the marker (after the shoreline fit, which still gives the roll).
   bool marker_anchor = true;

@@ -108,5 +108,52 @@ TEST(StationPipelineSim, FramesWithoutKeyframesAreFittedToTheShoreline) {
   }
 }
 
+// A frame that does not register (here: a keyframe of noise) starts from its reported pose shifted
+// as its station's keyframe was: the keyframe's fit found the calibration 0.08 deg off in azimuth
+// at this pose, so the frame is too.
+TEST(StationPipelineSim, AFrameThatDoesNotRegisterStartsFromItsKeyframesOffset) {
+  const Station st = RenderStation({0.0, -20.0}, 0.0, 0.0);
+  KeyframeStore keyframes;
+  cv::Mat noise(st.frames[0].image.size(), CV_8U);
+  cv::randu(noise, 0, 255);
+  for (std::size_t k = 0; k < st.cameras.size(); ++k) {
+    const PipelineCamera& c = st.cameras[k];
+    const StationFrame& f = st.frames[k];
+    const CameraView v =
+        ViewFromCalibration(c.center_in_enu, c.lens, c.calibration, f.pan_deg, f.tilt_deg, f.zoom);
+    KeyframeStore::Keyframe key;
+    key.gray = noise;
+    key.land_mask = cv::Mat(noise.size(), CV_8U, cv::Scalar(255));
+    key.intrinsics = {v.intrinsics.fx, v.intrinsics.fy, v.intrinsics.cx, v.intrinsics.cy};
+    const Pointing reported{RadToDeg(v.angles.azimuth_rad), RadToDeg(v.angles.depression_rad),
+                            RadToDeg(v.angles.roll_rad)};
+    key.reported_pointing = reported;
+    key.pointing = {reported.azimuth_deg + 0.08, reported.depression_deg - 0.03,
+                    reported.roll_deg + 0.02};
+    keyframes.Set("s", c.id, key);
+  }
+  StationPipelineOptions options;
+  options.frame_shoreline_fit = false;
+  options.marker_anchor = false;
+  const StationResult shifted = ProcessStation("s", st.frames, st.cameras, st.shoreline,
+                                               st.surface_up_m, &keyframes, options);
+  options.unregistered_from_keyframe = false;
+  const StationResult plain = ProcessStation("s", st.frames, st.cameras, st.shoreline,
+                                             st.surface_up_m, &keyframes, options);
+  for (std::size_t k = 0; k < st.cameras.size(); ++k) {
+    SCOPED_TRACE(st.cameras[k].id);
+    const StationCameraResult& c = shifted.cameras[k];
+    ASSERT_TRUE(c.refinement.has_value());
+    EXPECT_FALSE(c.refinement->accepted);
+    const double daz = RadToDeg(c.view.angles.azimuth_rad - c.reported_view.angles.azimuth_rad);
+    const double droll = RadToDeg(c.view.angles.roll_rad - c.reported_view.angles.roll_rad);
+    EXPECT_NEAR(daz, 0.08, 1e-9);
+    EXPECT_NEAR(droll, 0.02, 1e-9);
+    const StationCameraResult& p = plain.cameras[k];
+    EXPECT_NEAR(RadToDeg(p.view.angles.azimuth_rad - p.reported_view.angles.azimuth_rad), 0.0,
+                1e-12);
+  }
+}
+
 }  // namespace
 }  // namespace icewatch::measure
