@@ -506,16 +506,12 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       for (const auto& z : cal.focal_scale_by_zoom) {
         fs += " " + std::to_string(z.first) + ":" + std::to_string(z.second);
       }
-      std::map<int, int> per_frame;
-      for (const auto& o : report.calibrations[i].observations) ++per_frame[o.frame];
-      int shared = 0;
-      for (const auto& [frame, n] : per_frame) shared += n >= 2 ? 1 : 0;
+      const SimCameraCalibration& sc = report.calibrations[i];
       std::fprintf(stderr,
-                   "[bench] %s calibration: %zu marker sightings in %zu frames, %d with two or "
+                   "[bench] %s calibration: %zu marker sightings in %d frames shot, %d with two or "
                    "more (pair pass: %d of %d frames)\n",
-                   scenario.cameras[i].id.c_str(), report.calibrations[i].observations.size(),
-                   per_frame.size(), shared, report.calibrations[i].pair_frames_used,
-                   report.calibrations[i].pair_frames);
+                   scenario.cameras[i].id.c_str(), sc.observations.size(), sc.frames,
+                   FramesWithSeveralMarkers(sc.observations), sc.pair_frames_used, sc.pair_frames);
       std::fprintf(stderr,
                    "[bench] %s calibration (truth): pan0 %.4f (%.4f) tilt %.4f (%.4f) roll %.4f "
                    "(%.4f) principal %.2f,%.2f (%.2f,%.2f) focal scale%s (%.4f), rms %.2f px\n",

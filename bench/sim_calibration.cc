@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <map>
 #include <optional>
 #include <stdexcept>
 
@@ -215,6 +216,16 @@ std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,
     results.push_back(std::move(res));
   }
   return results;
+}
+
+int FramesWithSeveralMarkers(const std::vector<measure::GcpObservation>& observations) {
+  std::map<int, int> per_frame;
+  for (const auto& o : observations) {
+    if (o.frame >= 0) ++per_frame[o.frame];
+  }
+  int several = 0;
+  for (const auto& [frame, count] : per_frame) several += count >= 2 ? 1 : 0;
+  return several;
 }
 
 nlohmann::json CalibrationFileJson(const std::vector<SimCameraCalibration>& calibrations) {

@@ -61,6 +61,9 @@ struct SimCameraCalibration {
   int pair_frames_used = 0;  // of those, showing two or more markers
 };
 
+// How many frames of these observations show two or more markers.
+int FramesWithSeveralMarkers(const std::vector<measure::GcpObservation>& observations);
+
 // Moves the cameras (their clocks advance) and renders through them; the solver sees only the
 // site knowledge, the reported poses and the detected pixels. cameras[i] is site.cameras[i].
 std::vector<SimCameraCalibration> CalibrateSimCameras(const SiteKnowledge& site,

@@ -5,7 +5,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <map>
 
 namespace icewatch::bench {
 namespace {
@@ -36,11 +35,7 @@ TEST(SimCalibrationTest, RecoversMountAndLensOfReservoirA) {
     // together (gcp-7's board is edge-on to cam-east, which has no such pair).
     if (results[i].camera_id == "cam-west") {
       EXPECT_GE(results[i].pair_frames_used, 1);
-      std::map<int, int> per_frame;
-      for (const auto& o : results[i].observations) ++per_frame[o.frame];
-      int shared = 0;
-      for (const auto& [frame, count] : per_frame) shared += count >= 2 ? 1 : 0;
-      EXPECT_EQ(shared, results[i].pair_frames_used);
+      EXPECT_EQ(FramesWithSeveralMarkers(results[i].observations), results[i].pair_frames_used);
     }
     // Per-axis pointing noise of one frame (per-move error, half the backlash, wind sway).
     const double sigma_deg =
