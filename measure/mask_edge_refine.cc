@@ -1,9 +1,11 @@
 #include "measure/mask_edge_refine.h"
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "measure/segmentation.h"
 
@@ -51,50 +53,60 @@ constexpr int kTile = 32;
 
 // Re-decides the band pixels of one tile (`tile`, in frame coordinates) from the region around
 // it that the band and the local-mean windows reach. Writes only inside the tile.
-void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Rect& tile,
-                const MaskEdgeRefineOptions& options, cv::Mat1b* out, MaskEdgeRefineStats* stats) {
+void RefineTile(const cv::Mat& frame_bgr, const cv::Mat1b& mask, const cv::Mat& smooth_kernel,
+                const cv::Rect& tile, const MaskEdgeRefineOptions& options, cv::Mat1b* out,
+                MaskEdgeRefineStats* stats) {
   const int pad = options.band_px + options.window_px + 2;
   const cv::Rect region = (tile + cv::Point(-pad, -pad) + cv::Size(2 * pad, 2 * pad)) &
                           cv::Rect(0, 0, mask.cols, mask.rows);
   const cv::Mat1b m = mask(region);
-  cv::Mat1b ice = m == kSegIce;
-  cv::Mat1b water = m == kSegWater;
+  const cv::Mat1b ice = m == kSegIce, water = m == kSegWater;
   cv::Mat1b ice_near, water_near;
   cv::dilate(ice, ice_near, Square(options.band_px));
   cv::dilate(water, water_near, Square(options.band_px));
   cv::Mat1f feature = OpponentYellowBlue(frame_bgr(region));
-  if (options.smooth_sigma_px > 0.0) {
-    cv::GaussianBlur(feature, feature, cv::Size(), options.smooth_sigma_px,
-                     options.smooth_sigma_px, cv::BORDER_REPLICATE);
+  if (!smooth_kernel.empty()) {
+    cv::sepFilter2D(feature, feature, CV_32F, smooth_kernel, smooth_kernel, cv::Point(-1, -1), 0,
+                    cv::BORDER_REPLICATE);
   }
-  // Local class means: box sums of the feature over each class divided by the class counts.
-  cv::Mat1f ice_f, water_f;
-  if (options.means_outside_band) {
-    ice.setTo(0, water_near);
-    water.setTo(0, ice_near);
+  // Local class means: box sums of (feature x class, class) divided by the class counts, the
+  // four layers in one 4-channel filter.
+  cv::Mat4f layered(region.size());
+  for (int r = 0; r < region.height; ++r) {
+    const unsigned char* pi = ice[r];
+    const unsigned char* pw = water[r];
+    const unsigned char* in = ice_near[r];
+    const unsigned char* wn = water_near[r];
+    const float* f = feature[r];
+    cv::Vec4f* o = layered[r];
+    for (int c = 0; c < region.width; ++c) {
+      bool is_ice = pi[c] != 0, is_water = pw[c] != 0;
+      if (options.means_outside_band) {
+        is_ice = is_ice && wn[c] == 0;
+        is_water = is_water && in[c] == 0;
+      }
+      o[c] = cv::Vec4f(is_ice ? f[c] : 0.0f, is_water ? f[c] : 0.0f, is_ice ? 1.0f : 0.0f,
+                       is_water ? 1.0f : 0.0f);
+    }
   }
-  ice.convertTo(ice_f, CV_32F, 1.0 / 255.0);
-  water.convertTo(water_f, CV_32F, 1.0 / 255.0);
+  cv::Mat4f sums;
   const cv::Size box(2 * options.window_px + 1, 2 * options.window_px + 1);
-  cv::Mat1f ice_sum, water_sum, ice_n, water_n;
-  cv::boxFilter(feature.mul(ice_f), ice_sum, CV_32F, box, cv::Point(-1, -1), false);
-  cv::boxFilter(feature.mul(water_f), water_sum, CV_32F, box, cv::Point(-1, -1), false);
-  cv::boxFilter(ice_f, ice_n, CV_32F, box, cv::Point(-1, -1), false);
-  cv::boxFilter(water_f, water_n, CV_32F, box, cv::Point(-1, -1), false);
+  cv::boxFilter(layered, sums, CV_32F, box, cv::Point(-1, -1), false);
 
   const int r0 = tile.y - region.y, c0 = tile.x - region.x;
   for (int r = r0; r < r0 + tile.height; ++r) {
-    const unsigned char* mi = m.ptr<unsigned char>(r);
-    const unsigned char* in = ice_near.ptr<unsigned char>(r);
-    const unsigned char* wn = water_near.ptr<unsigned char>(r);
-    const float* f = feature.ptr<float>(r);
+    const unsigned char* mi = m[r];
+    const unsigned char* in = ice_near[r];
+    const unsigned char* wn = water_near[r];
+    const float* f = feature[r];
+    const cv::Vec4f* s = sums[r];
     unsigned char* o = out->ptr<unsigned char>(r + region.y) + region.x;
     for (int c = c0; c < c0 + tile.width; ++c) {
       if (mi[c] == kSegOutside || in[c] == 0 || wn[c] == 0) continue;
-      const float ni = ice_n(r, c), nw = water_n(r, c);
+      const float ni = s[c][2], nw = s[c][3];
       if (ni < 1.0f || nw < 1.0f) continue;  // one class only around here
       if (stats != nullptr) ++stats->band_pixels;
-      const double ice_mean = ice_sum(r, c) / ni, water_mean = water_sum(r, c) / nw;
+      const double ice_mean = s[c][0] / ni, water_mean = s[c][1] / nw;
       const double contrast = ice_mean - water_mean;
       if (std::abs(contrast) < options.min_contrast) continue;
       const double t = (f[c] - water_mean) / contrast;  // 0 at the water's colour, 1 at the ice's
@@ -115,33 +127,42 @@ cv::Mat1b RefineMaskEdge(const cv::Mat& frame_bgr, const cv::Mat1b& mask,
   }
   cv::Mat1b out = mask.clone();
   if (stats != nullptr) *stats = {};
-  // Edges are a small part of a frame: find the tiles that hold both classes (one pass over the
-  // mask), then work only on those and their neighbours (a boundary on a tile border has its
-  // band in both).
+  // Edges are a small part of a frame: only the tiles whose rectangle grown by band_px holds
+  // both classes can hold a band pixel (one pass over the mask).
+  const int band = std::min(options.band_px, kTile);
   const int tiles_x = (mask.cols + kTile - 1) / kTile, tiles_y = (mask.rows + kTile - 1) / kTile;
   cv::Mat1b has(tiles_y, tiles_x, static_cast<unsigned char>(0));  // bit 1 ice, bit 2 water
+  std::vector<unsigned char> row_has(static_cast<std::size_t>(tiles_x));
   for (int r = 0; r < mask.rows; ++r) {
-    const unsigned char* p = mask.ptr<unsigned char>(r);
-    unsigned char* h = has.ptr<unsigned char>(r / kTile);
+    std::fill(row_has.begin(), row_has.end(), 0);
+    const unsigned char* p = mask[r];
     for (int c = 0; c < mask.cols; ++c) {
-      if (p[c] == kSegIce) h[c / kTile] |= 1;
-      if (p[c] == kSegWater) h[c / kTile] |= 2;
+      const unsigned char v = p[c] == kSegIce ? 1 : p[c] == kSegWater ? 2 : 0;
+      if (v == 0) continue;
+      const int tx = c / kTile, cx = c % kTile;
+      row_has[tx] |= v;
+      if (cx < band && tx > 0) row_has[tx - 1] |= v;
+      if (cx >= kTile - band && tx + 1 < tiles_x) row_has[tx + 1] |= v;
     }
+    const int ty = r / kTile, ry = r % kTile;
+    for (int tx = 0; tx < tiles_x; ++tx) {
+      has(ty, tx) |= row_has[tx];
+      if (ry < band && ty > 0) has(ty - 1, tx) |= row_has[tx];
+      if (ry >= kTile - band && ty + 1 < tiles_y) has(ty + 1, tx) |= row_has[tx];
+    }
+  }
+  cv::Mat smooth_kernel;
+  if (options.smooth_sigma_px > 0.0) {
+    // GaussianBlur's own kernel size for a float image, built once rather than per tile.
+    const int ksize = 2 * cvRound(options.smooth_sigma_px * 4.0) + 1;
+    smooth_kernel = cv::getGaussianKernel(ksize, options.smooth_sigma_px, CV_32F);
   }
   for (int ty = 0; ty < tiles_y; ++ty) {
     for (int tx = 0; tx < tiles_x; ++tx) {
-      if (has(ty, tx) == 0) continue;
-      unsigned char around = 0;
-      for (int dy = -1; dy <= 1; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int y = ty + dy, x = tx + dx;
-          if (y >= 0 && y < tiles_y && x >= 0 && x < tiles_x) around |= has(y, x);
-        }
-      }
-      if (around != 3) continue;
+      if (has(ty, tx) != 3) continue;
       const cv::Rect tile = cv::Rect(tx * kTile, ty * kTile, kTile, kTile) &
                             cv::Rect(0, 0, mask.cols, mask.rows);
-      RefineTile(frame_bgr, mask, tile, options, &out, stats);
+      RefineTile(frame_bgr, mask, smooth_kernel, tile, options, &out, stats);
     }
   }
   return out;
