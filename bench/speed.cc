@@ -80,12 +80,16 @@ StageMs TimeStages(const std::string& station, const std::vector<measure::Statio
   }
   if (o.method != measure::PipelineMethod::kMono && res.cameras.size() >= 2) {
     const double t = ThreadCpuMs();
+    // As CorrectDepressionFromStereo: each mask's indicator once, then the rounds.
+    std::vector<measure::MaskIndicator> indicators;
+    for (const auto& c : res.cameras) indicators.emplace_back(c.mask, o.triangulation);
     for (int it = 0; it < o.stereo_iterations; ++it) {
       for (std::size_t a = 0; a < res.cameras.size(); ++a) {
+        const std::size_t b = (a + 1) % res.cameras.size();
         const auto& ra = res.cameras[a];
-        const auto& rb = res.cameras[(a + 1) % res.cameras.size()];
+        const auto& rb = res.cameras[b];
         (void)measure::TriangulateEdge(ra.edges, ra.view, cams[ra.camera].error, rb.view,
-                                       cams[rb.camera].error, rb.mask, surface_up_m,
+                                       cams[rb.camera].error, indicators[b], surface_up_m,
                                        o.triangulation);
       }
     }

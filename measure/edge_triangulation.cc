@@ -112,47 +112,23 @@ Eigen::Matrix2d InfoFromA(const CameraView& view_a, const ViewErrorModel& error_
   return info;
 }
 
-// B's ice indicator, smoothed and normalised by the smoothed validity: its 0.5 level is the
-// sub-pixel ice/water transition, and ice next to undecided pixels does not look like an edge.
-// Stored by tiles: a tile where the mask is constant over the blur's support keeps only that
-// mask code (the blur leaves it unchanged); the others keep their blurred values. Why: filling
-// two full float frames cost as much as the blur itself, and most of a frame is constant.
-constexpr int kTileW = 128, kTileH = 32;
-struct Indicator {
-  int cols = 0, rows = 0, tiles_x = 0;
-  std::vector<int> slot;  // per tile: >= 0 index of its patch, else -1 - mask code
-  // Per-thread stores reused across calls (fresh megabytes fault their pages on every call).
-  std::vector<float>* ice = nullptr;    // blur(ice) / blur(valid), kTileW x kTileH per patch
-  std::vector<float>* valid = nullptr;  // blur(valid)
-
-  // Value at pixel (x, y), inside the frame.
-  float At(const std::vector<float>& plane, bool ice_plane, int x, int y) const {
-    const int s = slot[static_cast<size_t>(y / kTileH) * tiles_x + x / kTileW];
-    if (s < 0) {
-      const int code = -1 - s;
-      return ice_plane ? (code == kSegIce ? 1.0f : 0.0f)
-                       : (code == kSegIce || code == kSegWater ? 1.0f : 0.0f);
-    }
-    return plane[static_cast<size_t>(s) * kTileW * kTileH +
-                 static_cast<size_t>(y % kTileH) * kTileW + x % kTileW];
-  }
-};
-
 // Gaussian kernel half-width OpenCV uses for a float image (ksize = round(8 sigma + 1) | 1), plus
 // a pixel of slack.
 int KernelRadius(double sigma) { return (cvRound(sigma * 8 + 1) | 1) / 2 + 1; }
 
-Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
-  // Per-thread reused buffers: fresh full-frame buffers cost a page fault per 4 KiB on every
-  // call.
-  Indicator ind;
-  ind.cols = mask.cols;
-  ind.rows = mask.rows;
-  thread_local std::vector<float> store_ice, store_valid;
-  ind.ice = &store_ice;
-  ind.valid = &store_valid;
-  store_ice.clear();
-  store_valid.clear();
+}  // namespace
+
+MaskIndicator::MaskIndicator(const cv::Mat1b& mask, const EdgeTriangulationOptions& options)
+    : cols_(mask.cols),
+      rows_(mask.rows),
+      sigma_x_(options.mask_sigma_along_rows_px),
+      sigma_y_(options.mask_sigma_px) {
+  options.Check();
+  if (mask.empty()) {
+    cols_ = rows_ = 0;
+    return;
+  }
+  const double sigma_x = sigma_x_, sigma_y = sigma_y_;
   // Why tiles: the blur changes nothing where the mask is constant over the kernel's support,
   // and transitions cover a few percent of a frame; blurring only the tiles near one (each
   // from a patch with the kernel's full support, replicated only at the frame border) gives the
@@ -160,8 +136,8 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
   const int rx = KernelRadius(sigma_x), ry = KernelRadius(sigma_y);
   const int tw = (mask.cols + kTileW - 1) / kTileW, th = (mask.rows + kTileH - 1) / kTileH;
   // Per tile: the constant code of the mask over it, or -1 if it is not constant.
-  ind.tiles_x = tw;
-  ind.slot.assign(static_cast<size_t>(tw) * th, 0);
+  tiles_x_ = tw;
+  slot_.assign(static_cast<size_t>(tw) * th, 0);
   std::vector<int> code(static_cast<size_t>(tw) * th);
   for (int ty = 0; ty < th; ++ty) {
     const int y0 = ty * kTileH, y1 = std::min(mask.rows, y0 + kTileH);
@@ -191,7 +167,10 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
     }
     return true;
   };
-  cv::Mat1f patch_ice, patch_valid;
+  // GaussianBlur's kernels for a float image, built once rather than per patch.
+  const cv::Mat kernel_x = cv::getGaussianKernel(cvRound(sigma_x * 8 + 1) | 1, sigma_x, CV_32F);
+  const cv::Mat kernel_y = cv::getGaussianKernel(cvRound(sigma_y * 8 + 1) | 1, sigma_y, CV_32F);
+  cv::Mat2f both;
   for (int ty = 0; ty < th; ++ty) {
     for (int tx = 0; tx < tw; ++tx) {
       const int v = code[static_cast<size_t>(ty) * tw + tx];
@@ -213,58 +192,59 @@ Indicator MakeIndicator(const cv::Mat1b& mask, double sigma_x, double sigma_y) {
         uniform = constant_over(support, static_cast<unsigned char>(v));
       }
       if (uniform) {
-        ind.slot[static_cast<size_t>(ty) * tw + tx] = -1 - v;
+        slot_[static_cast<size_t>(ty) * tw + tx] = -1 - v;
         continue;
       }
-      const size_t patch = store_ice.size() / (static_cast<size_t>(kTileW) * kTileH);
-      ind.slot[static_cast<size_t>(ty) * tw + tx] = static_cast<int>(patch);
-      store_ice.resize((patch + 1) * kTileW * kTileH, 0.0f);
-      store_valid.resize((patch + 1) * kTileW * kTileH, 0.0f);
-      patch_ice.create(support.size());
-      patch_valid.create(support.size());
+      const size_t patch = ice_.size() / (static_cast<size_t>(kTileW) * kTileH);
+      slot_[static_cast<size_t>(ty) * tw + tx] = static_cast<int>(patch);
+      ice_.resize((patch + 1) * kTileW * kTileH, 0.0f);
+      valid_.resize((patch + 1) * kTileW * kTileH, 0.0f);
+      // Ice and validity as the two channels of one patch: one blur.
+      both.create(support.size());
       for (int r = 0; r < support.height; ++r) {
         const unsigned char* m = mask.ptr(support.y + r) + support.x;
-        float* pi = patch_ice[r];
-        float* pv = patch_valid[r];
+        cv::Vec2f* pb = both[r];
         for (int c = 0; c < support.width; ++c) {
-          pi[c] = m[c] == kSegIce ? 1.0f : 0.0f;
-          pv[c] = (m[c] == kSegWater || m[c] == kSegIce) ? 1.0f : 0.0f;
+          pb[c] = cv::Vec2f(m[c] == kSegIce ? 1.0f : 0.0f,
+                            (m[c] == kSegWater || m[c] == kSegIce) ? 1.0f : 0.0f);
         }
       }
-      cv::GaussianBlur(patch_ice, patch_ice, cv::Size(), sigma_x, sigma_y, cv::BORDER_REPLICATE);
-      cv::GaussianBlur(patch_valid, patch_valid, cv::Size(), sigma_x, sigma_y,
-                       cv::BORDER_REPLICATE);
+      cv::sepFilter2D(both, both, CV_32F, kernel_x, kernel_y, cv::Point(-1, -1), 0,
+                      cv::BORDER_REPLICATE);
       const int ox = tile.x - support.x, oy = tile.y - support.y;
       for (int r = 0; r < tile.height; ++r) {
-        const float* pi = patch_ice[oy + r] + ox;
-        const float* pv = patch_valid[oy + r] + ox;
-        float* di = &store_ice[(patch * kTileH + r) * kTileW];
-        float* dv = &store_valid[(patch * kTileH + r) * kTileW];
+        const cv::Vec2f* pb = both[oy + r] + ox;
+        float* di = &ice_[(patch * kTileH + r) * kTileW];
+        float* dv = &valid_[(patch * kTileH + r) * kTileW];
         for (int c = 0; c < tile.width; ++c) {
-          dv[c] = pv[c];
-          di[c] = pv[c] > 1e-3f ? pi[c] / pv[c] : 0.0f;
+          dv[c] = pb[c][1];
+          di[c] = pb[c][1] > 1e-3f ? pb[c][0] / pb[c][1] : 0.0f;
         }
       }
     }
   }
-  return ind;
 }
 
-float Bilinear(const Indicator& m, bool ice_plane, const Eigen::Vector2d& p) {
-  const double x = std::clamp(p.x(), 0.0, m.cols - 1.0), y = std::clamp(p.y(), 0.0, m.rows - 1.0);
-  const int x0 = std::min(static_cast<int>(x), m.cols - 2 < 0 ? 0 : m.cols - 2);
-  const int y0 = std::min(static_cast<int>(y), m.rows - 2 < 0 ? 0 : m.rows - 2);
-  const int x1 = std::min(x0 + 1, m.cols - 1), y1 = std::min(y0 + 1, m.rows - 1);
+bool MaskIndicator::BuiltWith(const EdgeTriangulationOptions& options) const {
+  return sigma_x_ == options.mask_sigma_along_rows_px && sigma_y_ == options.mask_sigma_px;
+}
+
+namespace {
+
+float Bilinear(const MaskIndicator& m, bool ice_plane, const Eigen::Vector2d& p) {
+  const int cols = m.cols(), rows = m.rows();
+  const double x = std::clamp(p.x(), 0.0, cols - 1.0), y = std::clamp(p.y(), 0.0, rows - 1.0);
+  const int x0 = std::min(static_cast<int>(x), cols - 2 < 0 ? 0 : cols - 2);
+  const int y0 = std::min(static_cast<int>(y), rows - 2 < 0 ? 0 : rows - 2);
+  const int x1 = std::min(x0 + 1, cols - 1), y1 = std::min(y0 + 1, rows - 1);
   const double fx = x - x0, fy = y - y0;
-  const std::vector<float>& plane = ice_plane ? *m.ice : *m.valid;
   return static_cast<float>(
-      (1 - fy) * ((1 - fx) * m.At(plane, ice_plane, x0, y0) +
-                  fx * m.At(plane, ice_plane, x1, y0)) +
-      fy * ((1 - fx) * m.At(plane, ice_plane, x0, y1) + fx * m.At(plane, ice_plane, x1, y1)));
+      (1 - fy) * ((1 - fx) * m.At(ice_plane, x0, y0) + fx * m.At(ice_plane, x1, y0)) +
+      fy * ((1 - fx) * m.At(ice_plane, x0, y1) + fx * m.At(ice_plane, x1, y1)));
 }
 
 // Unit normal of the edge in B's image at p (gradient of the smoothed indicator).
-Eigen::Vector2d EdgeNormalAt(const Indicator& ind, const Eigen::Vector2d& p) {
+Eigen::Vector2d EdgeNormalAt(const MaskIndicator& ind, const Eigen::Vector2d& p) {
   const Eigen::Vector2d dx(1, 0), dy(0, 1);
   const Eigen::Vector2d grad(Bilinear(ind, true, p + dx) - Bilinear(ind, true, p - dx),
                              Bilinear(ind, true, p + dy) - Bilinear(ind, true, p - dy));
@@ -282,7 +262,7 @@ struct Crossing {
 // nearest to t_mono.
 std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen::Vector2d& dir_a,
                                      double surface_up_m, double t_lo, double t_hi, double t_mono,
-                                     const CameraView& view_b, const Indicator& ind,
+                                     const CameraView& view_b, const MaskIndicator& ind,
                                      double step_px) {
   // The rotation once per walk (PixelFromEnuPoint would rebuild it per sample).
   const Eigen::Matrix3d cam_from_enu = view_b.EnuFromCamRotation().transpose();
@@ -338,26 +318,41 @@ std::optional<Crossing> FindCrossing(const Eigen::Vector2d& foot_a, const Eigen:
   return best;
 }
 
+void CheckMaskSize(const char* what, int cols, int rows, bool empty, const CameraView& view_b) {
+  if (!empty && (cols != view_b.intrinsics.width || rows != view_b.intrinsics.height)) {
+    throw std::invalid_argument(std::string("TriangulateEdge: ") + what + " is " +
+                                std::to_string(cols) + "x" + std::to_string(rows) +
+                                ", camera B image is " + std::to_string(view_b.intrinsics.width) +
+                                "x" + std::to_string(view_b.intrinsics.height));
+  }
+}
+
 }  // namespace
 
 TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
                                  const ViewErrorModel& error_a, const CameraView& view_b,
                                  const ViewErrorModel& error_b, const cv::Mat1b& mask_b,
                                  double surface_up_m, const EdgeTriangulationOptions& options) {
+  CheckMaskSize("mask_b", mask_b.cols, mask_b.rows, mask_b.empty(), view_b);
+  return TriangulateEdge(edges_a, view_a, error_a, view_b, error_b, MaskIndicator(mask_b, options),
+                         surface_up_m, options);
+}
+
+TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
+                                 const ViewErrorModel& error_a, const CameraView& view_b,
+                                 const ViewErrorModel& error_b, const MaskIndicator& ind,
+                                 double surface_up_m, const EdgeTriangulationOptions& options) {
   options.Check();
   error_a.Check();
   error_b.Check();
-  if (!mask_b.empty() &&
-      (mask_b.cols != view_b.intrinsics.width || mask_b.rows != view_b.intrinsics.height)) {
-    throw std::invalid_argument("TriangulateEdge: mask_b is " + std::to_string(mask_b.cols) + "x" +
-                                std::to_string(mask_b.rows) + ", camera B image is " +
-                                std::to_string(view_b.intrinsics.width) + "x" +
-                                std::to_string(view_b.intrinsics.height));
+  CheckMaskSize("the mask indicator", ind.cols(), ind.rows(), ind.empty(), view_b);
+  if (!ind.empty() && !ind.BuiltWith(options)) {
+    throw std::invalid_argument(
+        "TriangulateEdge: the mask indicator was built with other mask_sigma_px / "
+        "mask_sigma_along_rows_px than the options");
   }
   TriangulatedEdge out;
-  const Indicator ind = mask_b.empty() ? Indicator{}
-                                       : MakeIndicator(mask_b, options.mask_sigma_along_rows_px,
-                                                       options.mask_sigma_px);
+  const bool have_b = !ind.empty();
   const Eigen::Vector2d foot_a = view_a.center_in_enu.head<2>();
   const Eigen::Vector2d foot_b = view_b.center_in_enu.head<2>();
   const double h_a = view_a.center_in_enu.z() - surface_up_m;
@@ -391,7 +386,7 @@ TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const
       const double half = std::clamp(options.search_sigmas * sigma_mono, options.min_search_m,
                                      options.max_search_m);
       bool stereo = false;
-      if (!mask_b.empty()) {
+      if (have_b) {
         const auto crossing =
             FindCrossing(foot_a, dir_a, surface_up_m, std::max(p.mono_range_m - half, 0.5),
                          p.mono_range_m + half, p.mono_range_m, view_b, ind, options.step_px);

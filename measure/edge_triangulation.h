@@ -6,11 +6,13 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <opencv2/core.hpp>
 #include <vector>
 
 #include "measure/ice_edge.h"
 #include "measure/ptz_pose.h"
+#include "measure/segmentation.h"
 
 namespace icewatch::measure {
 
@@ -79,11 +81,54 @@ struct TriangulatedEdge {
   int correction_samples = 0;
 };
 
+// B's ice mask prepared for the correspondence search: the ice indicator smoothed by the
+// options' mask sigmas and normalised by the smoothed validity, so its 0.5 level is the
+// sub-pixel ice/water transition and ice next to undecided pixels does not look like an edge.
+// Building it is most of a TriangulateEdge call and depends on the mask alone: a caller that
+// triangulates against one mask several times builds it once. Stored by tiles: a tile where the
+// mask is constant over the blur's support keeps only that mask code (the blur leaves it
+// unchanged), the others their blurred values.
+class MaskIndicator {
+ public:
+  MaskIndicator() = default;  // no mask: every point falls back to monocular
+  // mask: CV_8U codes 0 undecided/outside, 1 water, 2 ice (SegLabel).
+  MaskIndicator(const cv::Mat1b& mask, const EdgeTriangulationOptions& options);
+
+  bool empty() const { return cols_ == 0; }
+  int cols() const { return cols_; }
+  int rows() const { return rows_; }
+  // Built with these options' mask sigmas.
+  bool BuiltWith(const EdgeTriangulationOptions& options) const;
+  // Smoothed ice indicator (ice_plane) or smoothed validity at pixel (x, y), inside the frame.
+  float At(bool ice_plane, int x, int y) const {
+    const int s = slot_[static_cast<std::size_t>(y / kTileH) * tiles_x_ + x / kTileW];
+    if (s < 0) {
+      const int code = -1 - s;
+      return ice_plane ? (code == kSegIce ? 1.0f : 0.0f)
+                       : (code == kSegIce || code == kSegWater ? 1.0f : 0.0f);
+    }
+    return (ice_plane ? ice_ : valid_)[static_cast<std::size_t>(s) * kTileW * kTileH +
+                                       static_cast<std::size_t>(y % kTileH) * kTileW + x % kTileW];
+  }
+
+ private:
+  static constexpr int kTileW = 128, kTileH = 32;
+  int cols_ = 0, rows_ = 0, tiles_x_ = 0;
+  double sigma_x_ = 0.0, sigma_y_ = 0.0;
+  std::vector<int> slot_;           // per tile: >= 0 index of its patch, else -1 - mask code
+  std::vector<float> ice_, valid_;  // kTileW x kTileH per patch
+};
+
 // B's ice mask: CV_8U codes 0 undecided/outside, 1 water, 2 ice (SegLabel).
 TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
                                  const ViewErrorModel& error_a, const CameraView& view_b,
                                  const ViewErrorModel& error_b, const cv::Mat1b& mask_b,
                                  double surface_up_m, const EdgeTriangulationOptions& options = {});
+// The same against B's mask indicator, built with the same options.
+TriangulatedEdge TriangulateEdge(const std::vector<EdgePolyline>& edges_a, const CameraView& view_a,
+                                 const ViewErrorModel& error_a, const CameraView& view_b,
+                                 const ViewErrorModel& error_b, const MaskIndicator& indicator_b,
+                                 double surface_up_m, const EdgeTriangulationOptions& options);
 
 // Covariance of a monocular ground point: lateral (bearing) and radial (depression, row, water
 // level) precision of DESIGN.md section 3 along / across the horizontal line of sight.

@@ -158,5 +158,34 @@ TEST_F(EdgeTriangulationTest, BadInputs) {
   EXPECT_EQ(e.dropped_points, 1);
 }
 
+TEST_F(EdgeTriangulationTest, AMaskIndicatorBuiltOnceGivesTheMasksResult) {
+  const MaskIndicator indicator(mask_b_, {});
+  ASSERT_FALSE(indicator.empty());
+  const TriangulatedEdge from_mask = TriangulateEdge(edges_a_, a_, {}, b_, {}, mask_b_, 0.0);
+  // Twice against the same indicator: it is not used up by a call.
+  for (int round = 0; round < 2; ++round) {
+    const TriangulatedEdge e = TriangulateEdge(edges_a_, a_, {}, b_, {}, indicator, 0.0, {});
+    ASSERT_EQ(e.stereo_points, from_mask.stereo_points);
+    ASSERT_GT(e.stereo_points, 150);
+    ASSERT_EQ(e.polylines.size(), from_mask.polylines.size());
+    for (std::size_t i = 0; i < e.polylines[0].size(); ++i) {
+      EXPECT_EQ(e.polylines[0][i].point_en, from_mask.polylines[0][i].point_en) << i;
+    }
+    EXPECT_EQ(e.depression_correction_a_rad, from_mask.depression_correction_a_rad);
+  }
+  // An indicator smoothed with other sigmas than the options say is refused, not used.
+  EdgeTriangulationOptions wider;
+  wider.mask_sigma_px = 2.0;
+  EXPECT_THROW(TriangulateEdge(edges_a_, a_, {}, b_, {}, indicator, 0.0, wider),
+               std::invalid_argument);
+  // So is one of another image size than camera B's.
+  const MaskIndicator small(cv::Mat1b(10, 10, static_cast<unsigned char>(1)), {});
+  EXPECT_THROW(TriangulateEdge(edges_a_, a_, {}, b_, {}, small, 0.0, {}), std::invalid_argument);
+  // An empty indicator is no mask: monocular points only.
+  const TriangulatedEdge mono = TriangulateEdge(edges_a_, a_, {}, b_, {}, MaskIndicator(), 0.0, {});
+  EXPECT_EQ(mono.stereo_points, 0);
+  EXPECT_GT(mono.mono_points, 150);
+}
+
 }  // namespace
 }  // namespace icewatch::measure

@@ -124,8 +124,7 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
   // nodes whose corners share a code and lie farther from any class boundary than 1.5x the
   // block's ground diameter is that code throughout (its ground image lies within that
   // diameter of each corner; the 1.5 covers lens distortion bowing the block's sides), so only
-  // blocks near the shoreline are cast node by node. Blocks with a corner above the horizon
-  // too.
+  // blocks near the shoreline are split further (`fill`), and only nodes next to it are cast.
   constexpr int kBlock = 8;
   const int bw = (gw - 1 + kBlock - 1) / kBlock, bh = (gh - 1 + kBlock - 1) / kBlock;
   struct Corner {
@@ -142,38 +141,67 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
       if (k.hit) k.code = classify(k.en, &k.clearance);
     }
   }
-  for (int j = 0; j < std::max(bh, 1); ++j) {
-    for (int i = 0; i < std::max(bw, 1); ++i) {
-      const int r0 = j * kBlock, r1 = std::min((j + 1) * kBlock, gh - 1);
-      const int c0 = i * kBlock, c1 = std::min((i + 1) * kBlock, gw - 1);
-      bool uniform = bw > 0 && bh > 0;  // else there are no four corners
-      const Corner* q[4] = {nullptr, nullptr, nullptr, nullptr};
-      if (uniform) {
-        const std::size_t k0 = static_cast<std::size_t>(j) * (bw + 1) + i;
-        q[0] = &corners[k0];
-        q[1] = &corners[k0 + 1];
-        q[2] = &corners[k0 + bw + 1];
-        q[3] = &corners[k0 + bw + 2];
+  auto cast_all = [&](int r0, int c0, int r1, int c1) {
+    for (int r = r0; r <= r1; ++r) {
+      for (int c = c0; c <= c1; ++c) {
+        Eigen::Vector2d en;
+        grid(r, c) = ground(r, c, &en) ? classify(en, nullptr) : 0;
       }
-      double diameter = 0, clearance = 1e300;
-      for (int a = 0; a < 4 && uniform; ++a) {
-        uniform = q[a]->hit && q[a]->code == q[0]->code;
-        clearance = std::min(clearance, q[a]->clearance);
-        for (int b = 0; b < a && uniform; ++b) {
-          diameter = std::max(diameter, (q[a]->en - q[b]->en).norm());
-        }
+    }
+  };
+  auto corner_at = [&](int r, int c) {
+    Corner k;
+    k.hit = ground(r, c, &k.en);
+    if (k.hit) k.code = classify(k.en, &k.clearance);
+    return k;
+  };
+  // Nodes [r0, r1] x [c0, c1] with their four corners (top-left, top-right, bottom-left,
+  // bottom-right): filled with the corners' code when the rule above proves it, else split in
+  // four, down to a few nodes that are cast one by one. Splitting casts only the nodes near the
+  // shoreline, not whole blocks. A block with a corner above the horizon is cast whole.
+  auto fill = [&](auto&& self, int r0, int c0, int r1, int c1, const Corner* const q[4]) -> void {
+    bool uniform = true;
+    double diameter = 0, clearance = 1e300;
+    for (int a = 0; a < 4 && uniform; ++a) {
+      uniform = q[a]->hit && q[a]->code == q[0]->code;
+      clearance = std::min(clearance, q[a]->clearance);
+      for (int b = 0; b < a && uniform; ++b) {
+        diameter = std::max(diameter, (q[a]->en - q[b]->en).norm());
       }
-      if (uniform && clearance > 1.5 * diameter) {
-        for (int r = r0; r <= r1; ++r) {
-          std::memset(grid.ptr(r) + c0, q[0]->code, static_cast<std::size_t>(c1) - c0 + 1);
-        }
-        continue;
-      }
+    }
+    if (uniform && clearance > 1.5 * diameter) {
       for (int r = r0; r <= r1; ++r) {
-        for (int c = c0; c <= c1; ++c) {
-          Eigen::Vector2d en;
-          grid(r, c) = ground(r, c, &en) ? classify(en, nullptr) : 0;
-        }
+        std::memset(grid.ptr(r) + c0, q[0]->code, static_cast<std::size_t>(c1) - c0 + 1);
+      }
+      return;
+    }
+    const bool all_hit = q[0]->hit && q[1]->hit && q[2]->hit && q[3]->hit;
+    if (!all_hit || r1 - r0 <= 2 || c1 - c0 <= 2) {
+      cast_all(r0, c0, r1, c1);
+      return;
+    }
+    const int rm = (r0 + r1) / 2, cm = (c0 + c1) / 2;
+    const Corner top = corner_at(r0, cm), left = corner_at(rm, c0), mid = corner_at(rm, cm);
+    const Corner right = corner_at(rm, c1), bottom = corner_at(r1, cm);
+    const Corner* const tl[4] = {q[0], &top, &left, &mid};
+    const Corner* const tr[4] = {&top, q[1], &mid, &right};
+    const Corner* const bl[4] = {&left, &mid, q[2], &bottom};
+    const Corner* const br[4] = {&mid, &right, &bottom, q[3]};
+    self(self, r0, c0, rm, cm, tl);
+    self(self, r0, cm, rm, c1, tr);
+    self(self, rm, c0, r1, cm, bl);
+    self(self, rm, cm, r1, c1, br);
+  };
+  if (bw == 0 || bh == 0) {
+    cast_all(0, 0, gh - 1, gw - 1);  // too small a grid for four corners
+  } else {
+    for (int j = 0; j < bh; ++j) {
+      for (int i = 0; i < bw; ++i) {
+        const int r1 = std::min((j + 1) * kBlock, gh - 1), c1 = std::min((i + 1) * kBlock, gw - 1);
+        const std::size_t k0 = static_cast<std::size_t>(j) * (bw + 1) + i;
+        const Corner* const q[4] = {&corners[k0], &corners[k0 + 1], &corners[k0 + bw + 1],
+                                    &corners[k0 + bw + 2]};
+        fill(fill, j * kBlock, i * kBlock, r1, c1, q);
       }
     }
   }
@@ -220,6 +248,12 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
     c.depression_correction_deg = 0.0;
     c.correction_samples = 0;
   }
+  // Each camera's mask indicator once: the views change between rounds, the masks do not.
+  std::vector<MaskIndicator> indicators;
+  indicators.reserve(station->cameras.size());
+  for (const StationCameraResult& c : station->cameras) {
+    indicators.emplace_back(c.mask, options.triangulation);
+  }
   for (int it = 0; it < options.stereo_iterations; ++it) {
     std::vector<double> corrections(station->cameras.size(), 0.0);
     for (std::size_t a = 0; a < station->cameras.size(); ++a) {
@@ -227,8 +261,8 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
       StationCameraResult& ra = station->cameras[a];
       const StationCameraResult& rb = station->cameras[b];
       ra.triangulated = TriangulateEdge(ra.edges, ra.view, ErrorOf(cameras[ra.camera], ra), rb.view,
-                                        ErrorOf(cameras[rb.camera], rb), rb.mask, surface_up_m,
-                                        options.triangulation);
+                                        ErrorOf(cameras[rb.camera], rb), indicators[b],
+                                        surface_up_m, options.triangulation);
       // An absolute pose is better than the anchors (bench/ACCURACY_NOTES.md finding 16).
       if (ra.absolute_depression_sigma_deg <= 0.0 &&
           ra.triangulated.correction_samples >= options.min_correction_samples &&

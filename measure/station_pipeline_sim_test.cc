@@ -4,10 +4,13 @@
 // depression back to the truth.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/imgproc.hpp>
 #include <string>
 
+#include "measure/patrol_plan.h"
 #include "measure/sim_camera_testing.h"
 #include "measure/station_pipeline.h"
 #include "sim/renderer.h"
@@ -70,6 +73,90 @@ Station RenderStation(const Eigen::Vector2d& target, double dpan, double dtilt) 
     st.true_depression_deg.push_back(tp.depression_deg);
   }
   return st;
+}
+
+// Distance (m) from p to the ring's nearest side.
+double DistanceToShore(const Ring2& ring, const Eigen::Vector2d& p) {
+  double best = 1e300;
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Eigen::Vector2d a = ring[i], b = ring[(i + 1) % ring.size()];
+    const double t =
+        std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-12), 0.0, 1.0);
+    best = std::min(best, (a + t * (b - a) - p).norm());
+  }
+  return best;
+}
+
+// ReservoirMasks splits the grid into blocks and casts only the nodes near the shoreline; its
+// masks must be those of casting every node, in wide and zoomed views, with and without sky.
+TEST(StationPipelineSim, ReservoirMasksEqualCastingEveryNode) {
+  const sim::Scenario scenario = sim::LoadScenario(kScenario);
+  Ring2 surveyed;
+  for (const auto& p : scenario.reservoir) surveyed.push_back(p);
+  // And the shoreline with a thin spike (12 m long, 1 m wide) out of every side longer than
+  // 40 m: detail smaller than a block, which only the clearance rule catches.
+  Ring2 spiky;
+  for (std::size_t i = 0; i < surveyed.size(); ++i) {
+    const Eigen::Vector2d a = surveyed[i], b = surveyed[(i + 1) % surveyed.size()];
+    spiky.push_back(a);
+    if ((b - a).norm() < 40.0) continue;
+    const Eigen::Vector2d u = (b - a).normalized(), mid = 0.5 * (a + b);
+    Eigen::Vector2d out(u.y(), -u.x());
+    if (PointInRing(surveyed, mid + 0.5 * out)) out = -out;
+    spiky.push_back(mid - 0.5 * u);
+    spiky.push_back(mid + 12.0 * out - 0.5 * u);
+    spiky.push_back(mid + 12.0 * out + 0.5 * u);
+    spiky.push_back(mid + 0.5 * u);
+  }
+  const int step = 4;
+  const double margin = 3.0;
+  long roi_pixels = 0, land_pixels = 0, neither_pixels = 0;
+  for (const Ring2& shore : {surveyed, spiky}) {
+    for (const auto& c : scenario.cameras) {
+      const PipelineCamera pc = TrueCamera(c);
+      for (const double pan : {0.0, 120.0, 240.0}) {
+        for (const double tilt : {-1.0, 0.5, 3.0}) {
+          for (const double zoom : {0.0, 0.6}) {
+            const CameraView view =
+                ViewFromCalibration(c.enu, pc.lens, pc.calibration, pan, tilt, zoom);
+            cv::Mat1b roi, land;
+            ReservoirMasks(view, shore, scenario.surface_up_m, step, margin, &roi, &land);
+            const int w = view.intrinsics.width, h = view.intrinsics.height;
+            const int gw = (w + step - 1) / step, gh = (h + step - 1) / step;
+            cv::Mat1b grid(gh, gw, static_cast<unsigned char>(0));
+            for (int r = 0; r < gh; ++r) {
+              for (int col = 0; col < gw; ++col) {
+                const Eigen::Vector2d px(std::min(col * step + 0.5 * (step - 1), w - 1.0),
+                                         std::min(r * step + 0.5 * (step - 1), h - 1.0));
+                const GroundHit hit = IntersectSurface(
+                    view.center_in_enu, EnuRayFromPixel(view, px), scenario.surface_up_m);
+                if (!hit.ok()) continue;
+                const Eigen::Vector2d en = hit.point_in_enu.head<2>();
+                grid(r, col) = PointInRing(shore, en)                ? 1
+                               : DistanceToShore(shore, en) > margin ? 2
+                                                                     : 0;
+              }
+            }
+            cv::Mat1b expected;
+            cv::resize(grid, expected, roi.size(), 0, 0, cv::INTER_NEAREST);
+            const long roi_diff = cv::countNonZero(roi != (expected == 1));
+            const long land_diff = cv::countNonZero(land != (expected == 2));
+            EXPECT_EQ(roi_diff, 0)
+                << c.id << " pan " << pan << " tilt " << tilt << " zoom " << zoom;
+            EXPECT_EQ(land_diff, 0)
+                << c.id << " pan " << pan << " tilt " << tilt << " zoom " << zoom;
+            roi_pixels += cv::countNonZero(roi);
+            land_pixels += cv::countNonZero(land);
+            neither_pixels += static_cast<long>(roi.total()) - cv::countNonZero(roi | land);
+          }
+        }
+      }
+    }
+  }
+  // The views show all three codes, so the comparison is not between empty masks.
+  EXPECT_GT(roi_pixels, 0);
+  EXPECT_GT(land_pixels, 0);
+  EXPECT_GT(neither_pixels, 0);
 }
 
 TEST(StationPipelineSim, FramesWithoutKeyframesAreFittedToTheShoreline) {
