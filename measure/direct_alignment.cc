@@ -131,17 +131,27 @@ LevelOutcome AlignLevel(const std::vector<Sel>& sel, const cv::Mat_<T>& frame, d
     if (vi <= 1e-9 || vt <= 1e-9) return out;
     out.correlation = cit / std::sqrt(vi * vt);
     const double gain = cit / vi, bias = mt - gain * mi;
-    Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    // The normal equations' six distinct sums written out: Eigen's rankUpdate is a call per
+    // point, and this loop runs over every selected point in every iteration.
+    double h00 = 0, h01 = 0, h02 = 0, h11 = 0, h12 = 0, h22 = 0, g0 = 0, g1 = 0, g2 = 0;
     for (size_t i = 0; i < sel.size(); ++i) {
       if (!valid[i]) continue;
       const Sel& p = sel[i];
       const double e = gain * val[i] + bias - p.t;
-      const Eigen::Vector3d j(p.j0, p.j1, p.j2);
-      h.selfadjointView<Eigen::Upper>().rankUpdate(j);
-      g += e * j;
+      const double j0 = p.j0, j1 = p.j1, j2 = p.j2;
+      h00 += j0 * j0;
+      h01 += j0 * j1;
+      h02 += j0 * j2;
+      h11 += j1 * j1;
+      h12 += j1 * j2;
+      h22 += j2 * j2;
+      g0 += e * j0;
+      g1 += e * j1;
+      g2 += e * j2;
     }
-    h.triangularView<Eigen::StrictlyLower>() = h.transpose();
+    Eigen::Matrix3d h;
+    h << h00, h01, h02, h01, h11, h12, h02, h12, h22;
+    const Eigen::Vector3d g(g0, g1, g2);
     const Eigen::LDLT<Eigen::Matrix3d> ldlt(h);
     if (ldlt.info() != Eigen::Success || !(std::abs(ldlt.vectorD().minCoeff()) > 1e-9)) return out;
     const Eigen::Vector3d dp = ldlt.solve(g);

@@ -552,18 +552,25 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     if (!half) cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
     result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
     const bool any = n_roi >= 50;
+    // Local counts: the stats' members, written through in the loop, kept it from registers.
+    long roi_px = 0, ice_px = 0;
     for (int r = 0; r < result.mask.rows; ++r) {
       const unsigned char* m = roi_full[r];
       const unsigned char* ic = half ? ice8[r / 2] : ice_full[r];
       unsigned char* o = result.mask[r];
       for (int c = 0; c < result.mask.cols; ++c) {
         if (!m[c]) continue;
-        ++st.roi_pixels;
+        ++roi_px;
         if (!any) continue;
         const bool ice = (half ? ic[c / 2] : ic[c]) >= 128;
         o[c] = ice ? kSegIce : kSegWater;
-        ++(ice ? st.ice_pixels : st.water_pixels);
+        ice_px += ice ? 1 : 0;
       }
+    }
+    st.roi_pixels += roi_px;
+    if (any) {
+      st.ice_pixels += ice_px;
+      st.water_pixels += roi_px - ice_px;
     }
   } else {
     result.mask = labels.clone();  // labels is a per-thread buffer
