@@ -555,12 +555,16 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   measure::PatrolPlanOptions plan_opts;
   plan_opts.gsd_m = options.gsd_m;
   plan_opts.max_stations = options.max_stations;
+  plan_opts.shore_radial_gsd_m = options.shore_radial_gsd_m;
   report.plan = measure::PlanPatrol(site.shoreline, site.surface_up_m, pcams, plan_opts);
   log("planned " + std::to_string(report.plan.stations.size()) + " stations, stereo coverage " +
-      std::to_string(report.plan.stereo_coverage));
+      std::to_string(report.plan.stereo_coverage) + ", " +
+      std::to_string(report.plan.shore_stations) + " shore stations, shore coverage " +
+      std::to_string(report.plan.shore_coverage));
   for (const auto& st : report.plan.stations) {
-    std::string line = st.name + " aim (" + std::to_string(st.target_en.x()) + ", " +
-                       std::to_string(st.target_en.y()) + ")";
+    std::string line = st.name + (st.shore ? " shore" : "") + " aim (" +
+                       std::to_string(st.target_en.x()) + ", " + std::to_string(st.target_en.y()) +
+                       ")";
     for (const auto& p : st.poses) {
       line += " " + site.cameras[p.camera].id + " pan " + std::to_string(p.pan_deg) + " tilt " +
               std::to_string(p.tilt_deg) + " zoom " + std::to_string(p.zoom);

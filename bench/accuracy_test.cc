@@ -55,6 +55,7 @@ TEST(AccuracyPipelineTest, CheapRunOnReservoirAStaysWithinLooseBounds) {
   options.max_epochs = 2;
   options.keyframe_captures = 2;
   options.gsd_m = 0.08;
+  options.shore_radial_gsd_m = 0.0;  // its frames cost most of a run; the planner tests cover it
   options.calibration.frame_offsets = {{0, 0}, {0.6, 0.5}, {-0.6, -0.5}};
   const AccuracyReport r = RunAccuracy(scenario, options);
   ASSERT_EQ(r.frames.size(), 2u);

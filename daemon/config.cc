@@ -336,10 +336,13 @@ void ParsePatrol(JsonChecker& c, const Json& j, const std::string& p,
   }
   if (const Json* g = c.Object(j, p, "generate", false)) {
     const std::string gp = Join(p, "generate");
-    c.RejectUnknown(*g, gp, {"gsd_m", "max_stations"});
+    c.RejectUnknown(*g, gp, {"gsd_m", "max_stations", "shore_gsd_m", "max_shore_stations"});
     patrol->generate_gsd_m = c.Number(*g, gp, "gsd_m", true, 0.005, 10);
     patrol->generate_max_stations =
         static_cast<int>(c.Integer(*g, gp, "max_stations", false, 1, 500).value_or(24));
+    patrol->generate_shore_gsd_m = c.Number(*g, gp, "shore_gsd_m", false, 0.02, 10);
+    patrol->generate_max_shore_stations =
+        static_cast<int>(c.Integer(*g, gp, "max_shore_stations", false, 0, 500).value_or(24));
   }
   patrol->dwell_s = c.Number(j, p, "dwell_s", false, 0, 600).value_or(0);
   patrol->speed = c.Number(j, p, "speed", false, 0.01, 1).value_or(1);

@@ -102,6 +102,10 @@ struct PatrolConfig {
   std::vector<StationConfig> stations;  // explicit, or generated from the shoreline:
   std::optional<double> generate_gsd_m;
   int generate_max_stations = 24;
+  // The generated plan's shore pass (PatrolPlanOptions.shore_radial_gsd_m): one-camera
+  // stations that see the shore at this footprint along the line of sight; none when absent.
+  std::optional<double> generate_shore_gsd_m;
+  int generate_max_shore_stations = 24;
   double dwell_s = 0.0;
   double speed = 1.0;
 };

@@ -49,7 +49,8 @@ std::vector<MeasuredCapture> MeasureStation(PatrolMeasurement* measuring,
 std::vector<StationConfig> PatrolStations(const Config& config, const PatrolConfig& patrol) {
   if (patrol.generate_gsd_m) {
     return GenerateStations(config.site, config.cameras, *patrol.generate_gsd_m,
-                            patrol.generate_max_stations);
+                            patrol.generate_max_stations, patrol.generate_shore_gsd_m.value_or(0.0),
+                            patrol.generate_max_shore_stations);
   }
   return patrol.stations;
 }

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <set>
 #include <thread>
 
 #include "daemon/fake_camera.h"
@@ -443,6 +444,22 @@ TEST(DaemonStationPlannerTest, GeneratedStationsAimBothCamerasAtTheSamePoint) {
     EXPECT_GE(a.zoom, 0.0);  // clamped to the widest angle for near points
     EXPECT_LE(a.zoom, 1.0);
   }
+}
+
+TEST(DaemonStationPlannerTest, TheShorePassAddsOneCameraStations) {
+  Config cfg = TestConfig(fs::temp_directory_path());
+  const auto plain = GenerateStations(cfg.site, cfg.cameras, 0.05, 12);
+  const auto with_shore = GenerateStations(cfg.site, cfg.cameras, 0.05, 12, 0.3, 6);
+  ASSERT_GT(with_shore.size(), plain.size());
+  EXPECT_LE(with_shore.size(), plain.size() + 6);
+  std::set<std::string> names;
+  int one_camera = 0;
+  for (const auto& s : with_shore) {
+    EXPECT_TRUE(names.insert(s.name).second) << s.name;
+    ASSERT_FALSE(s.targets.empty());
+    one_camera += s.targets.size() == 1 ? 1 : 0;
+  }
+  EXPECT_EQ(one_camera, static_cast<int>(with_shore.size() - plain.size()));
 }
 
 }  // namespace

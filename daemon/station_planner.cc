@@ -36,8 +36,9 @@ measure::LensDatasheet LensDatasheetOf(const LensConfig& lens) {
 // (the plan the accuracy benchmark measures), aimed with each camera's mount offsets (the
 // calibration file's, applied to cameras[].mapping at start).
 std::vector<StationConfig> GenerateStations(const SiteConfig& site,
-                                            const std::vector<CameraConfig>& cameras,
-                                            double gsd_m, int max_stations) {
+                                            const std::vector<CameraConfig>& cameras, double gsd_m,
+                                            int max_stations, double shore_gsd_m,
+                                            int max_shore_stations) {
   if (site.shoreline_enu.size() < 3 || cameras.empty()) {
     throw std::invalid_argument("generate stations: needs a shoreline and at least one camera");
   }
@@ -55,6 +56,8 @@ std::vector<StationConfig> GenerateStations(const SiteConfig& site,
   measure::PatrolPlanOptions options;
   options.gsd_m = gsd_m;
   options.max_stations = max_stations;
+  options.shore_radial_gsd_m = shore_gsd_m;
+  options.max_shore_stations = max_shore_stations;
   const measure::PatrolPlan plan =
       measure::PlanPatrol(site.shoreline_enu, site.surface_up_m, pcams, options);
   std::vector<StationConfig> stations;

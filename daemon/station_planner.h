@@ -13,10 +13,12 @@ namespace icewatch::daemon {
 // The measuring library's lens datasheet of a configured camera (also used by the measurer).
 measure::LensDatasheet LensDatasheetOf(const LensConfig& lens);
 
-// Throws std::invalid_argument if the site or cameras cannot give any station.
+// Throws std::invalid_argument if the site or cameras cannot give any station. shore_gsd_m > 0
+// adds the plan's shore pass (one-camera stations; measure::PatrolPlanOptions).
 std::vector<StationConfig> GenerateStations(const SiteConfig& site,
-                                            const std::vector<CameraConfig>& cameras,
-                                            double gsd_m, int max_stations);
+                                            const std::vector<CameraConfig>& cameras, double gsd_m,
+                                            int max_stations, double shore_gsd_m = 0.0,
+                                            int max_shore_stations = 24);
 
 // Orders stations to keep travel short: greedy nearest-next from the cameras' current
 // positions, the cost of a hop being the largest pan/tilt swing any camera makes. Preset-only

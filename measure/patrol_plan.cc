@@ -29,6 +29,18 @@ void PatrolPlanOptions::Check() const {
     throw std::invalid_argument("PatrolPlanOptions.image_margin: must be in [0, 0.5), got " +
                                 std::to_string(image_margin));
   }
+  if (shore_radial_gsd_m < 0.0 || !std::isfinite(shore_radial_gsd_m)) {
+    throw std::invalid_argument("PatrolPlanOptions.shore_radial_gsd_m: must be >= 0, got " +
+                                std::to_string(shore_radial_gsd_m));
+  }
+  if (shore_radial_gsd_m > 0.0) {
+    positive(shore_offset_m, "shore_offset_m");
+    positive(shore_spacing_m, "shore_spacing_m");
+    if (max_shore_stations < 0) {
+      throw std::invalid_argument("PatrolPlanOptions.max_shore_stations: must be >= 0, got " +
+                                  std::to_string(max_shore_stations));
+    }
+  }
   if (max_stations < 1) {
     throw std::invalid_argument("PatrolPlanOptions.max_stations: must be >= 1, got " +
                                 std::to_string(max_stations));
@@ -60,6 +72,30 @@ std::vector<Eigen::Vector2d> GridInside(const Ring2& ring, double spacing) {
   for (double n = lo.y() + 0.5 * spacing; n < hi.y(); n += spacing) {
     for (double e = lo.x() + 0.5 * spacing; e < hi.x(); e += spacing) {
       if (PointInRing(ring, {e, n})) pts.emplace_back(e, n);
+    }
+  }
+  return pts;
+}
+
+// Points offset_m inside the ring, every spacing_m along it (vertices' neighbourhoods where the
+// inward offset leaves the ring are skipped).
+std::vector<Eigen::Vector2d> ShorePoints(const Ring2& ring, double offset_m, double spacing_m) {
+  std::vector<Eigen::Vector2d> pts;
+  for (std::size_t i = 0; i < ring.size(); ++i) {
+    const Eigen::Vector2d& a = ring[i];
+    const Eigen::Vector2d& b = ring[(i + 1) % ring.size()];
+    const double len = (b - a).norm();
+    if (len <= 0.0) continue;
+    const Eigen::Vector2d t = (b - a) / len, n(-t.y(), t.x());
+    for (double s = 0.5 * std::fmod(len, spacing_m); s < len; s += spacing_m) {
+      const Eigen::Vector2d on = a + s * t;
+      for (const double side : {1.0, -1.0}) {
+        const Eigen::Vector2d p = on + side * offset_m * n;
+        if (PointInRing(ring, p)) {
+          pts.push_back(p);
+          break;
+        }
+      }
     }
   }
   return pts;
@@ -163,8 +199,92 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
     }
   }
 
-  // Order: nearest neighbour in head travel, from the station with the smallest pan of camera 0.
   PatrolPlan plan;
+  // Shore pass: one-camera stations zoomed for the radial footprint at the shore.
+  if (options.shore_radial_gsd_m > 0.0) {
+    const std::vector<Eigen::Vector2d> shore =
+        ShorePoints(shoreline, options.shore_offset_m, options.shore_spacing_m);
+    auto shore_seen = [&](const PatrolCamera& cam, const CameraView& view) {
+      const double mu = options.image_margin * view.intrinsics.width;
+      const double mv = options.image_margin * view.intrinsics.height;
+      std::vector<bool> seen(shore.size(), false);
+      for (std::size_t s = 0; s < shore.size(); ++s) {
+        const Eigen::Vector3d p(shore[s].x(), shore[s].y(), surface_up_m);
+        const Eigen::Vector3d d = p - cam.center_in_enu;
+        if (-d.z() / d.norm() < min_down) continue;
+        const double radial_gsd = d.norm() / view.intrinsics.fx * d.norm() / -d.z();
+        if (radial_gsd > options.shore_radial_gsd_m) continue;
+        const Projection pr = PixelFromEnuPoint(view, p);
+        if (!pr.ok()) continue;
+        seen[s] = pr.pixel.x() >= mu && pr.pixel.x() <= view.intrinsics.width - 1 - mu &&
+                  pr.pixel.y() >= mv && pr.pixel.y() <= view.intrinsics.height - 1 - mv;
+      }
+      return seen;
+    };
+    std::vector<bool> shore_covered(shore.size(), false);
+    for (const int i : chosen) {
+      for (const StationPose& pose : cands[i].station.poses) {
+        const PatrolCamera& cam = cameras[pose.camera];
+        const std::vector<bool> seen =
+            shore_seen(cam, ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration,
+                                                pose.pan_deg, pose.tilt_deg, pose.zoom));
+        for (std::size_t s = 0; s < shore.size(); ++s)
+          shore_covered[s] = shore_covered[s] || seen[s];
+      }
+    }
+    // Candidates: every shore point, each camera alone, zoomed so the point's radial footprint
+    // is 0.8 of the target (points beside it lie farther or nearer).
+    std::vector<Candidate> shore_cands;
+    for (const Eigen::Vector2d& t : shore) {
+      const Eigen::Vector3d target(t.x(), t.y(), surface_up_m);
+      for (std::size_t c = 0; c < cameras.size(); ++c) {
+        const PatrolCamera& cam = cameras[c];
+        const Eigen::Vector3d d = target - cam.center_in_enu;
+        if (-d.z() / d.norm() < min_down) continue;
+        const double lateral = 0.8 * options.shore_radial_gsd_m * -d.z() / d.norm();
+        const AimResult aim = AimAtGroundPoint(cam.center_in_enu, cam.calibration.mount, cam.lens,
+                                               cam.calibration.LensAt(0.5), target, lateral);
+        if (aim.tilt_deg < cam.tilt_min_deg || aim.tilt_deg > cam.tilt_max_deg) continue;
+        Candidate cand;
+        cand.station.target_en = t;
+        cand.station.shore = true;
+        cand.station.poses.push_back(
+            {static_cast<int>(c), aim.pan_deg, aim.tilt_deg, aim.zoom, aim.achieved_gsd_m});
+        cand.seen.push_back(
+            shore_seen(cam, ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration,
+                                                aim.pan_deg, aim.tilt_deg, aim.zoom)));
+        shore_cands.push_back(std::move(cand));
+      }
+    }
+    std::vector<bool> shore_used(shore_cands.size(), false);
+    while (plan.shore_stations < options.max_shore_stations) {
+      int best = -1;
+      int best_gain = 0;
+      for (std::size_t i = 0; i < shore_cands.size(); ++i) {
+        if (shore_used[i]) continue;
+        int gain = 0;
+        for (std::size_t s = 0; s < shore.size(); ++s) {
+          gain += shore_cands[i].seen[0][s] && !shore_covered[s] ? 1 : 0;
+        }
+        if (gain > best_gain) {
+          best_gain = gain;
+          best = static_cast<int>(i);
+        }
+      }
+      if (best < 0) break;
+      shore_used[best] = true;
+      for (std::size_t s = 0; s < shore.size(); ++s) {
+        shore_covered[s] = shore_covered[s] || shore_cands[best].seen[0][s];
+      }
+      chosen.push_back(static_cast<int>(cands.size()));
+      cands.push_back(std::move(shore_cands[best]));
+      ++plan.shore_stations;
+    }
+    const auto n_covered = std::count(shore_covered.begin(), shore_covered.end(), true);
+    plan.shore_coverage = shore.empty() ? 0.0 : static_cast<double>(n_covered) / shore.size();
+  }
+
+  // Order: nearest neighbour in head travel, from the station with the smallest pan of camera 0.
   auto travel = [&](const Station& a, const Station& b) {
     double t = 0.0;
     for (const auto& pa : a.poses) {

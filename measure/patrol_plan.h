@@ -36,6 +36,16 @@ struct PatrolPlanOptions {
   double min_depression_deg = 0.3;  // rays flatter than this are not used (horizon)
   int max_stations = 40;
   double min_gain = 0.002;  // stop when a station adds less than this share of the reservoir
+  // Shore pass (0 disables): stations added after the cover above until every point
+  // shore_offset_m inside the shoreline (every shore_spacing_m along it) is seen by a camera
+  // whose pixel footprint along the line of sight there is at most shore_radial_gsd_m. Why: a
+  // strip of open water between shore ice and the shore (a shore lead, 1-5 m wide) is a pixel
+  // or less in a far view zoomed for gsd_m (the radial footprint at 250 m from 9 m up is 28x the
+  // lateral one), so no segmentation can see it there.
+  double shore_radial_gsd_m = 0.0;
+  double shore_offset_m = 3.0;
+  double shore_spacing_m = 4.0;
+  int max_shore_stations = 24;
   void Check() const;       // throws std::invalid_argument naming the field
 };
 
@@ -51,6 +61,7 @@ struct Station {
   std::string name;  // "s01", "s02", ... in patrol order
   Eigen::Vector2d target_en = Eigen::Vector2d::Zero();
   std::vector<StationPose> poses;  // one per camera that can aim there
+  bool shore = false;              // added by the shore pass
 };
 
 struct PatrolPlan {
@@ -58,6 +69,9 @@ struct PatrolPlan {
   double stereo_coverage = 0.0;  // share of the reservoir samples seen by two cameras
   double any_coverage = 0.0;     // by at least one camera
   double travel_deg = 0.0;       // summed max(|dpan|, |dtilt|) over cameras along the order
+  // Shore pass: share of the shore points seen at shore_radial_gsd_m (0 when it is off).
+  double shore_coverage = 0.0;
+  int shore_stations = 0;
 };
 
 PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,

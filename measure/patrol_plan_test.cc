@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 namespace icewatch::measure {
 namespace {
 
@@ -97,6 +99,50 @@ TEST(PatrolPlanTest, OrderKeepsTravelShorterThanTheGreedyOrder) {
     }
   }
   EXPECT_LT(plan.travel_deg, alternating);
+}
+
+TEST(PatrolPlanTest, TheShorePassSeesTheShoreAtTheRadialFootprint) {
+  const auto cams = TwoCameras();
+  PatrolPlanOptions options;
+  const PatrolPlan base = PlanPatrol(kShore, 0.0, cams, options);
+  EXPECT_EQ(base.shore_stations, 0);
+  EXPECT_EQ(base.shore_coverage, 0.0);
+  options.shore_radial_gsd_m = 0.3;
+  options.max_shore_stations = 80;
+  const PatrolPlan plan = PlanPatrol(kShore, 0.0, cams, options);
+  int shore = 0;
+  for (const auto& st : plan.stations) {
+    if (!st.shore) continue;
+    ++shore;
+    // One camera, zoomed so that a pixel's footprint along the line of sight at the shore is
+    // within the target.
+    ASSERT_EQ(st.poses.size(), 1u) << st.name;
+    const auto& p = st.poses[0];
+    const auto& cam = cams[p.camera];
+    const CameraView view = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration,
+                                                p.pan_deg, p.tilt_deg, p.zoom);
+    const Eigen::Vector3d d =
+        Eigen::Vector3d(st.target_en.x(), st.target_en.y(), 0.0) - cam.center_in_enu;
+    EXPECT_LE(d.norm() / view.intrinsics.fx * d.norm() / -d.z(), 0.3) << st.name;
+    // Its aim point is 3 m (shore_offset_m) inside the shore.
+    const double to_shore = std::min({st.target_en.x() + 150, 150 - st.target_en.x(),
+                                      st.target_en.y() + 100, 110 - st.target_en.y()});
+    EXPECT_NEAR(to_shore, 3.0, 1e-6) << st.name;
+  }
+  EXPECT_EQ(shore, plan.shore_stations);
+  EXPECT_GT(shore, 0);
+  // The shore pass adds stations and leaves the reservoir's cover as it was.
+  EXPECT_EQ(plan.stations.size(), base.stations.size() + shore);
+  EXPECT_EQ(plan.stereo_coverage, base.stereo_coverage);
+  EXPECT_GT(plan.shore_coverage, 0.95);
+  // A coarser footprint needs fewer shore stations; a cap is kept.
+  options.shore_radial_gsd_m = 0.6;
+  EXPECT_LT(PlanPatrol(kShore, 0.0, cams, options).shore_stations, shore);
+  options.shore_radial_gsd_m = 0.3;
+  options.max_shore_stations = 3;
+  EXPECT_EQ(PlanPatrol(kShore, 0.0, cams, options).shore_stations, 3);
+  options.shore_radial_gsd_m = -0.1;
+  EXPECT_THROW(PlanPatrol(kShore, 0.0, cams, options), std::invalid_argument);
 }
 
 TEST(PatrolPlanTest, BadInputsNameTheProblem) {

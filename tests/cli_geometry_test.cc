@@ -105,7 +105,8 @@ TEST(CliGeometry, BadInputExits2NamingTheArgument) {
         Case{"bench accuracy --seeds 1,2 --diagnostics /tmp/p", "--diagnostics"},
         Case{"bench accuracy --seeds 1,2 --jobs 0 --quiet", "--jobs must be in 1..64"},
         Case{"bench accuracy --seed 1 --jobs 2 --quiet", "--jobs needs --seeds"},
-        Case{"bench accuracy --seeds 1,2 --jobs 2", "--jobs > 1 needs --quiet"}}) {
+        Case{"bench accuracy --seeds 1,2 --jobs 2", "--jobs > 1 needs --quiet"},
+        Case{"bench accuracy --shore-gsd -0.1", "--shore-gsd must be >= 0"}}) {
     const RunResult r = Icewatch(c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.out;
     EXPECT_NE(r.out.find(c.names), std::string::npos) << c.args << "\n" << r.out;
@@ -178,7 +179,7 @@ TEST(CliGeometry, BenchSeedsInParallelMatchTheSequentialRun) {
   const std::string base =
       "bench accuracy --scenario " + std::string(ICEWATCH_SHARED_DIR) +
       "/scenarios/reservoir-a.json --method mono --epochs 2 --gsd 0.3 --cell 0.5 "
-      "--keyframes 1 --quiet --seeds 1,2";
+      "--keyframes 1 --shore-gsd 0 --quiet --seeds 1,2";
   const RunResult one = Icewatch(base + " --jobs 1");
   const RunResult two = Icewatch(base + " --jobs 2");
   ASSERT_EQ(one.exit_code, 0) << one.out;

@@ -26,7 +26,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
     "                               [--seed N | --seeds N,M,... [--jobs J]] [--json OUT]\n"
-    "                               [--gsd M] [--epochs N]\n"
+    "                               [--gsd M] [--shore-gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
@@ -36,6 +36,8 @@ constexpr const char* kUsage =
     "                               [--oracle-calibration]  (diagnostic: true mount + intrinsics)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
     "    median edge RMSE over the seeds (--json: {\"seeds\", \"runs\": [...], \"summary\"});\n"
+    "    --shore-gsd: the patrol's shore pass, pixel footprint along the line of sight at the\n"
+    "    shore (default 0.3 m; 0: none)\n"
     "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
@@ -86,7 +88,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
                       "no-shoreline-fit", "dump-frames", "jobs", "oracle-poses",
-                      "oracle-calibration"});
+                      "oracle-calibration", "shore-gsd"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -99,6 +101,8 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.seed = static_cast<unsigned>(seed);
   options.gsd_m = args.Num("gsd", options.gsd_m);
   if (!(options.gsd_m > 0.0)) throw tools::UsageError("--gsd must be > 0");
+  options.shore_radial_gsd_m = args.Num("shore-gsd", options.shore_radial_gsd_m);
+  if (!(options.shore_radial_gsd_m >= 0.0)) throw tools::UsageError("--shore-gsd must be >= 0");
   options.max_epochs = static_cast<int>(args.Int("epochs", -1));
   options.keyframe_captures = static_cast<int>(args.Int("keyframes", options.keyframe_captures));
   if (options.keyframe_captures < 1 || options.keyframe_captures > 16) {
