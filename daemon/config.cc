@@ -342,7 +342,7 @@ void ParsePatrol(JsonChecker& c, const Json& j, const std::string& p,
         static_cast<int>(c.Integer(*g, gp, "max_stations", false, 1, 500).value_or(24));
     patrol->generate_shore_gsd_m = c.Number(*g, gp, "shore_gsd_m", false, 0.02, 10);
     patrol->generate_max_shore_stations =
-        static_cast<int>(c.Integer(*g, gp, "max_shore_stations", false, 0, 500).value_or(24));
+        static_cast<int>(c.Integer(*g, gp, "max_shore_stations", false, 0, 500).value_or(40));
   }
   patrol->dwell_s = c.Number(j, p, "dwell_s", false, 0, 600).value_or(0);
   patrol->speed = c.Number(j, p, "speed", false, 0.01, 1).value_or(1);

@@ -105,7 +105,7 @@ struct PatrolConfig {
   // The generated plan's shore pass (PatrolPlanOptions.shore_radial_gsd_m): one-camera
   // stations that see the shore at this footprint along the line of sight; none when absent.
   std::optional<double> generate_shore_gsd_m;
-  int generate_max_shore_stations = 24;
+  int generate_max_shore_stations = 40;
   double dwell_s = 0.0;
   double speed = 1.0;
 };

@@ -18,7 +18,7 @@ measure::LensDatasheet LensDatasheetOf(const LensConfig& lens);
 std::vector<StationConfig> GenerateStations(const SiteConfig& site,
                                             const std::vector<CameraConfig>& cameras, double gsd_m,
                                             int max_stations, double shore_gsd_m = 0.0,
-                                            int max_shore_stations = 24);
+                                            int max_shore_stations = 40);
 
 // Orders stations to keep travel short: greedy nearest-next from the cameras' current
 // positions, the cost of a hop being the largest pan/tilt swing any camera makes. Preset-only

@@ -21,6 +21,10 @@ void IceMapOptions::Check() const {
   };
   positive(cell_m, "cell_m");
   positive(mask_sigma_px, "mask_sigma_px");
+  if (!(vote_resolution_px >= 0.0) || !std::isfinite(vote_resolution_px)) {
+    throw std::invalid_argument("IceMapOptions.vote_resolution_px: must be >= 0, got " +
+                                std::to_string(vote_resolution_px));
+  }
   positive(max_range_m, "max_range_m");
   if (shore_fill_cells < 1 || shore_fill_cells > 8) {
     throw std::invalid_argument("IceMapOptions.shore_fill_cells: must be in 1..8, got " +
@@ -275,6 +279,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     const double xmax = 1.3 * std::max(in.cx + 1, in.width - in.cx) / in.fx;
     const double ymax = 1.3 * std::max(in.cy + 1, in.height - in.cy) / in.fy;
     const double sd = DegToRad(obs.error.depression_deg);
+    const double vote_row_px = std::hypot(obs.error.row_px, options.vote_resolution_px);
     // Only cells inside the view's ground footprint (bounding box of the image border's ground
     // points, rays above the horizon cut at max_range_m) need the exact projection.
     int r_lo = rows, r_hi = -1, c_lo = cols, c_hi = -1;
@@ -367,7 +372,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
           const BilinearTap tap = TapAt(soft.valid, u, v);
           if (tap.At(soft.valid) < options.min_valid) continue;
           const double s_rad =
-              RadialPrecision(range, height, sd, in.fy, obs.error.row_px, obs.error.height_m);
+              RadialPrecision(range, height, sd, in.fy, vote_row_px, obs.error.height_m);
           const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
           pw[col] += static_cast<float>(w);
           pi[col] += static_cast<float>(w * tap.At(soft.ice));

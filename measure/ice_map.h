@@ -24,6 +24,16 @@ struct IceMapOptions {
   // 0.343 m with 1.0, 0.248 / 0.286 / 0.320 with 0.4; bench/ACCURACY_NOTES.md finding 21).
   double mask_sigma_px = 0.4;
   double min_valid = 0.3;            // smoothed validity needed for a pixel to vote
+  // A view votes with the inverse variance of where it puts the ground (its pose and rows) plus
+  // this many pixels' ground footprint: a mask resolves nothing finer than a pixel or two (work
+  // resolution, morphology), so near an edge a zoomed view's label outweighs a wide one's. Why:
+  // with the pose terms alone, which are the same for every view of a camera at one range, three
+  // wide views that see a 3 m shore lead as one mixed pixel outvoted the zoomed view that shows
+  // it as 16. reservoir-a seeds 1-3, median edge RMSE with 0 / 1.5 / 3: 0.194 / 0.165 / 0.189,
+  // 0.188 / 0.142 / 0.190, 0.186 / 0.140 / 0.284 m (at 3 single zoomed views decide a cell, and
+  // one that takes a fogged lead for ice costs 1.1 m; bench/ACCURACY_NOTES.md finding 24).
+  // 0: pose and row terms only.
+  double vote_resolution_px = 1.5;
   double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
   double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons
   double max_range_m = 2000.0;       // cells farther than this from a camera get no vote from it

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 #include <stdexcept>
+#include <vector>
 
 namespace icewatch::measure {
 namespace {
@@ -171,6 +172,49 @@ TEST(IceMap, ObliqueStationWithDepressionCorrection) {
   const IceMap corrected = BuildIceMap(kReservoir, 0.0, {oa}, {tri});
   EXPECT_NEAR(corrected.ice_area_m2, truth, 0.02 * truth);
   EXPECT_GT(corrected.area_sigma_m2, 0.0);
+}
+
+// A 3 m strip of open water across the line of sight at 200 m from a 10 m high camera: three
+// wide views (4 m per row there) see ice across it, a zoomed one (0.5 m per row) sees the strip.
+// With the pose terms alone the three outvote it; the resolution term lets the zoomed view's
+// label stand.
+TEST(IceMap, AZoomedViewOutvotesWideViewsThatCannotResolveAStrip) {
+  const auto strip = [](const Eigen::Vector2d& g) { return g.y() < 149.0 || g.y() > 152.0; };
+  const auto all_ice = [](const Eigen::Vector2d&) { return true; };
+  auto view = [](double e, double f) {
+    CameraView v;
+    v.center_in_enu = {e, -50, 10};
+    const Eigen::Vector2d d = Eigen::Vector2d(0, 150.5) - v.center_in_enu.head<2>();
+    v.angles = {std::atan2(d.x(), d.y()), std::atan2(10.0, d.norm()), 0.0};
+    v.intrinsics.width = 640;
+    v.intrinsics.height = 480;
+    v.intrinsics.fx = v.intrinsics.fy = f;
+    v.intrinsics.cx = 319.5;
+    v.intrinsics.cy = 239.5;
+    return v;
+  };
+  const std::vector<IceObservation> obs = {
+      Observe(view(-5, 1000), all_ice), Observe(view(0, 1000), all_ice),
+      Observe(view(5, 1000), all_ice), Observe(view(0, 8000), strip)};
+  auto cell_at = [](const IceMap& m, const Eigen::Vector2d& g) {
+    const int col = static_cast<int>(std::floor((g.x() - m.raster_origin_en.x()) / m.cell_m));
+    const int row = static_cast<int>(std::floor((m.raster_origin_en.y() - g.y()) / m.cell_m));
+    return m.raster(row, col);
+  };
+  IceMapOptions pose_only;
+  pose_only.vote_resolution_px = 0.0;
+  const IceMap outvoted = BuildIceMap(kReservoir, 0.0, obs, {}, pose_only);
+  const IceMap resolved = BuildIceMap(kReservoir, 0.0, obs, {});
+  for (const double n : {149.6, 150.5, 151.4}) {
+    SCOPED_TRACE(n);
+    EXPECT_EQ(cell_at(outvoted, {0.0, n}), kCellIce);
+    EXPECT_EQ(cell_at(resolved, {0.0, n}), kCellWater);
+  }
+  // Beside the strip every view agrees.
+  EXPECT_EQ(cell_at(resolved, {0.0, 147.0}), kCellIce);
+  EXPECT_EQ(cell_at(resolved, {0.0, 154.0}), kCellIce);
+  pose_only.vote_resolution_px = -1.0;
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, obs, {}, pose_only), std::invalid_argument);
 }
 
 // A band of ice 0.9 m wide across the line of sight at 170 m from a 10 m high camera is one image

@@ -45,7 +45,7 @@ struct PatrolPlanOptions {
   double shore_radial_gsd_m = 0.0;
   double shore_offset_m = 3.0;
   double shore_spacing_m = 4.0;
-  int max_shore_stations = 24;
+  int max_shore_stations = 40;
   void Check() const;       // throws std::invalid_argument naming the field
 };
 
