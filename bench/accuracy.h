@@ -25,7 +25,8 @@ struct AccuracyOptions {
   double gsd_m = 0.05;          // patrol GSD at the station aim points
   int max_stations = 40;
   // The patrol's shore pass (PatrolPlanOptions.shore_radial_gsd_m), 0: none. On reservoir-a it
-  // takes 2026-12-05's edge RMSE from 11-12.5 m to 0.5-0.8 m (bench/ACCURACY_NOTES.md finding 24).
+  // takes 2026-12-05's edge RMSE from 11-12.5 m to 0.2-0.5 m, with the map's vote resolution
+  // (bench/ACCURACY_NOTES.md finding 24).
   double shore_radial_gsd_m = 0.3;
   int keyframe_captures = 4;    // reference frames per station and camera (alternating approach)
   double bev_cell_m = 0.25;
