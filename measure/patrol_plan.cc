@@ -77,6 +77,15 @@ std::vector<Eigen::Vector2d> GridInside(const Ring2& ring, double spacing) {
   return pts;
 }
 
+// Whether p projects into the view with `margin` (a share of each side) kept free at the borders.
+bool InsideMargins(const CameraView& view, const Eigen::Vector3d& p, double margin) {
+  const Projection pr = PixelFromEnuPoint(view, p);
+  if (!pr.ok()) return false;
+  const double mu = margin * view.intrinsics.width, mv = margin * view.intrinsics.height;
+  return pr.pixel.x() >= mu && pr.pixel.x() <= view.intrinsics.width - 1 - mu &&
+         pr.pixel.y() >= mv && pr.pixel.y() <= view.intrinsics.height - 1 - mv;
+}
+
 // Points offset_m inside the ring, every spacing_m along it (vertices' neighbourhoods where the
 // inward offset leaves the ring are skipped).
 std::vector<Eigen::Vector2d> ShorePoints(const Ring2& ring, double offset_m, double spacing_m) {
@@ -140,8 +149,6 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
                        aim.achieved_gsd_m};
       const CameraView view = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration,
                                                   aim.pan_deg, aim.tilt_deg, aim.zoom);
-      const double mu = options.image_margin * view.intrinsics.width;
-      const double mv = options.image_margin * view.intrinsics.height;
       std::vector<bool> seen(samples.size(), false);
       for (std::size_t s = 0; s < samples.size(); ++s) {
         const Eigen::Vector3d p(samples[s].x(), samples[s].y(), surface_up_m);
@@ -156,10 +163,7 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
             lateral_gsd * d.norm() / -d.z() > options.max_radial_gsd_m) {
           continue;
         }
-        const Projection pr = PixelFromEnuPoint(view, p);
-        if (!pr.ok()) continue;
-        seen[s] = pr.pixel.x() >= mu && pr.pixel.x() <= view.intrinsics.width - 1 - mu &&
-                  pr.pixel.y() >= mv && pr.pixel.y() <= view.intrinsics.height - 1 - mv;
+        seen[s] = InsideMargins(view, p, options.image_margin);
       }
       cand.station.poses.push_back(pose);
       cand.seen.push_back(std::move(seen));
@@ -205,8 +209,6 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
     const std::vector<Eigen::Vector2d> shore =
         ShorePoints(shoreline, options.shore_offset_m, options.shore_spacing_m);
     auto shore_seen = [&](const PatrolCamera& cam, const CameraView& view) {
-      const double mu = options.image_margin * view.intrinsics.width;
-      const double mv = options.image_margin * view.intrinsics.height;
       std::vector<bool> seen(shore.size(), false);
       for (std::size_t s = 0; s < shore.size(); ++s) {
         const Eigen::Vector3d p(shore[s].x(), shore[s].y(), surface_up_m);
@@ -214,10 +216,7 @@ PatrolPlan PlanPatrol(const Ring2& shoreline, double surface_up_m,
         if (-d.z() / d.norm() < min_down) continue;
         const double radial_gsd = d.norm() / view.intrinsics.fx * d.norm() / -d.z();
         if (radial_gsd > options.shore_radial_gsd_m) continue;
-        const Projection pr = PixelFromEnuPoint(view, p);
-        if (!pr.ok()) continue;
-        seen[s] = pr.pixel.x() >= mu && pr.pixel.x() <= view.intrinsics.width - 1 - mu &&
-                  pr.pixel.y() >= mv && pr.pixel.y() <= view.intrinsics.height - 1 - mv;
+        seen[s] = InsideMargins(view, p, options.image_margin);
       }
       return seen;
     };
