@@ -83,6 +83,11 @@ void StationPipelineOptions::Check() const {
   if (!(roi_erode_px >= 0.0)) {
     throw std::invalid_argument("StationPipelineOptions.roi_erode_px: must be >= 0");
   }
+  if (!(keyframe_fit_max_rms_px >= 0.0)) {
+    throw std::invalid_argument(
+        "StationPipelineOptions.keyframe_fit_max_rms_px: must be >= 0, got " +
+        std::to_string(keyframe_fit_max_rms_px));
+  }
   if (!(max_depression_correction_deg > 0.0)) {
     throw std::invalid_argument(
         "StationPipelineOptions.max_depression_correction_deg: must be > 0");
@@ -461,8 +466,15 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   if (options.keyframe_shoreline_fit) {
     CameraView v = v0;
     v.angles = AnglesOf(key.pointing);
-    const ShorelineFitResult r =
+    ShorelineFitResult r =
         FitViewToShoreline(f0.image, v, shoreline, surface_up_m, options.shoreline_fit);
+    if (r.accepted && options.keyframe_fit_max_rms_px > 0.0 &&
+        r.rms_px > options.keyframe_fit_max_rms_px) {
+      r.accepted = false;
+      r.reason = "rms " + std::to_string(r.rms_px) + " px > keyframe_fit_max_rms_px " +
+                 std::to_string(options.keyframe_fit_max_rms_px);
+      r.angles = v.angles;
+    }
     if (r.accepted) {
       key.pointing = PointingOf(r.angles);
       key.absolute_depression_sigma_deg =

@@ -84,6 +84,11 @@ struct StationPipelineOptions {
   // BuildKeyframe: the keyframe's pose fitted to the surveyed shoreline in its image (absolute,
   // sub-pixel) after the mean of its captures (relative to the reported pose, 0.05 deg / sqrt(K)).
   bool keyframe_shoreline_fit = true;
+  // A keyframe's fit whose residual rms exceeds this (px) is not used (0: no limit). reservoir-a
+  // seed 3: 52 of 54 keyframe fits have 0.27-0.30 px over 150+ samples; s04 cam-east's (31
+  // samples, 1.18 px) moved the depression from -0.017 to -0.063 deg off, 2.5 m of edge at 250 m.
+  // At 0.8 px seed 1 lost a good fit (179 samples, 0.84 px; bench/ACCURACY_NOTES.md finding 24).
+  double keyframe_fit_max_rms_px = 1.0;
   ShorelineFitOptions shoreline_fit;
   // A frame registered to such a keyframe has an absolute depression good to about this (the fit's
   // own sigma is smaller, but the calibration's focal scale moves the rows away from the shore):

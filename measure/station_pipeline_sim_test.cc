@@ -242,5 +242,32 @@ TEST(StationPipelineSim, AFrameThatDoesNotRegisterStartsFromItsKeyframesOffset) 
   }
 }
 
+// A keyframe's shoreline fit is kept only when its residual is small: with a limit below every
+// real fit's residual, the fit is reported as not used and the keyframe keeps its captures' pose.
+TEST(StationPipelineSim, AKeyframeFitWithALargeResidualIsNotUsed) {
+  const Station st = RenderStation({0.0, -20.0}, 0.04, -0.06);
+  StationPipelineOptions options;
+  options.marker_anchor = false;
+  ShorelineFitResult fit;
+  const auto fitted =
+      BuildKeyframe({st.frames[0]}, st.cameras[0], st.shoreline, st.surface_up_m, options, &fit);
+  ASSERT_TRUE(fitted);
+  ASSERT_TRUE(fit.accepted) << fit.reason;
+  ASSERT_LT(fit.rms_px, options.keyframe_fit_max_rms_px);
+  // The fit moved the pose off the reported one (0.06 deg of tilt error).
+  ASSERT_TRUE(fitted->reported_pointing);
+  EXPECT_GT(std::abs(fitted->pointing.depression_deg - fitted->reported_pointing->depression_deg),
+            0.02);
+  options.keyframe_fit_max_rms_px = 0.01;
+  const auto unfitted =
+      BuildKeyframe({st.frames[0]}, st.cameras[0], st.shoreline, st.surface_up_m, options, &fit);
+  ASSERT_TRUE(unfitted);
+  EXPECT_FALSE(fit.accepted);
+  EXPECT_NE(fit.reason.find("keyframe_fit_max_rms_px"), std::string::npos) << fit.reason;
+  EXPECT_DOUBLE_EQ(unfitted->pointing.depression_deg, unfitted->reported_pointing->depression_deg);
+  EXPECT_DOUBLE_EQ(unfitted->pointing.azimuth_deg, unfitted->reported_pointing->azimuth_deg);
+  EXPECT_EQ(unfitted->absolute_depression_sigma_deg, 0.0);
+}
+
 }  // namespace
 }  // namespace icewatch::measure
