@@ -26,6 +26,21 @@ CameraView TopDownView() {
   return v;
 }
 
+// A pinhole camera at `center` aimed level-rolled at the water point `target` (surface at 0).
+CameraView AimedView(const Eigen::Vector3d& center, const Eigen::Vector2d& target, double f,
+                     int width, int height) {
+  CameraView v;
+  v.center_in_enu = center;
+  const Eigen::Vector2d d = target - center.head<2>();
+  v.angles = {std::atan2(d.x(), d.y()), std::atan2(center.z(), d.norm()), 0.0};
+  v.intrinsics.width = width;
+  v.intrinsics.height = height;
+  v.intrinsics.fx = v.intrinsics.fy = f;
+  v.intrinsics.cx = 0.5 * (width - 1);
+  v.intrinsics.cy = 0.5 * (height - 1);
+  return v;
+}
+
 bool InReservoir(const Eigen::Vector2d& g) {
   return g.x() >= -100 && g.x() <= 100 && g.y() >= 0 && g.y() <= 250;
 }
@@ -130,18 +145,7 @@ TEST(IceMap, ObliqueStationWithDepressionCorrection) {
   const auto floe = [](const Eigen::Vector2d& g) {
     return (g - Eigen::Vector2d(0, 150)).norm() < 30;
   };
-  auto view = [](double e) {
-    CameraView v;
-    v.center_in_enu = {e, -20, 10};
-    const Eigen::Vector2d d = Eigen::Vector2d(0, 150) - v.center_in_enu.head<2>();
-    v.angles = {std::atan2(d.x(), d.y()), std::atan2(10.0, d.norm()), 0.0};
-    v.intrinsics.width = 1280;
-    v.intrinsics.height = 720;
-    v.intrinsics.fx = v.intrinsics.fy = 3500.0;
-    v.intrinsics.cx = 639.5;
-    v.intrinsics.cy = 359.5;
-    return v;
-  };
+  auto view = [](double e) { return AimedView({e, -20, 10}, {0, 150}, 3500.0, 1280, 720); };
   const CameraView a = view(-60), b = view(60);
   const double truth = M_PI * 30 * 30;
   IceObservation oa = Observe(a, floe), ob = Observe(b, floe);
@@ -181,18 +185,7 @@ TEST(IceMap, ObliqueStationWithDepressionCorrection) {
 TEST(IceMap, AZoomedViewOutvotesWideViewsThatCannotResolveAStrip) {
   const auto strip = [](const Eigen::Vector2d& g) { return g.y() < 149.0 || g.y() > 152.0; };
   const auto all_ice = [](const Eigen::Vector2d&) { return true; };
-  auto view = [](double e, double f) {
-    CameraView v;
-    v.center_in_enu = {e, -50, 10};
-    const Eigen::Vector2d d = Eigen::Vector2d(0, 150.5) - v.center_in_enu.head<2>();
-    v.angles = {std::atan2(d.x(), d.y()), std::atan2(10.0, d.norm()), 0.0};
-    v.intrinsics.width = 640;
-    v.intrinsics.height = 480;
-    v.intrinsics.fx = v.intrinsics.fy = f;
-    v.intrinsics.cx = 319.5;
-    v.intrinsics.cy = 239.5;
-    return v;
-  };
+  auto view = [](double e, double f) { return AimedView({e, -50, 10}, {0, 150.5}, f, 640, 480); };
   const std::vector<IceObservation> obs = {
       Observe(view(-5, 1000), all_ice), Observe(view(0, 1000), all_ice),
       Observe(view(5, 1000), all_ice), Observe(view(0, 8000), strip)};
