@@ -144,8 +144,46 @@ double Median(std::vector<float> v) {
 
 // Removes connected components of `label` smaller than min_area by giving them `other`.
 // bin, cc: work buffers.
+// What keeps a small component from RemoveSmall: it touches the ROI's border (an 8-neighbour
+// outside `roi`) and its mean of `value` is at most `max_mean`.
+struct ShoreKeep {
+  const cv::Mat1b* roi = nullptr;
+  const cv::Mat1f* value = nullptr;
+  double max_mean = 0.0;
+};
+
+// True when component i of cc (bounding box x0..x1, y0..y1) satisfies `keep`.
+bool KeptAtShore(const cv::Mat1i& cc, int i, int x0, int y0, int x1, int y1,
+                 const ShoreKeep& keep) {
+  const cv::Mat1b& roi = *keep.roi;
+  bool touches = false;
+  double sum = 0.0;
+  long n = 0;
+  for (int r = y0; r < y1; ++r) {
+    const int* p = cc[r];
+    const float* v = (*keep.value)[r];
+    for (int c = x0; c < x1; ++c) {
+      if (p[c] != i) continue;
+      sum += v[c];
+      ++n;
+      for (int dr = -1; dr <= 1 && !touches; ++dr) {
+        const int rr = r + dr;
+        if (rr < 0 || rr >= roi.rows) continue;
+        for (int dc = -1; dc <= 1; ++dc) {
+          const int cc2 = c + dc;
+          if (cc2 >= 0 && cc2 < roi.cols && roi(rr, cc2) == 0) {
+            touches = true;
+            break;
+          }
+        }
+      }
+    }
+  }
+  return touches && n > 0 && sum / static_cast<double>(n) <= keep.max_mean;
+}
+
 void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int min_area,
-                 cv::Mat1b bin, cv::Mat1i cc) {
+                 cv::Mat1b bin, cv::Mat1i cc, const ShoreKeep& keep = {}) {
   cv::compare(labels, label, bin, cv::CMP_EQ);
   cv::Mat stats, centroids;
   const int n = cv::connectedComponentsWithStats(bin, cc, stats, centroids, 8, CV_32S);
@@ -155,6 +193,7 @@ void RemoveSmall(cv::Mat1b labels, unsigned char label, unsigned char other, int
     const int x0 = stats.at<int>(i, cv::CC_STAT_LEFT), y0 = stats.at<int>(i, cv::CC_STAT_TOP);
     const int x1 = x0 + stats.at<int>(i, cv::CC_STAT_WIDTH);
     const int y1 = y0 + stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    if (keep.roi != nullptr && KeptAtShore(cc, i, x0, y0, x1, y1, keep)) continue;
     for (int r = y0; r < y1; ++r) {
       const int* p = cc[r];
       unsigned char* o = labels[r];
@@ -343,6 +382,8 @@ void SegmentationOptions::Check() const {
           min_component_fraction, "must be in [0, 0.5)");
   Require(max_shore_rescue_px >= 0, "max_shore_rescue_px", max_shore_rescue_px, "must be >= 0");
   Require(max_tip_rescue_px >= 0, "max_tip_rescue_px", max_tip_rescue_px, "must be >= 0");
+  Require(std::isfinite(shore_water_max_b), "shore_water_max_b", shore_water_max_b,
+          "must be finite");
   Require(kmeans_attempts >= 1 && kmeans_attempts <= 20, "kmeans_attempts", kmeans_attempts,
           "must be in [1, 20]");
 }
@@ -520,7 +561,9 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       const cv::Mat1b bin = WindowOf(sc.bin_buf, ws, win, CV_8U);
       const cv::Mat1i cc = WindowOf(sc.cc_buf, ws, win, CV_32S);
       RemoveSmall(lab_w, kSegIce, kSegWater, min_area, bin, cc);
-      RemoveSmall(lab_w, kSegWater, kSegIce, min_area, bin, cc);
+      // Blue water against the shore stays (SegmentationOptions.shore_water_max_b).
+      RemoveSmall(lab_w, kSegWater, kSegIce, min_area, bin, cc,
+                  {&roi_w, &f.b, options.shore_water_max_b});
     }
     // Class brightness for the stats.
     double sl[3] = {0, 0, 0};

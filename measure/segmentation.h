@@ -54,6 +54,14 @@ struct SegmentationOptions {
   // back: the thin tip of a floe or a lead's narrow end, a few rows tall in a far view, is ice
   // (0 disables it).
   int max_tip_rescue_px = 200;
+  // A water component under min_component_fraction that touches the ROI's border (the shore)
+  // and is blue (mean Lab b at most this) is kept: a water strip between shore ice and the shore
+  // (reservoir-a 2026-12-05: 1-1.5 m, 4-7 rows of a shore frame, 2-3 work rows) breaks into
+  // pieces under the minimum and was filled as ice. Land that leaks into the ROI is yellow
+  // (b +2..+3) and is still absorbed; water in reservoir-a's splits is at b <= -5. Seeds 1-3,
+  // 2026-12-05 edge RMSE 0.294 / 0.215 / 0.391 -> 0.195 / 0.179 / 0.348 m
+  // (bench/ACCURACY_NOTES.md finding 25). Below -128 (Lab b's range) it keeps nothing.
+  double shore_water_max_b = -3.0;
   // Deterministic clustering.
   int kmeans_attempts = 3;
   unsigned seed = 12345;

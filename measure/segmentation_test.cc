@@ -72,6 +72,14 @@ TEST(SegmentationOptions, CheckNamesBadField) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("morph_radius"), std::string::npos) << e.what();
   }
+  SegmentationOptions nan_b;
+  nan_b.shore_water_max_b = std::nan("");
+  try {
+    nan_b.Check();
+    FAIL() << "expected invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("shore_water_max_b"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Segmentation, RejectsMismatchedRoi) {
@@ -201,6 +209,53 @@ TEST(Segmentation, ThinBandsAlongTheShoreSurviveTheMorphology) {
     EXPECT_GT(BandShare(line.mask, 4, 0, kSegWater), 0.9)
         << "a 4-row ice line along the shore, " << (joined ? "joined" : "not joined");
   }
+}
+
+// A shore lead's narrow end: ice from the shore down except a water strip `rows` tall against
+// the shore (columns 1400..1460: 90 work pixels, under the minimum component of its ROI), and
+// open water below row 250.
+cv::Mat ShoreStripFrame(int rows, unsigned seed) {
+  cv::Mat img(400, 1920, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> noise(0.0, 3.0);
+  for (int r = 0; r < img.rows; ++r) {
+    for (int c = 0; c < img.cols; ++c) {
+      cv::Vec3d bgr(206, 203, 199);  // grey ice
+      if (r < 100) {
+        const double g = ((r / 3 + c / 3) % 2) ? 120 : 95;  // grass and gravel
+        bgr = cv::Vec3d(g - 15, g, g + 5);
+      } else if (r >= 250 || (r < 100 + rows && c >= 1400 && c < 1460)) {
+        bgr = cv::Vec3d(175, 160, 148);  // water
+      }
+      img.at<cv::Vec3b>(r, c) = cv::Vec3b(cv::saturate_cast<uchar>(bgr[0] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[1] + noise(rng)),
+                                          cv::saturate_cast<uchar>(bgr[2] + noise(rng)));
+    }
+  }
+  return img;
+}
+
+// A small blue water piece against the shore is a strip of the lead between shore ice and the
+// shore, not noise: it stays water. With the rule off (shore_water_max_b below Lab b's range)
+// it is absorbed, as any small component.
+TEST(Segmentation, ASmallBlueWaterPieceAgainstTheShoreStaysWater) {
+  cv::Mat1b roi(400, 1920, static_cast<unsigned char>(0));
+  roi.rowRange(100, roi.rows).setTo(255);
+  SegmentationOptions o = PipelineLike();
+  o.min_component_fraction = 0.001;  // 144 work pixels: the 6-row piece is 90
+  const cv::Rect piece(1404, 100, 52, 6);
+  const auto share = [&](const cv::Mat1b& mask) {
+    return static_cast<double>(cv::countNonZero(mask(piece) == kSegWater)) /
+           static_cast<double>(piece.area());
+  };
+  const cv::Mat frame = ShoreStripFrame(6, 11);
+  const auto kept = SegmentIce(frame, roi, o);
+  ASSERT_TRUE(kept.stats.split) << kept.stats.decision;
+  EXPECT_GT(share(kept.mask), 0.8) << "the blue piece against the shore";
+
+  SegmentationOptions off = o;
+  off.shore_water_max_b = -200.0;
+  EXPECT_EQ(share(SegmentIce(frame, roi, off).mask), 0.0) << "without the rule";
 }
 
 // Open water with a floe (rows 200.., columns 900..1400) whose west tip tapers from 8 rows to
