@@ -26,6 +26,10 @@ void IceMapOptions::Check() const {
                                 std::to_string(vote_resolution_px));
   }
   positive(max_range_m, "max_range_m");
+  if (!(single_class_vote_weight > 0.0 && single_class_vote_weight <= 1.0)) {
+    throw std::invalid_argument("IceMapOptions.single_class_vote_weight: must be in (0, 1], got " +
+                                std::to_string(single_class_vote_weight));
+  }
   if (shore_fill_cells < 1 || shore_fill_cells > 8) {
     throw std::invalid_argument("IceMapOptions.shore_fill_cells: must be in 1..8, got " +
                                 std::to_string(shore_fill_cells));
@@ -280,6 +284,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
     const double ymax = 1.3 * std::max(in.cy + 1, in.height - in.cy) / in.fy;
     const double sd = DegToRad(obs.error.depression_deg);
     const double vote_row_px = std::hypot(obs.error.row_px, options.vote_resolution_px);
+    const double vote_scale = obs.single_class ? options.single_class_vote_weight : 1.0;
     // Only cells inside the view's ground footprint (bounding box of the image border's ground
     // points, rays above the horizon cut at max_range_m) need the exact projection.
     int r_lo = rows, r_hi = -1, c_lo = cols, c_hi = -1;
@@ -373,7 +378,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
           if (tap.At(soft.valid) < options.min_valid) continue;
           const double s_rad =
               RadialPrecision(range, height, sd, in.fy, vote_row_px, obs.error.height_m);
-          const double w = 1.0 / std::max(s_rad * s_rad, 1e-6);
+          const double w = vote_scale / std::max(s_rad * s_rad, 1e-6);
           pw[col] += static_cast<float>(w);
           pi[col] += static_cast<float>(w * tap.At(soft.ice));
         }

@@ -34,6 +34,14 @@ struct IceMapOptions {
   // one that takes a fogged lead for ice costs 1.1 m; bench/ACCURACY_NOTES.md finding 24).
   // 0: pose and row terms only.
   double vote_resolution_px = 1.5;
+  // The vote of a mask that is one class (its segmentation found no split: SegmentationStats.split
+  // false) is scaled by this. Such a frame decides its whole ROI from its median, so it cannot
+  // show a minority of the other class: in fog, zoomed shore frames with a fogged lead along
+  // their bottom rows came out all ice and, zoomed, outweighed the split views that saw the lead.
+  // reservoir-a seed 1, 2027-01-10 edge RMSE / p95 with 1 / 0.25 / 0.1: 0.252 / 0.617,
+  // 0.192 / 0.385, 0.190 / 0.385 m; seeds 2-3 and the other epochs within 0.005 m
+  // (bench/ACCURACY_NOTES.md finding 25). In (0, 1].
+  double single_class_vote_weight = 0.25;
   double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
   double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons
   double max_range_m = 2000.0;       // cells farther than this from a camera get no vote from it
@@ -54,6 +62,7 @@ struct IceObservation {
   cv::Mat1b mask;        // 0 undecided/outside, 1 water, 2 ice; size = image size
   ViewErrorModel error;  // weights the vote by the inverse monocular range variance
   double depression_correction_rad = 0.0;  // e.g. TriangulatedEdge::depression_correction_a_rad
+  bool single_class = false;  // the mask is one class by decision (no split), not by content
 };
 
 // BEV raster codes.

@@ -210,6 +210,38 @@ TEST(IceMap, AZoomedViewOutvotesWideViewsThatCannotResolveAStrip) {
   EXPECT_THROW(BuildIceMap(kReservoir, 0.0, obs, {}, pose_only), std::invalid_argument);
 }
 
+// In fog a zoomed frame can see too little of a lead to split, and its one class (ice, from the
+// frame's median) covers the lead too. It outweighs a wider split view that shows the lead,
+// unless a one-class vote counts for less (single_class_vote_weight).
+TEST(IceMap, AOneClassMaskDoesNotOutvoteASplitOne) {
+  const auto lead = [](const Eigen::Vector2d& g) {
+    return (g - Eigen::Vector2d(0, 150)).norm() > 6.0;
+  };
+  const auto all_ice = [](const Eigen::Vector2d&) { return true; };
+  auto view = [](double f) { return AimedView({0, -50, 10}, {0, 150}, f, 640, 480); };
+  std::vector<IceObservation> obs = {Observe(view(4000), lead), Observe(view(16000), all_ice)};
+  obs[1].single_class = true;
+  auto cell_at = [](const IceMap& m, const Eigen::Vector2d& g) {
+    const int col = static_cast<int>(std::floor((g.x() - m.raster_origin_en.x()) / m.cell_m));
+    const int row = static_cast<int>(std::floor((m.raster_origin_en.y() - g.y()) / m.cell_m));
+    return m.raster(row, col);
+  };
+  IceMapOptions equal;
+  equal.single_class_vote_weight = 1.0;
+  const IceMap outvoted = BuildIceMap(kReservoir, 0.0, obs, {}, equal);
+  const IceMap weighted = BuildIceMap(kReservoir, 0.0, obs, {});
+  for (const Eigen::Vector2d& g : {Eigen::Vector2d(0, 150), Eigen::Vector2d(-4, 148)}) {
+    SCOPED_TRACE(g.transpose());
+    EXPECT_EQ(cell_at(outvoted, g), kCellIce);
+    EXPECT_EQ(cell_at(weighted, g), kCellWater);
+  }
+  EXPECT_EQ(cell_at(weighted, {0.0, 160.0}), kCellIce);  // beside the lead both agree
+  for (const double bad : {0.0, 1.5}) {
+    equal.single_class_vote_weight = bad;
+    EXPECT_THROW(BuildIceMap(kReservoir, 0.0, obs, {}, equal), std::invalid_argument) << bad;
+  }
+}
+
 // A band of ice 0.9 m wide across the line of sight at 170 m from a 10 m high camera is one image
 // row: a mask blurred over a pixel before sampling loses three quarters of it (9 of 36 m2 left),
 // the default keeps it to a row's quantisation (32 m2).

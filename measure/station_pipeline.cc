@@ -508,6 +508,7 @@ IceMap MergePatrol(const std::vector<StationResult>& stations,
       o.view = c.view;  // already depression-corrected
       o.mask = c.mask;
       o.error = ErrorOf(cameras[c.camera], c);
+      o.single_class = !c.segmentation.split;
       obs.push_back(std::move(o));
       if (!c.triangulated.polylines.empty()) edges.push_back(c.triangulated);
     }
