@@ -76,6 +76,13 @@ IceObservation Observe(const CameraView& view, const IceTruth& truth) {
   return o;
 }
 
+// The map's code of the cell holding ground point g.
+unsigned char CellAt(const IceMap& m, const Eigen::Vector2d& g) {
+  const int col = static_cast<int>(std::floor((g.x() - m.raster_origin_en.x()) / m.cell_m));
+  const int row = static_cast<int>(std::floor((m.raster_origin_en.y() - g.y()) / m.cell_m));
+  return m.raster(row, col);
+}
+
 TEST(IceMap, FloeWithLeadAndShoreIce) {
   const IceMap map = BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {});
   EXPECT_NEAR(map.reservoir_area_m2, 50000.0, 1e-9);
@@ -189,23 +196,18 @@ TEST(IceMap, AZoomedViewOutvotesWideViewsThatCannotResolveAStrip) {
   const std::vector<IceObservation> obs = {
       Observe(view(-5, 1000), all_ice), Observe(view(0, 1000), all_ice),
       Observe(view(5, 1000), all_ice), Observe(view(0, 8000), strip)};
-  auto cell_at = [](const IceMap& m, const Eigen::Vector2d& g) {
-    const int col = static_cast<int>(std::floor((g.x() - m.raster_origin_en.x()) / m.cell_m));
-    const int row = static_cast<int>(std::floor((m.raster_origin_en.y() - g.y()) / m.cell_m));
-    return m.raster(row, col);
-  };
   IceMapOptions pose_only;
   pose_only.vote_resolution_px = 0.0;
   const IceMap outvoted = BuildIceMap(kReservoir, 0.0, obs, {}, pose_only);
   const IceMap resolved = BuildIceMap(kReservoir, 0.0, obs, {});
   for (const double n : {149.6, 150.5, 151.4}) {
     SCOPED_TRACE(n);
-    EXPECT_EQ(cell_at(outvoted, {0.0, n}), kCellIce);
-    EXPECT_EQ(cell_at(resolved, {0.0, n}), kCellWater);
+    EXPECT_EQ(CellAt(outvoted, {0.0, n}), kCellIce);
+    EXPECT_EQ(CellAt(resolved, {0.0, n}), kCellWater);
   }
   // Beside the strip every view agrees.
-  EXPECT_EQ(cell_at(resolved, {0.0, 147.0}), kCellIce);
-  EXPECT_EQ(cell_at(resolved, {0.0, 154.0}), kCellIce);
+  EXPECT_EQ(CellAt(resolved, {0.0, 147.0}), kCellIce);
+  EXPECT_EQ(CellAt(resolved, {0.0, 154.0}), kCellIce);
   pose_only.vote_resolution_px = -1.0;
   EXPECT_THROW(BuildIceMap(kReservoir, 0.0, obs, {}, pose_only), std::invalid_argument);
 }
@@ -221,21 +223,16 @@ TEST(IceMap, AOneClassMaskDoesNotOutvoteASplitOne) {
   auto view = [](double f) { return AimedView({0, -50, 10}, {0, 150}, f, 640, 480); };
   std::vector<IceObservation> obs = {Observe(view(4000), lead), Observe(view(16000), all_ice)};
   obs[1].single_class = true;
-  auto cell_at = [](const IceMap& m, const Eigen::Vector2d& g) {
-    const int col = static_cast<int>(std::floor((g.x() - m.raster_origin_en.x()) / m.cell_m));
-    const int row = static_cast<int>(std::floor((m.raster_origin_en.y() - g.y()) / m.cell_m));
-    return m.raster(row, col);
-  };
   IceMapOptions equal;
   equal.single_class_vote_weight = 1.0;
   const IceMap outvoted = BuildIceMap(kReservoir, 0.0, obs, {}, equal);
   const IceMap weighted = BuildIceMap(kReservoir, 0.0, obs, {});
   for (const Eigen::Vector2d& g : {Eigen::Vector2d(0, 150), Eigen::Vector2d(-4, 148)}) {
     SCOPED_TRACE(g.transpose());
-    EXPECT_EQ(cell_at(outvoted, g), kCellIce);
-    EXPECT_EQ(cell_at(weighted, g), kCellWater);
+    EXPECT_EQ(CellAt(outvoted, g), kCellIce);
+    EXPECT_EQ(CellAt(weighted, g), kCellWater);
   }
-  EXPECT_EQ(cell_at(weighted, {0.0, 160.0}), kCellIce);  // beside the lead both agree
+  EXPECT_EQ(CellAt(weighted, {0.0, 160.0}), kCellIce);  // beside the lead both agree
   for (const double bad : {0.0, 1.5}) {
     equal.single_class_vote_weight = bad;
     EXPECT_THROW(BuildIceMap(kReservoir, 0.0, obs, {}, equal), std::invalid_argument) << bad;
