@@ -83,6 +83,11 @@ void StationPipelineOptions::Check() const {
   if (!(roi_erode_px >= 0.0)) {
     throw std::invalid_argument("StationPipelineOptions.roi_erode_px: must be >= 0");
   }
+  if (!(keyframe_land_margin_deg >= 0.0 && keyframe_land_margin_deg <= 5.0)) {
+    throw std::invalid_argument(
+        "StationPipelineOptions.keyframe_land_margin_deg: must be in 0..5, got " +
+        std::to_string(keyframe_land_margin_deg));
+  }
   if (!(keyframe_fit_max_rms_px >= 0.0)) {
     throw std::invalid_argument(
         "StationPipelineOptions.keyframe_fit_max_rms_px: must be >= 0, got " +
@@ -440,6 +445,13 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   cv::Mat1b land;
   ReservoirMasks(v0, shoreline, surface_up_m, options.roi_step_px, options.land_margin_m, nullptr,
                  &land);
+  const double margin_px = DegToRad(options.keyframe_land_margin_deg) * v0.intrinsics.fy;
+  if (margin_px >= 1.0 && cv::countNonZero(land) > 0) {
+    // Land at least margin_px from every non-land pixel (the frame's border is not one).
+    cv::Mat1f dist;
+    cv::distanceTransform(land, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+    land = dist > margin_px;
+  }
   key.land_mask = land;
   key.intrinsics = PinholeOf(v0.intrinsics);
   const Pointing p0 = PointingOf(v0.angles);

@@ -78,6 +78,14 @@ struct StationPipelineOptions {
   int roi_step_px = 4;          // the ROI is ray-cast on this pixel grid, then upsampled
   double roi_erode_px = 2.0;    // keeps the shoreline's own pixels out of the segmentation
   double land_margin_m = 3.0;   // land for registration: this far outside the shoreline
+  // ... and at least this angle (pixels: the angle times fy) from the shoreline as the keyframe's
+  // reported pose projects it: that pose is off by the head's pointing (0.05 deg per move), and a
+  // zoomed shore view's 3 m are a few pixels. Why: reservoir-a seed 5, s12 cam-east (fy 21,770,
+  // 240 m; 3 m is 12 px, its keyframe 16 px off): the land mask took in the shore's first rows
+  // of the surface, which changed from water to an ice strip, and the registration found a
+  // rotation of -0.09 deg (correlation 0.85) and was rejected; the same frames registered on the
+  // land alone gave 0.002 deg (0.98) and the true motion (bench/ACCURACY_NOTES.md finding 26).
+  double keyframe_land_margin_deg = 0.1;
   double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
   int stereo_iterations = 2;    // A corrects from B and B from A, repeated

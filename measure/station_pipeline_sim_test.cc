@@ -269,5 +269,39 @@ TEST(StationPipelineSim, AKeyframeFitWithALargeResidualIsNotUsed) {
   EXPECT_EQ(unfitted->absolute_depression_sigma_deg, 0.0);
 }
 
+// The keyframe's land for the registration stays keyframe_land_margin_deg (in pixels: times fy)
+// clear of the shoreline as its reported pose projects it, on top of land_margin_m: that pose is
+// off by the head's pointing, and the surface's first rows change with the ice.
+TEST(StationPipelineSim, TheKeyframesLandKeepsClearOfTheShorelineByThePointingMargin) {
+  const Station st = RenderStation({0.0, -20.0}, 0.04, -0.06);
+  const StationFrame& f = st.frames[0];
+  const PipelineCamera& cam = st.cameras[0];
+  StationPipelineOptions options;
+  const CameraView v0 = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration, f.pan_deg,
+                                            f.tilt_deg, f.zoom);
+  cv::Mat1b cast;
+  ReservoirMasks(v0, st.shoreline, st.surface_up_m, options.roi_step_px, options.land_margin_m,
+                 nullptr, &cast);
+  cv::Mat1f dist;
+  cv::distanceTransform(cast, dist, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  const double margin_px = DegToRad(options.keyframe_land_margin_deg) * v0.intrinsics.fy;
+  ASSERT_GT(margin_px, 2.0);
+  ASSERT_GT(cv::countNonZero(cast & (dist <= margin_px)), 1000) << "land near the shoreline";
+
+  const auto key = BuildKeyframe({f}, cam, st.shoreline, st.surface_up_m, options);
+  ASSERT_TRUE(key);
+  const cv::Mat1b land = key->land_mask != 0;
+  EXPECT_GT(cv::countNonZero(land), cv::countNonZero(cast) / 2);
+  EXPECT_EQ(cv::countNonZero(land & (cast == 0)), 0) << "land the cast does not have";
+  EXPECT_EQ(cv::countNonZero(land & (dist <= margin_px)), 0) << "land within the margin";
+
+  options.keyframe_land_margin_deg = 0.0;
+  const auto plain = BuildKeyframe({f}, cam, st.shoreline, st.surface_up_m, options);
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(cv::countNonZero((plain->land_mask != 0) != (cast != 0)), 0);
+  options.keyframe_land_margin_deg = -0.1;
+  EXPECT_THROW(options.Check(), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace icewatch::measure
