@@ -84,7 +84,9 @@ struct StationPipelineOptions {
   // 240 m; 3 m is 12 px, its keyframe 16 px off): the land mask took in the shore's first rows
   // of the surface, which changed from water to an ice strip, and the registration found a
   // rotation of -0.09 deg (correlation 0.85) and was rejected; the same frames registered on the
-  // land alone gave 0.002 deg (0.98) and the true motion (bench/ACCURACY_NOTES.md finding 26).
+  // land alone gave 0.002 deg (0.98) and the true motion. Seeds 1-5, median edge RMSE 0.158 /
+  // 0.142 / 0.177 / 0.162 / 0.176 -> 0.130 / 0.110 / 0.159 / 0.123 / 0.126 m, worst p95 0.727 ->
+  // 0.504 m (bench/ACCURACY_NOTES.md finding 26). 0: land_margin_m only.
   double keyframe_land_margin_deg = 0.1;
   double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
