@@ -152,10 +152,19 @@ struct ShoreKeep {
   double max_mean = 0.0;
 };
 
+// Whether an 8-neighbour of (r, c) lies outside the ROI (beyond the window's edge does not count).
+bool NextToOutside(const cv::Mat1b& roi, int r, int c) {
+  for (int rr = std::max(r - 1, 0); rr <= std::min(r + 1, roi.rows - 1); ++rr) {
+    for (int col = std::max(c - 1, 0); col <= std::min(c + 1, roi.cols - 1); ++col) {
+      if (roi(rr, col) == 0) return true;
+    }
+  }
+  return false;
+}
+
 // True when component i of cc (bounding box x0..x1, y0..y1) satisfies `keep`.
 bool KeptAtShore(const cv::Mat1i& cc, int i, int x0, int y0, int x1, int y1,
                  const ShoreKeep& keep) {
-  const cv::Mat1b& roi = *keep.roi;
   bool touches = false;
   double sum = 0.0;
   long n = 0;
@@ -166,17 +175,7 @@ bool KeptAtShore(const cv::Mat1i& cc, int i, int x0, int y0, int x1, int y1,
       if (p[c] != i) continue;
       sum += v[c];
       ++n;
-      for (int dr = -1; dr <= 1 && !touches; ++dr) {
-        const int rr = r + dr;
-        if (rr < 0 || rr >= roi.rows) continue;
-        for (int dc = -1; dc <= 1; ++dc) {
-          const int cc2 = c + dc;
-          if (cc2 >= 0 && cc2 < roi.cols && roi(rr, cc2) == 0) {
-            touches = true;
-            break;
-          }
-        }
-      }
+      touches = touches || NextToOutside(*keep.roi, r, c);
     }
   }
   return touches && n > 0 && sum / static_cast<double>(n) <= keep.max_mean;
