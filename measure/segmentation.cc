@@ -135,13 +135,6 @@ inline void FeatureVector(const Features& f, const SegmentationOptions& o, int r
   out[3] = static_cast<float>(o.weight_b) * f.b(r, c);
 }
 
-double Median(std::vector<float> v) {
-  if (v.empty()) return 0.0;
-  auto mid = v.begin() + static_cast<long>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
-
 // Removes connected components of `label` smaller than min_area by giving them `other`.
 // bin, cc: work buffers.
 // What keeps a small component from RemoveSmall: it touches the ROI's border (an 8-neighbour
@@ -241,19 +234,24 @@ void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& k
   PutBackTouching(shore_ice & roi & ~*opened, max_area, opened);
 }
 
-// One clustering attempt with k clusters: the least blue cluster is the ice candidate and every
-// other neutral cluster is ice too (a wet, darker margin or the shaded part of a sheet: with
-// k >= 3 it takes a cluster of its own); water is what shows the sky's blue, the non-neutral
-// clusters. Open water mirrors the sky and shows its own blue-brown depth while ice and snow
-// scatter neutrally; brightness is no guide on its own (at grazing angles far water reflects the
-// bright sky and outshines grey ice). Why no neutral water: the least blue cluster is not always
-// ice. In fog, with the pose unrefined, shore land leaks into the ROI's far edge as a small,
-// textured, slightly yellow cluster (b +2..+3); a neutral snow cover 4 b units bluer than it
-// was then called water whole (reservoir-a 2027-01-10, --keyframes 16: s02 cam-west's ROI,
-// 99 % snow, came out all water; 5 % of the reservoir lost). Every correct split on reservoir-a
-// had its water at b <= -5 (bench/ACCURACY_NOTES.md finding 15).
+// One clustering attempt with k clusters. Two ways to read the clusters:
+// - colour (tried first): the least blue cluster is the ice candidate and every other neutral
+//   cluster is ice too (a wet, darker margin or the shaded part of a sheet: with k >= 3 it takes
+//   a cluster of its own); water is what shows the sky's blue, the non-neutral clusters. Open
+//   water mirrors the sky and shows its own blue-brown depth while ice and snow scatter
+//   neutrally; brightness is no guide on its own (at grazing angles far water reflects the bright
+//   sky and outshines grey ice). Why no neutral water here: the least blue cluster is not always
+//   ice. In fog, with the pose unrefined, shore land leaks into the ROI's far edge as a small,
+//   textured, slightly yellow cluster; a neutral snow cover 4 b units bluer than it was then
+//   called water whole (bench/ACCURACY_NOTES.md finding 15).
+// - brightness (when colour finds no split): real winter water is rarely blue; dark open water
+//   beside a bright sheet is neutral too. The brightest cluster is the ice candidate, with every
+//   neutral cluster within min_split_dl / 2 of it; it must be min_split_dl brighter than every
+//   water cluster, not bluer than the water (a bright sky reflection is bluer than the dark
+//   water beside it) and not sparkling (sun glint).
 struct SplitTrial {
   bool split = false;
+  bool by_brightness = false;
   std::string why;
   double fisher = 0.0;
   int k = 2;
@@ -262,64 +260,67 @@ struct SplitTrial {
   double ice_l = 0.0, ice_texture = 0.0;
 };
 
-SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
-                    const cv::Mat1f& samples, int k, const SegmentationOptions& o) {
-  SplitTrial t;
-  t.k = k;
-  cv::Mat1i best;
-  cv::theRNG().state = o.seed;
-  cv::kmeans(samples, k, best,
-             cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
-             o.kmeans_attempts, cv::KMEANS_PP_CENTERS, t.centres);
-  std::vector<std::array<double, kDims>> raw(static_cast<size_t>(k), {0, 0, 0, 0});
-  std::vector<long> cnt(static_cast<size_t>(k), 0);
+// Mean raw features [L, texture, a, b] per cluster.
+using ClusterMeans = std::vector<std::array<double, kDims>>;
+
+ClusterMeans MeansOf(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                     const cv::Mat1i& labels, int k, std::vector<long>* counts) {
+  ClusterMeans raw(static_cast<size_t>(k), {0, 0, 0, 0});
+  counts->assign(static_cast<size_t>(k), 0);
   for (size_t i = 0, s = 0; i < pts.size(); i += step, ++s) {
-    const auto c = static_cast<size_t>(best(static_cast<int>(s)));
+    const auto c = static_cast<size_t>(labels(static_cast<int>(s)));
     const cv::Point& p = pts[i];
     raw[c][0] += f.l(p);
     raw[c][1] += f.texture(p);
     raw[c][2] += f.a(p);
     raw[c][3] += f.b(p);
-    ++cnt[c];
+    ++(*counts)[c];
   }
   for (size_t c = 0; c < raw.size(); ++c) {
-    for (double& v : raw[c]) v /= static_cast<double>(std::max<long>(1, cnt[c]));
+    for (double& v : raw[c]) v /= static_cast<double>(std::max<long>(1, (*counts)[c]));
   }
-  size_t ice = 0;
+  return raw;
+}
+
+// Which clusters are ice, by colour or by brightness (see SplitTrial); returns the candidate.
+size_t AssignIce(const ClusterMeans& raw, bool by_brightness, const SegmentationOptions& o,
+                 std::vector<bool>* is_ice) {
+  const int key = by_brightness ? 0 : 3;  // L or b
+  size_t ice = 0, darkest = 0;
   for (size_t c = 1; c < raw.size(); ++c) {
-    if (raw[c][3] > raw[ice][3]) ice = c;
+    if (raw[c][key] > raw[ice][key]) ice = c;
+    if (raw[c][0] < raw[darkest][0]) darkest = c;
   }
-  auto neutral_cluster = [&](size_t c) {
-    return std::abs(raw[c][3]) <= o.ice_max_chroma && std::abs(raw[c][2]) <= o.ice_max_chroma;
-  };
-  t.is_ice.assign(raw.size(), false);
-  t.is_ice[ice] = true;
+  is_ice->assign(raw.size(), false);
+  (*is_ice)[ice] = true;
   for (size_t c = 0; c < raw.size(); ++c) {
-    if (c != ice && neutral_cluster(c)) t.is_ice[c] = true;
+    if (c == ice) continue;
+    if (by_brightness) {
+      // Water is the darkest cluster and any within half the contrast of it; the rest is ice
+      // (a grey bare sheet beside snow on ice is ice too).
+      (*is_ice)[c] = raw[c][0] >= raw[darkest][0] + 0.5 * o.min_split_dl;
+    } else {
+      (*is_ice)[c] =
+          std::abs(raw[c][3]) <= o.ice_max_chroma && std::abs(raw[c][2]) <= o.ice_max_chroma;
+    }
   }
-  long n_ice_set = 0;
-  for (size_t c = 0; c < raw.size(); ++c) {
-    if (!t.is_ice[c]) continue;
-    t.ice_l += raw[c][0] * static_cast<double>(cnt[c]);
-    t.ice_texture += raw[c][1] * static_cast<double>(cnt[c]);
-    n_ice_set += cnt[c];
-  }
-  t.ice_l /= static_cast<double>(std::max<long>(1, n_ice_set));
-  t.ice_texture /= static_cast<double>(std::max<long>(1, n_ice_set));
-  // Separation of the ice cluster from the rest along the line to the water's mean centre.
+  return ice;
+}
+
+// Fisher separation of the ice set from the rest along the line between their mean centres.
+double SplitFisher(const cv::Mat1f& samples, const cv::Mat1i& labels, const cv::Mat1f& centres,
+                   const std::vector<bool>& is_ice, const std::vector<long>& cnt,
+                   double* ice_share) {
   cv::Vec<float, kDims> water_centre(0, 0, 0, 0), ice_centre(0, 0, 0, 0), axis;
-  long n_water = 0;
-  double min_db = 1e9;  // over the water clusters; 1e9 when every cluster is ice
-  for (size_t c = 0; c < raw.size(); ++c) {
-    cv::Vec<float, kDims>& centre = t.is_ice[c] ? ice_centre : water_centre;
+  long n_ice = 0, n_water = 0;
+  for (size_t c = 0; c < is_ice.size(); ++c) {
+    cv::Vec<float, kDims>& centre = is_ice[c] ? ice_centre : water_centre;
     for (int d = 0; d < kDims; ++d)
-      centre[d] += static_cast<float>(cnt[c]) * t.centres(static_cast<int>(c), d);
-    if (t.is_ice[c]) continue;
-    n_water += cnt[c];
-    min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
+      centre[d] += static_cast<float>(cnt[c]) * centres(static_cast<int>(c), d);
+    (is_ice[c] ? n_ice : n_water) += cnt[c];
   }
   if (n_water > 0) water_centre *= 1.f / static_cast<float>(n_water);
-  ice_centre *= 1.f / static_cast<float>(std::max<long>(1, n_ice_set));
+  ice_centre *= 1.f / static_cast<float>(std::max<long>(1, n_ice));
   for (int d = 0; d < kDims; ++d) axis[d] = ice_centre[d] - water_centre[d];
   const double len = cv::norm(axis);
   if (len > 1e-6) axis *= static_cast<float>(1.0 / len);
@@ -328,7 +329,7 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
   for (int i = 0; i < samples.rows; ++i) {
     double pr = 0;
     for (int d = 0; d < kDims; ++d) pr += axis[d] * samples(i, d);
-    const int side = t.is_ice[static_cast<size_t>(best(i))] ? 1 : 0;
+    const int side = is_ice[static_cast<size_t>(labels(i))] ? 1 : 0;
     sum[side] += pr;
     sum2[side] += pr * pr;
     ++n[side];
@@ -340,15 +341,81 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
       var[s] = std::max(0.0, sum2[s] / n[s] - mean[s] * mean[s]);
     }
   }
-  t.fisher = std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
-  const double ice_frac = static_cast<double>(n[1]) / std::max(1, samples.rows);
-  const bool neutral = neutral_cluster(ice);
+  *ice_share = static_cast<double>(n[1]) / std::max(1, samples.rows);
+  return std::abs(mean[1] - mean[0]) / std::sqrt(0.5 * (var[0] + var[1]) + 1e-6);
+}
+
+// Why a brightness split is not one (empty: it is).
+std::string BrightnessVeto(const ClusterMeans& raw, const std::vector<bool>& is_ice,
+                           const std::vector<long>& cnt, const SegmentationOptions& o) {
+  double ice_l = 0.0, water_l = 0.0, water_b = 0.0, water_tex = 0.0;
+  long n_water = 0, n_ice = 0;
+  for (size_t c = 0; c < raw.size(); ++c) {
+    if (is_ice[c]) {
+      ice_l += raw[c][0] * static_cast<double>(cnt[c]);
+      n_ice += cnt[c];
+      continue;
+    }
+    water_l += raw[c][0] * static_cast<double>(cnt[c]);
+    water_b += raw[c][3] * static_cast<double>(cnt[c]);
+    water_tex += raw[c][1] * static_cast<double>(cnt[c]);
+    n_water += cnt[c];
+  }
+  ice_l /= static_cast<double>(std::max<long>(1, n_ice));
+  water_l /= static_cast<double>(std::max<long>(1, n_water));
+  water_b /= static_cast<double>(std::max<long>(1, n_water));
+  water_tex /= static_cast<double>(std::max<long>(1, n_water));
+  for (size_t c = 0; c < raw.size(); ++c) {
+    if (!is_ice[c]) continue;
+    if (std::hypot(raw[c][2], raw[c][3]) > o.cues.neutral_max_chroma) return "no neutral cluster";
+    if (raw[c][3] < water_b - o.cues.reference_min_spread_ab) return "brighter side bluer: sky";
+    if (raw[c][1] > 2.0 * water_tex + 1.0) return "brighter side sparkles: glint";
+  }
+  if (ice_l - water_l < o.min_split_dl) return "no brightness contrast";
+  return "";
+}
+
+SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                    const cv::Mat1f& samples, int k, bool by_brightness,
+                    const SegmentationOptions& o) {
+  SplitTrial t;
+  t.k = k;
+  t.by_brightness = by_brightness;
+  cv::Mat1i best;
+  cv::theRNG().state = o.seed;
+  cv::kmeans(samples, k, best,
+             cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
+             o.kmeans_attempts, cv::KMEANS_PP_CENTERS, t.centres);
+  std::vector<long> cnt;
+  const ClusterMeans raw = MeansOf(f, pts, step, best, k, &cnt);
+  const size_t ice = AssignIce(raw, by_brightness, o, &t.is_ice);
+  long n_ice_set = 0, n_water = 0;
+  double min_db = 1e9;  // over the water clusters; 1e9 when every cluster is ice
+  for (size_t c = 0; c < raw.size(); ++c) {
+    if (!t.is_ice[c]) {
+      n_water += cnt[c];
+      min_db = std::min(min_db, raw[ice][3] - raw[c][3]);
+      continue;
+    }
+    t.ice_l += raw[c][0] * static_cast<double>(cnt[c]);
+    t.ice_texture += raw[c][1] * static_cast<double>(cnt[c]);
+    n_ice_set += cnt[c];
+  }
+  t.ice_l /= static_cast<double>(std::max<long>(1, n_ice_set));
+  t.ice_texture /= static_cast<double>(std::max<long>(1, n_ice_set));
+  double ice_frac = 0.0;
+  t.fisher = SplitFisher(samples, best, t.centres, t.is_ice, cnt, &ice_frac);
+  const bool neutral =
+      std::abs(raw[ice][3]) <= o.ice_max_chroma && std::abs(raw[ice][2]) <= o.ice_max_chroma;
   if (n_water == 0) {
-    t.why = "no colour contrast";
+    t.why = by_brightness ? "no brightness contrast" : "no colour contrast";
   } else if (std::min(ice_frac, 1.0 - ice_frac) < o.min_cluster_fraction) {
     t.why = "one class (smaller cluster too small)";
   } else if (t.fisher < o.min_split_fisher) {
     t.why = "one class (clusters overlap)";
+  } else if (by_brightness) {
+    t.why = BrightnessVeto(raw, t.is_ice, cnt, o);
+    t.split = t.why.empty();
   } else if (!neutral) {
     t.why = "no neutral cluster";
   } else if (min_db < o.min_split_db) {
@@ -357,6 +424,132 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
     t.split = true;
   }
   return t;
+}
+
+// Two clusters first; when ice is a small share, 2-means splits the water by range instead, so
+// three clusters get a second chance at isolating it, and a fourth isolates a thin band of ice
+// seen from afar (a few tenths of a percent of the ROI). Colour first, then brightness.
+SplitTrial BestSplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                     const cv::Mat1f& samples, const SegmentationOptions& o) {
+  SplitTrial first;
+  for (int k = 2; k <= 4; ++k) {
+    SplitTrial t = TrySplit(f, pts, step, samples, k, false, o);
+    if (t.split) return t;
+    if (k == 2) first = std::move(t);
+  }
+  // By brightness, three clusters first: dark water, grey bare ice and snow on ice are three
+  // levels, and two clusters put the grey ice with the water.
+  for (const int k : {3, 2, 4}) {
+    SplitTrial t = TrySplit(f, pts, step, samples, k, true, o);
+    if (t.split) return t;
+  }
+  return first;  // the colour 2-means trial: its reason and separation go to the stats
+}
+
+// Robust statistics of the ROI points (every step-th) for which keep(label) holds.
+template <typename Keep>
+SurfaceStats StatsOf(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                     const cv::Mat1b& lab_w, Keep keep) {
+  std::vector<float> l, a, b, t;
+  for (size_t i = 0; i < pts.size(); i += step) {
+    if (!keep(lab_w(pts[i]))) continue;
+    l.push_back(f.l(pts[i]));
+    a.push_back(f.a(pts[i]));
+    b.push_back(f.b(pts[i]));
+    t.push_back(f.texture(pts[i]));
+  }
+  SurfaceStats s;
+  s.pixels = static_cast<long>(l.size() * step);
+  if (l.empty()) return s;
+  auto quantile = [](std::vector<float>& v, double q) {
+    auto it = v.begin() + static_cast<long>(q * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), it, v.end());
+    return static_cast<double>(*it);
+  };
+  const double p10 = quantile(l, 0.1), p90 = quantile(l, 0.9);
+  s.l = quantile(l, 0.5);
+  s.l_spread = (p90 - p10) / 2.56;
+  s.a = quantile(a, 0.5);
+  s.b = quantile(b, 0.5);
+  s.texture = quantile(t, 0.5);
+  return s;
+}
+
+// Labels every ROI point by its nearest cluster; sun glint (much brighter than the ice and
+// sparkling) goes back to water.
+void LabelBySplit(const Features& f, const std::vector<cv::Point>& pts, const SplitTrial& trial,
+                  const SegmentationOptions& options, cv::Mat1b lab_w) {
+  const float glare_l = static_cast<float>(trial.ice_l + options.glare_l_margin);
+  const float glare_t = static_cast<float>(2.0 * trial.ice_texture + 1.0);
+  for (const cv::Point& p : pts) {
+    float v[kDims];
+    FeatureVector(f, options, p.y, p.x, v);
+    int nearest = 0;
+    double best_d = 1e30;
+    for (int c = 0; c < trial.k; ++c) {
+      double d2 = 0;
+      for (int d = 0; d < kDims; ++d)
+        d2 += (v[d] - trial.centres(c, d)) * (v[d] - trial.centres(c, d));
+      if (d2 < best_d) {
+        best_d = d2;
+        nearest = c;
+      }
+    }
+    bool ice = trial.is_ice[static_cast<size_t>(nearest)];
+    if (ice && f.l(p) > glare_l && f.texture(p) > glare_t) ice = false;
+    lab_w(p) = ice ? kSegIce : kSegWater;
+  }
+}
+
+// Morphology on the ice layer (inside the ROI only), then small islands of either class.
+void CleanSplitMask(const Features& f, const cv::Mat1b& roi_w, long n_roi,
+                    const SegmentationOptions& options, const cv::Size& ws, const cv::Rect& win,
+                    Scratch& sc, cv::Mat1b lab_w) {
+  if (options.morph_radius > 0) {
+    const cv::Mat k = cv::getStructuringElement(
+        cv::MORPH_ELLIPSE, cv::Size(2 * options.morph_radius + 1, 2 * options.morph_radius + 1));
+    cv::Mat1b ice = WindowOf(sc.ice_w_buf, ws, win, CV_8U);
+    cv::Mat1b grown = WindowOf(sc.grown_w_buf, ws, win, CV_8U);
+    cv::compare(lab_w, kSegIce, ice, cv::CMP_EQ);
+    // Isolated constant border with the default morphology value: pixels beyond the window
+    // neither grow nor shrink the ice, as beyond the frame.
+    const int border = cv::BORDER_CONSTANT | cv::BORDER_ISOLATED;
+    cv::morphologyEx(ice, grown, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
+    // The ROI's border (the shore) is not an ice/water boundary: an opening with the land
+    // counted as ice keeps ice that is thin only because it meets the shore (a far view sees
+    // where an edge meets the shore as a sliver of a few rows). Such rescued ice is kept where
+    // it touches ice the plain opening kept and is small (max_shore_rescue_px): not long
+    // lines along the shore. For the closing the land counts as water, as before, so a water
+    // strip along the shore is not filled.
+    if (options.max_shore_rescue_px > 0) {
+      RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, &grown);
+    }
+    if (options.max_tip_rescue_px > 0) {
+      PutBackTouching(ice & roi_w & ~grown, options.max_tip_rescue_px, &grown);
+    }
+    cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
+    cv::bitwise_and(ice, roi_w, ice);
+    lab_w.setTo(kSegWater, roi_w);
+    lab_w.setTo(kSegIce, ice);
+  }
+  const int min_area = static_cast<int>(options.min_component_fraction * n_roi);
+  if (min_area > 1) {
+    const cv::Mat1b bin = WindowOf(sc.bin_buf, ws, win, CV_8U);
+    const cv::Mat1i cc = WindowOf(sc.cc_buf, ws, win, CV_32S);
+    RemoveSmall(lab_w, kSegIce, kSegWater, min_area, bin, cc);
+    // Blue water against the shore stays (SegmentationOptions.shore_water_max_b).
+    RemoveSmall(lab_w, kSegWater, kSegIce, min_area, bin, cc,
+                {&roi_w, &f.b, options.shore_water_max_b});
+  }
+}
+
+// A brightness split whose bright side is far darker than the bright neutral surfaces around it
+// (snow on the shore, the sky) is reflections on water (the sky's and the trees' on calm water),
+// not a sheet: without colour contrast the two sides are told apart only by how bright they
+// are against the scene's white.
+bool BrightSideIsNotSnow(const SurfaceStats& ice_side, const ShoreContext& context,
+                         const SegmentationCueOptions& cues) {
+  return context.has_bright_neutral && context.bright_l - ice_side.l >= cues.context_water_margin_l;
 }
 
 }  // namespace
@@ -372,8 +565,7 @@ void SegmentationOptions::Check() const {
   Require(min_split_fisher > 0, "min_split_fisher", min_split_fisher, "must be > 0");
   Require(min_cluster_fraction >= 0 && min_cluster_fraction < 0.5, "min_cluster_fraction",
           min_cluster_fraction, "must be in [0, 0.5)");
-  Require(single_class_ice_min_l > 0 && single_class_ice_min_l <= 100, "single_class_ice_min_l",
-          single_class_ice_min_l, "must be in (0, 100]");
+  Require(min_split_dl > 0, "min_split_dl", min_split_dl, "must be > 0");
   Require(glare_l_margin > 0, "glare_l_margin", glare_l_margin, "must be > 0");
   Require(morph_radius >= 0 && morph_radius <= 20, "morph_radius", morph_radius,
           "must be in [0, 20]");
@@ -385,18 +577,28 @@ void SegmentationOptions::Check() const {
           "must be finite");
   Require(kmeans_attempts >= 1 && kmeans_attempts <= 20, "kmeans_attempts", kmeans_attempts,
           "must be in [1, 20]");
+  cues.Check();
 }
 
-SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
-                              const SegmentationOptions& options) {
-  options.Check();
-  const auto t0 = std::chrono::steady_clock::now();
+namespace {
+
+// The frame at the segmentation's work resolution, with its ROI and the window that holds it.
+struct WorkFrame {
+  double scale = 1.0;
+  cv::Mat image;     // work image (the frame itself at scale 1)
+  cv::Mat1b roi;     // work-size ROI, 255 inside (sc.roi)
+  cv::Mat1b roi_full;  // the caller's ROI (shared, read only), or all-255
+  cv::Rect win;
+};
+
+WorkFrame PrepareWork(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
+                      const SegmentationOptions& options, Scratch& sc) {
   if (frame_bgr.empty() || frame_bgr.type() != CV_8UC3) {
     throw std::invalid_argument("SegmentIce: frame must be a non-empty 8-bit BGR image (CV_8UC3)");
   }
-  cv::Mat1b roi_full;
+  WorkFrame w;
   if (roi_in.empty()) {
-    roi_full = cv::Mat1b(frame_bgr.size(), 255);
+    w.roi_full = cv::Mat1b(frame_bgr.size(), 255);
   } else {
     if (roi_in.size() != frame_bgr.size() || roi_in.type() != CV_8U) {
       throw std::invalid_argument("SegmentIce: ROI mask must be CV_8U of the frame's size (" +
@@ -404,56 +606,112 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
                                   std::to_string(frame_bgr.rows) + "), got " +
                                   std::to_string(roi_in.cols) + "x" + std::to_string(roi_in.rows));
     }
-    roi_full = roi_in;  // shared, read only: nonzero = inside
+    w.roi_full = roi_in;  // shared, read only: nonzero = inside
   }
-
-  // Work resolution.
-  double scale = 1.0;
   if (options.work_width > 0 && frame_bgr.cols > options.work_width) {
-    scale = static_cast<double>(options.work_width) / frame_bgr.cols;
+    w.scale = static_cast<double>(options.work_width) / frame_bgr.cols;
   }
-  Scratch& sc = ThreadScratch();
-  cv::Mat work;
-  cv::Mat1b& roi = sc.roi;
-  if (scale < 1.0) {
+  if (w.scale < 1.0) {
     const cv::Size ws(options.work_width,
-                      std::max(1, static_cast<int>(std::lround(frame_bgr.rows * scale))));
+                      std::max(1, static_cast<int>(std::lround(frame_bgr.rows * w.scale))));
     cv::resize(frame_bgr, sc.work, ws, 0, 0, cv::INTER_AREA);
-    work = sc.work;
-    cv::resize(roi_full, sc.labels, ws, 0, 0, cv::INTER_NEAREST);
-    cv::compare(sc.labels, 0, roi, cv::CMP_NE);
+    w.image = sc.work;
+    cv::resize(w.roi_full, sc.labels, ws, 0, 0, cv::INTER_NEAREST);
+    cv::compare(sc.labels, 0, sc.roi, cv::CMP_NE);
   } else {
-    work = frame_bgr;
-    cv::compare(roi_full, 0, roi, cv::CMP_NE);
+    w.image = frame_bgr;
+    cv::compare(w.roi_full, 0, sc.roi, cv::CMP_NE);
   }
+  w.roi = sc.roi;
   // Everything up to the labels runs in a window: the ROI's bounding box (about half of a
   // station's frame) plus a margin that holds the texture window and the morphology's reach, so
   // no value read on an ROI pixel changes. Outside it features are never read and labels stay
   // kSegOutside. Points (pts) are window coordinates.
-  cv::Rect win = cv::boundingRect(roi);
-  const cv::Rect frame_rect(0, 0, work.cols, work.rows);
-  if (win.area() == 0) {
-    win = frame_rect;
+  w.win = cv::boundingRect(w.roi);
+  const cv::Rect frame_rect(0, 0, w.image.cols, w.image.rows);
+  if (w.win.area() == 0) {
+    w.win = frame_rect;
   } else {
     const int margin = std::max(options.texture_radius, 4 * options.morph_radius) + 2;
-    win = cv::Rect(win.x - margin, win.y - margin, win.width + 2 * margin,
-                   win.height + 2 * margin) &
-          frame_rect;
+    w.win = cv::Rect(w.win.x - margin, w.win.y - margin, w.win.width + 2 * margin,
+                     w.win.height + 2 * margin) &
+            frame_rect;
   }
-  const cv::Size ws = work.size();
+  return w;
+}
+
+// Back to full resolution: linear interpolation of the ice indicator gives edges smoother than
+// the work grid; the ROI is applied at full resolution. decided: false leaves the ROI at 0.
+void ToFullResolution(const WorkFrame& w, const cv::Size& frame_size, bool decided, Scratch& sc,
+                      SegmentationResult* result) {
+  SegmentationStats& st = result->stats;
+  if (w.scale < 1.0) {
+    // Outside the work ROI the ice layer is extended by a pixel so that full-resolution ROI
+    // pixels on the border interpolate between decided values only.
+    cv::Mat1b& ice8 = sc.ice8;
+    cv::compare(sc.labels, kSegIce, ice8, cv::CMP_EQ);
+    cv::dilate(ice8, sc.grown, cv::Mat());
+    sc.grown.copyTo(ice8, w.roi == 0);
+    // One pass at full resolution (fresh full-size temporaries are costly: page faults).
+    // At exactly half resolution the bilinear value at a full-resolution pixel is >= 128 iff
+    // its nearest work pixel (weight 9/16 of the four) is ice: the other three weigh 7/16
+    // together. So the resize is skipped there and the work pixel read directly.
+    const bool half = ice8.cols * 2 == frame_size.width && ice8.rows * 2 == frame_size.height;
+    cv::Mat1b& ice_full = sc.ice_full;
+    if (!half) cv::resize(ice8, ice_full, frame_size, 0, 0, cv::INTER_LINEAR);
+    result->mask = cv::Mat1b(frame_size, static_cast<unsigned char>(kSegOutside));
+    // Local counts: the stats' members, written through in the loop, kept it from registers.
+    long roi_px = 0, ice_px = 0;
+    for (int r = 0; r < result->mask.rows; ++r) {
+      const unsigned char* m = w.roi_full[r];
+      const unsigned char* ic = half ? ice8[r / 2] : ice_full[r];
+      unsigned char* o = result->mask[r];
+      for (int c = 0; c < result->mask.cols; ++c) {
+        if (!m[c]) continue;
+        ++roi_px;
+        if (!decided) continue;
+        const bool ice = (half ? ic[c / 2] : ic[c]) >= 128;
+        o[c] = ice ? kSegIce : kSegWater;
+        ice_px += ice ? 1 : 0;
+      }
+    }
+    st.roi_pixels += roi_px;
+    if (decided) {
+      st.ice_pixels += ice_px;
+      st.water_pixels += roi_px - ice_px;
+    }
+  } else {
+    result->mask = sc.labels.clone();  // labels is a per-thread buffer
+    st.roi_pixels = cv::countNonZero(w.roi_full);
+    st.ice_pixels = cv::countNonZero(result->mask == kSegIce);
+    st.water_pixels = cv::countNonZero(result->mask == kSegWater);
+  }
+}
+
+}  // namespace
+
+SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
+                              const SegmentationOptions& options,
+                              const AppearanceReference* reference) {
+  options.Check();
+  const auto t0 = std::chrono::steady_clock::now();
+  Scratch& sc = ThreadScratch();
+  const WorkFrame w = PrepareWork(frame_bgr, roi_in, options, sc);
+  const cv::Rect win = w.win;
+  const cv::Size ws = w.image.size();
   sc.lab = WindowOf(sc.lab_buf, ws, win, CV_8UC3);
   {
     cv::Mat1f* planes[10] = {&sc.f.l, &sc.f.a, &sc.f.b, &sc.f.texture, &sc.weight,
                              &sc.vw,  &sc.v2w, &sc.sw,  &sc.s1,        &sc.s2};
     for (size_t i = 0; i < 10; ++i) *planes[i] = WindowOf(sc.float_buf[i], ws, win, CV_32F);
   }
-  const cv::Mat1b roi_w = roi(win);
-  const Features& f = ComputeFeatures(work(win), roi_w, options.texture_radius, sc);
+  const cv::Mat1b roi_w = w.roi(win);
+  const Features& f = ComputeFeatures(w.image(win), roi_w, options.texture_radius, sc);
 
   SegmentationResult result;
   SegmentationStats& st = result.stats;
   cv::Mat1b& labels = sc.labels;
-  labels.create(work.size());
+  labels.create(ws);
   labels.setTo(static_cast<unsigned char>(kSegOutside));
   cv::Mat1b lab_w = labels(win);
 
@@ -467,7 +725,8 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     }
   }
   const long n_roi = static_cast<long>(pts.size());
-  if (n_roi < 50) {
+  bool decided = n_roi >= 50;
+  if (!decided) {
     st.decision = "roi too small";
   } else {
     const size_t step = std::max<size_t>(1, pts.size() / 5000);
@@ -475,95 +734,47 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     for (size_t i = 0, k = 0; i < pts.size(); i += step, ++k) {
       FeatureVector(f, options, pts[i].y, pts[i].x, samples[static_cast<int>(k)]);
     }
-    // Two clusters first; when ice is a small share, 2-means splits the water by range instead,
-    // so three clusters get a second chance at isolating it.
-    SplitTrial trial = TrySplit(f, pts, step, samples, 2, options);
-    if (!trial.split) {
-      SplitTrial t3 = TrySplit(f, pts, step, samples, 3, options);
-      if (t3.split) trial = std::move(t3);
-    }
-    // A thin band of ice seen from afar (a few tenths of a percent of the ROI): 3-means still
-    // spends its clusters on the water's range of brightness; a fourth isolates the band.
-    if (!trial.split) {
-      SplitTrial t4 = TrySplit(f, pts, step, samples, 4, options);
-      if (t4.split) trial = std::move(t4);
-    }
+    auto all = [](unsigned char) { return true; };
+    st.surface = StatsOf(f, pts, step, lab_w, all);
+    const SplitTrial trial = BestSplit(f, pts, step, samples, options);
     st.fisher = trial.fisher;
-    if (trial.split) {
-      st.split = true;
-      st.decision =
-          "two classes (" + std::to_string(trial.k) + " clusters): the neutral one is ice";
-      const float glare_l = static_cast<float>(trial.ice_l + options.glare_l_margin);
-      const float glare_t = static_cast<float>(2.0 * trial.ice_texture + 1.0);
-      for (const cv::Point& p : pts) {
-        float v[kDims];
-        FeatureVector(f, options, p.y, p.x, v);
-        int nearest = 0;
-        double best_d = 1e30;
-        for (int c = 0; c < trial.k; ++c) {
-          double d2 = 0;
-          for (int d = 0; d < kDims; ++d)
-            d2 += (v[d] - trial.centres(c, d)) * (v[d] - trial.centres(c, d));
-          if (d2 < best_d) {
-            best_d = d2;
-            nearest = c;
-          }
+    bool split = trial.split;
+    std::string veto;
+    if (split) {
+      LabelBySplit(f, pts, trial, options, lab_w);
+      const SurfaceStats ice_side =
+          StatsOf(f, pts, step, lab_w, [](unsigned char k) { return k == kSegIce; });
+      if (reference != nullptr && reference->frames > 0 &&
+          MatchesOpenWater(ice_side, *reference, options.cues)) {
+        veto = "the brighter side matches the station's open water";
+      } else if (trial.by_brightness) {
+        st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
+        if (BrightSideIsNotSnow(ice_side, st.context, options.cues)) {
+          veto = "the brighter side is far darker than the shore's bright surfaces";
         }
-        bool ice = trial.is_ice[static_cast<size_t>(nearest)];
-        // Sun glint on water: much brighter than the ice and sparkling.
-        if (ice && f.l(p) > glare_l && f.texture(p) > glare_t) ice = false;
-        lab_w(p) = ice ? kSegIce : kSegWater;
       }
+      split = veto.empty();
+    }
+    if (split) {
+      st.split = true;
+      st.by_brightness = trial.by_brightness;
+      st.decision = std::string("two classes (") + std::to_string(trial.k) + " clusters, " +
+                    (trial.by_brightness ? "brightness" : "colour") + "): " +
+                    (trial.by_brightness ? "the brighter side is ice" : "the neutral one is ice");
+      CleanSplitMask(f, roi_w, n_roi, options, ws, win, sc, lab_w);
     } else {
-      std::vector<float> all_l, all_b;
-      for (size_t i = 0; i < pts.size(); i += step) {
-        all_l.push_back(f.l(pts[i]));
-        all_b.push_back(f.b(pts[i]));
+      if (st.context.band_pixels == 0) {
+        st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
       }
-      const double median_l = Median(all_l), median_b = Median(all_b);
-      const bool ice = median_l >= options.single_class_ice_min_l &&
-                       std::abs(median_b) <= options.ice_max_chroma;
-      st.decision = trial.why + (ice ? "; bright and neutral: ice" : "; water");
-      for (const cv::Point& p : pts) lab_w(p) = ice ? kSegIce : kSegWater;
+      const SurfaceDecision d =
+          DecideOneClassSurface(st.surface, st.context, reference, options.cues);
+      st.decision = (veto.empty() ? trial.why : veto) + "; " + d.why;
+      decided = d.verdict != SurfaceVerdict::kUndecided;
+      const unsigned char label = d.verdict == SurfaceVerdict::kIce ? kSegIce : kSegWater;
+      const unsigned char fill = decided ? label : static_cast<unsigned char>(kSegOutside);
+      for (const cv::Point& p : pts) lab_w(p) = fill;
     }
-
-    // Morphology on the ice layer (inside the ROI only), then small islands of either class.
-    if (options.morph_radius > 0 && st.split) {
-      const cv::Mat k = cv::getStructuringElement(
-          cv::MORPH_ELLIPSE, cv::Size(2 * options.morph_radius + 1, 2 * options.morph_radius + 1));
-      cv::Mat1b ice = WindowOf(sc.ice_w_buf, ws, win, CV_8U);
-      cv::Mat1b grown = WindowOf(sc.grown_w_buf, ws, win, CV_8U);
-      cv::compare(lab_w, kSegIce, ice, cv::CMP_EQ);
-      // Isolated constant border with the default morphology value: pixels beyond the window
-      // neither grow nor shrink the ice, as beyond the frame.
-      const int border = cv::BORDER_CONSTANT | cv::BORDER_ISOLATED;
-      cv::morphologyEx(ice, grown, cv::MORPH_OPEN, k, cv::Point(-1, -1), 1, border);
-      // The ROI's border (the shore) is not an ice/water boundary: an opening with the land
-      // counted as ice keeps ice that is thin only because it meets the shore (a far view sees
-      // where an edge meets the shore as a sliver of a few rows). Such rescued ice is kept where
-      // it touches ice the plain opening kept and is small (max_shore_rescue_px): not long
-      // lines along the shore. For the closing the land counts as water, as before, so a water
-      // strip along the shore is not filled.
-      if (options.max_shore_rescue_px > 0) {
-        RescueShoreIce(ice, roi_w, k, border, options.max_shore_rescue_px, &grown);
-      }
-      if (options.max_tip_rescue_px > 0) {
-        PutBackTouching(ice & roi_w & ~grown, options.max_tip_rescue_px, &grown);
-      }
-      cv::morphologyEx(grown, ice, cv::MORPH_CLOSE, k, cv::Point(-1, -1), 1, border);
-      cv::bitwise_and(ice, roi_w, ice);
-      lab_w.setTo(kSegWater, roi_w);
-      lab_w.setTo(kSegIce, ice);
-    }
-    const int min_area = static_cast<int>(options.min_component_fraction * n_roi);
-    if (min_area > 1 && st.split) {
-      const cv::Mat1b bin = WindowOf(sc.bin_buf, ws, win, CV_8U);
-      const cv::Mat1i cc = WindowOf(sc.cc_buf, ws, win, CV_32S);
-      RemoveSmall(lab_w, kSegIce, kSegWater, min_area, bin, cc);
-      // Blue water against the shore stays (SegmentationOptions.shore_water_max_b).
-      RemoveSmall(lab_w, kSegWater, kSegIce, min_area, bin, cc,
-                  {&roi_w, &f.b, options.shore_water_max_b});
-    }
+    st.water = StatsOf(f, pts, step, lab_w, [](unsigned char k) { return k == kSegWater; });
     // Class brightness for the stats.
     double sl[3] = {0, 0, 0};
     long nl[3] = {0, 0, 0};
@@ -575,54 +786,10 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     st.ice_mean_l = nl[kSegIce] ? sl[kSegIce] / nl[kSegIce] : 0.0;
     st.water_mean_l = nl[kSegWater] ? sl[kSegWater] / nl[kSegWater] : 0.0;
   }
-
-  // Back to full resolution: linear interpolation of the ice indicator gives edges smoother
-  // than the work grid; the ROI is applied at full resolution.
-  if (scale < 1.0) {
-    // Outside the work ROI the ice layer is extended by a pixel so that full-resolution ROI
-    // pixels on the border interpolate between decided values only.
-    cv::Mat1b& ice8 = sc.ice8;
-    cv::compare(labels, kSegIce, ice8, cv::CMP_EQ);
-    cv::dilate(ice8, sc.grown, cv::Mat());
-    sc.grown.copyTo(ice8, roi == 0);
-    // One pass at full resolution (fresh full-size temporaries are costly: page faults).
-    // At exactly half resolution the bilinear value at a full-resolution pixel is >= 128 iff
-    // its nearest work pixel (weight 9/16 of the four) is ice: the other three weigh 7/16
-    // together. So the resize is skipped there and the work pixel read directly.
-    const bool half = ice8.cols * 2 == frame_bgr.cols && ice8.rows * 2 == frame_bgr.rows;
-    cv::Mat1b& ice_full = sc.ice_full;
-    if (!half) cv::resize(ice8, ice_full, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
-    result.mask = cv::Mat1b(frame_bgr.size(), static_cast<unsigned char>(kSegOutside));
-    const bool any = n_roi >= 50;
-    // Local counts: the stats' members, written through in the loop, kept it from registers.
-    long roi_px = 0, ice_px = 0;
-    for (int r = 0; r < result.mask.rows; ++r) {
-      const unsigned char* m = roi_full[r];
-      const unsigned char* ic = half ? ice8[r / 2] : ice_full[r];
-      unsigned char* o = result.mask[r];
-      for (int c = 0; c < result.mask.cols; ++c) {
-        if (!m[c]) continue;
-        ++roi_px;
-        if (!any) continue;
-        const bool ice = (half ? ic[c / 2] : ic[c]) >= 128;
-        o[c] = ice ? kSegIce : kSegWater;
-        ice_px += ice ? 1 : 0;
-      }
-    }
-    st.roi_pixels += roi_px;
-    if (any) {
-      st.ice_pixels += ice_px;
-      st.water_pixels += roi_px - ice_px;
-    }
-  } else {
-    result.mask = labels.clone();  // labels is a per-thread buffer
-    st.roi_pixels = cv::countNonZero(roi_full);
-    st.ice_pixels = cv::countNonZero(result.mask == kSegIce);
-    st.water_pixels = cv::countNonZero(result.mask == kSegWater);
-  }
+  ToFullResolution(w, frame_bgr.size(), decided, sc, &result);
   st.undecided_pixels = st.roi_pixels - st.ice_pixels - st.water_pixels;
-  const long decided = st.ice_pixels + st.water_pixels;
-  st.ice_fraction = decided > 0 ? static_cast<double>(st.ice_pixels) / decided : 0.0;
+  const long decided_px = st.ice_pixels + st.water_pixels;
+  st.ice_fraction = decided_px > 0 ? static_cast<double>(st.ice_pixels) / decided_px : 0.0;
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return result;
 }

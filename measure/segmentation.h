@@ -1,11 +1,17 @@
 // Ice / water classification inside the reservoir region of one frame (DESIGN.md section 1).
 // Classical, per-frame adaptive: colour + brightness + local texture features, a two-cluster
 // split inside the ROI that is kept only when the clusters really differ (open water or full
-// ice cover must come out as one class), then morphology and small-component removal.
+// ice cover must come out as one class), then morphology and small-component removal. A split
+// rests on colour (ice neutral, water bluer) or, failing that, on brightness (ice brighter than
+// dark water, both near neutral); a one-class surface is decided by the cues of
+// measure/segmentation_cues.h (the station's open-water reference, colour, the snow on the shore,
+// brightness) or left undecided (mask 0 inside the ROI: unobserved for the ice map).
 #pragma once
 
 #include <opencv2/core.hpp>
 #include <string>
+
+#include "measure/segmentation_cues.h"
 
 namespace icewatch::measure {
 
@@ -32,9 +38,14 @@ struct SegmentationOptions {
   double min_split_fisher = 1.6;
   // Minimum share of the ROI in the smaller cluster for a split to be kept.
   double min_cluster_fraction = 0.01;
-  // Single-class frames: the ROI is ice when its median L is at least this and its colour is
-  // neutral (snow / grey ice cover), else water.
-  double single_class_ice_min_l = 62.0;
+  // A split on brightness alone (when colour gives none): the ice candidate, the brightest
+  // cluster, is at least this many L* brighter than every water cluster, near neutral
+  // (cues.neutral_max_chroma) and not sparkling (texture at most twice the water's + 1).
+  // Snow and ice scatter 0.5-0.9 of the light, dark open water a few percent plus the sky's
+  // reflection (real frames: ice L* 53-62 beside water L* 33-35, issue 18). L* units, > 0.
+  double min_split_dl = 15.0;
+  // The one-class decision and the shore context (measure/segmentation_cues.h).
+  SegmentationCueOptions cues;
   // Glare: pixels this much brighter (L units) than the ice cluster and sparkling (texture over
   // twice the ice's) are sun glint on water, not ice.
   double glare_l_margin = 25.0;
@@ -81,6 +92,10 @@ struct SegmentationStats {
   double ice_mean_l = 0.0;    // mean Lab L (0..100) of each class; 0 if absent
   double water_mean_l = 0.0;
   double fisher = 0.0;   // separation of the two clusters before the decision
+  bool by_brightness = false;  // the split rests on brightness (no colour contrast)
+  SurfaceStats surface;        // the whole ROI
+  SurfaceStats water;          // the pixels labelled water (pixels 0 when none)
+  ShoreContext context;        // the snow around the ROI, if any
   double seconds = 0.0;  // wall time of the call
 };
 
@@ -90,9 +105,11 @@ struct SegmentationResult {
 };
 
 // frame_bgr: CV_8UC3. roi: CV_8U, same size, nonzero = reservoir surface (empty Mat: the whole
-// frame). Throws std::invalid_argument on mismatched or empty inputs.
+// frame). reference: the station's open-water appearance for this camera and pose, if known
+// (nullptr: none). Throws std::invalid_argument on mismatched or empty inputs.
 SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi,
-                              const SegmentationOptions& options = {});
+                              const SegmentationOptions& options = {},
+                              const AppearanceReference* reference = nullptr);
 
 // Share of the pixels where both masks are inside (non-zero) on which they agree.
 double MaskAgreement(const cv::Mat1b& a, const cv::Mat1b& b);

@@ -312,8 +312,25 @@ TEST(Segmentation, RealOpenWaterHasNoIce) {
   ASSERT_FALSE(img.empty());
   ASSERT_FALSE(roi.empty());
   const auto res = SegmentIce(img, roi);
-  EXPECT_LT(res.stats.ice_fraction, 0.02);
-  EXPECT_GT(res.stats.water_pixels, 0.95 * res.stats.roi_pixels);
+  // Grey, yellowish water under a shore of trees and some snow: no colour says water, and the
+  // tree line's reflection is no sheet (far darker than the snow). Water or undecided, not ice.
+  EXPECT_LT(res.stats.ice_pixels, 0.02 * res.stats.roi_pixels) << res.stats.decision;
+}
+
+// The melt-season crop: snow-covered and bare ice beside dark, neutral open water. The split
+// rests on brightness (three levels: water, bare ice, snow). This frame was looked at while the
+// brightness split was built (bench/ACCURACY_NOTES.md finding 27), so it is a regression check,
+// not evidence of generality.
+TEST(Segmentation, RealMeltIceBesideDarkWater) {
+  const std::string base = kImages + "stmoritz-ptz-2019-05-07-melt";
+  const cv::Mat img = cv::imread(base + ".png");
+  const cv::Mat1b roi = cv::imread(base + "_roi.png", 0);
+  const cv::Mat1b label = cv::imread(base + "_label.png", 0);
+  ASSERT_FALSE(img.empty());
+  ASSERT_FALSE(label.empty());
+  const auto res = SegmentIce(img, roi);
+  EXPECT_TRUE(res.stats.by_brightness) << res.stats.decision;
+  EXPECT_GT(LabelIoU(res.mask, label, kSegIce, 2, label != 0), 0.85) << res.stats.decision;
 }
 
 // The RIce-Net output is not ground truth (a model's blocky prediction): the checks are loose.

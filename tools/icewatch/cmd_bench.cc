@@ -3,9 +3,11 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -15,6 +17,7 @@
 
 #include "bench/accuracy.h"
 #include "bench/accuracy_seeds.h"
+#include "bench/real_images.h"
 #include "bench/speed.h"
 #include "tools/common/args.h"
 #include "tools/icewatch/commands.h"
@@ -40,9 +43,14 @@ constexpr const char* kUsage =
     "    shore (default 0.3 m; 0: none)\n"
     "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
+    "       icewatch bench real-images --manifest FILE [--json OUT] [--overlays DIR]\n"
+    "                               [--overlay-width N]\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
-    "  speed: per-stage time of one station (two frames) and of a patrol's merge, one thread.\n";
+    "  speed: per-stage time of one station (two frames) and of a patrol's merge, one thread.\n"
+    "  real-images: the segmentation on real frames listed in a manifest (bench/real_images.h\n"
+    "  gives the format; bench/real_images/ice-images.json lists ../shared/ice-images): per\n"
+    "  frame the ice share of the ROI, the ice IoU against a label, and the target met or not.\n";
 
 sim::Scenario LoadScenarioArg(const tools::Args& args) {
   const std::string path = args.Str("scenario");
@@ -206,6 +214,38 @@ int RunSpeedCmd(const tools::Args& args) {
   return 0;
 }
 
+int RunRealImagesCmd(const tools::Args& args) {
+  args.RejectUnknown({"help", "manifest", "json", "overlays", "overlay-width"});
+  std::vector<bench::RealFrame> frames;
+  try {
+    frames = bench::LoadRealImageManifest(args.Str("manifest"));
+  } catch (const bench::ManifestError& e) {
+    throw tools::UsageError(std::string("--manifest: ") + e.what());
+  }
+  const long width = args.Int("overlay-width", 960);
+  if (width < 0) throw tools::UsageError("--overlay-width must be >= 0");
+  const auto overlays = args.OptStr("overlays");
+  if (overlays) std::filesystem::create_directories(*overlays);
+  cv::setNumThreads(1);
+  const bench::RealImagesReport report =
+      bench::RunRealImages(frames, [](const cv::Mat& frame, const cv::Mat1b& roi) {
+        return measure::SegmentIce(frame, roi);
+      });
+  std::fputs(bench::RealImagesTable(report).c_str(), stdout);
+  if (overlays) {
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const cv::Mat image = cv::imread(frames[i].image_path, cv::IMREAD_COLOR);
+      const std::string out = *overlays + "/" + frames[i].name + "-overlay.jpg";
+      if (!cv::imwrite(out, bench::RealFrameOverlay(image, report.frames[i], static_cast<int>(width)),
+                       {cv::IMWRITE_JPEG_QUALITY, 85})) {
+        throw std::runtime_error("--overlays: cannot write " + out);
+      }
+    }
+  }
+  if (auto path = args.OptStr("json")) WriteJson(*path, bench::RealImagesJson(report));
+  return 0;
+}
+
 }  // namespace
 
 int RunBench(const Argv& argv) {
@@ -223,7 +263,8 @@ int RunBench(const Argv& argv) {
   }
   if (sub == "accuracy") return RunAccuracyCmd(args);
   if (sub == "speed") return RunSpeedCmd(args);
-  throw tools::UsageError("bench: unknown benchmark '" + sub + "' (accuracy or speed)");
+  if (sub == "real-images") return RunRealImagesCmd(args);
+  throw tools::UsageError("bench: unknown benchmark '" + sub + "' (accuracy, speed or real-images)");
 }
 
 }  // namespace icewatch::cli

@@ -1,0 +1,125 @@
+// The evidence the segmentation weighs when a frame's water surface is one surface (no split),
+// and the per-station memory of how that surface looked when it was known to be open water
+// (issue 18). Everything here is relative: to the snow and sky around the surface in the same
+// frame, to the surface's own colour, or to the same station's earlier frames. No colour is a
+// fixed palette; where the evidence is weak the answer is "undecided", which the ice map treats
+// as unobserved.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+namespace icewatch::measure {
+
+// Robust statistics of one surface in CIELAB (L* 0..100, a*, b*) plus texture (local standard
+// deviation of L*, in L* units).
+struct SurfaceStats {
+  long pixels = 0;
+  double l = 0.0;        // median L*
+  double l_spread = 0.0;  // (p90 - p10) / 2.56 of L*: a robust standard deviation
+  double a = 0.0, b = 0.0;  // median a*, b*
+  double texture = 0.0;  // median local std of L*
+};
+
+// The brightest neutral surfaces next to the water surface in the same frame: snow on the shore,
+// a snow-covered bank. Snow on ice and snow on land are one material under one light, so a
+// surface as bright as them is snow; one far darker is not.
+struct ShoreContext {
+  long band_pixels = 0;     // pixels in the band around the ROI (outside it)
+  long neutral_pixels = 0;  // of those, neutral (chroma <= neutral_max_chroma)
+  double bright_l = 0.0;    // context_bright_quantile of L* over the neutral band pixels
+  double median_l = 0.0;    // median L* of the neutral band pixels
+  double near_bright_share = 0.0;  // share of neutral pixels within context_ice_margin_l of bright_l
+  bool has_bright_neutral = false;  // enough neutral pixels, and their bright_l above the ROI's
+  // Much of the band is as bright as its bright level: the shore is snow, not a strip of gravel
+  // or a patch of snow among trees (whose bright level says nothing of the surface).
+  bool snowy = false;
+};
+
+// A station's appearance when its surface was known to be open water, for one camera at one pose
+// (the daemon keeps one per station and camera in SQLite; the benchmark keeps it in memory).
+struct AppearanceReference {
+  SurfaceStats open_water;
+  int frames = 0;  // how many frames were averaged into it
+};
+
+struct SegmentationCueOptions {
+  // A surface whose median colour is at least this far from neutral (Lab chroma, a*-b* plane),
+  // towards blue or green (b* < 0 or a* < 0 carrying it), is water: snow and ice scatter
+  // neutrally (real frames of snow and bare ice: |a*| <= 2.7, b* -0.5..+7.4, issue 18), open
+  // water shows the sky's blue and its own green depth. A yellow-brown cast does not count: snow
+  // in low sun is yellowish. Range > 0.
+  double water_min_chroma = 8.0;
+  // Pixels of the band whose chroma is at most this are neutral (snow, grey ice, overcast sky).
+  double neutral_max_chroma = 8.0;
+  // Width of the band around the ROI (outside it) read for the shore context, as a share of the
+  // work image's width: the shore next to the surface, snow banks, the far shore's trees (and
+  // the sky where the far shore is thin). Range (0, 1].
+  double context_band = 0.1;
+  // The band's bright level is this quantile of its neutral pixels' L*: the brightest few
+  // percent, so that a snow-covered bank among trees still sets it. Range (0.5, 1).
+  double context_bright_quantile = 0.98;
+  // The band's neutral pixels count as a context when at least this share of the band is neutral
+  // and their bright level is above the ROI's median. Range (0, 1].
+  double context_min_neutral_share = 0.05;
+  // The shore counts as snow-covered (ShoreContext.snowy) when at least this share of the band's
+  // neutral pixels is within context_ice_margin_l of their bright level. Range (0, 1].
+  double context_snowy_share = 0.3;
+  // A one-class surface at most this many L* below a snow-covered shore's bright neutral level is
+  // snow-like: ice. Snow is Lambertian and lit by the same sky as the shore snow; a flat sheet sees a
+  // little less sky than a bank facing the camera. L* units, > 0.
+  double context_ice_margin_l = 12.0;
+  // A one-class surface at least this many L* below a snow-covered shore's bright level is not
+  // snow: open water (or bare dark ice, which without a station reference cannot be told from
+  // water and is then reported as water). The bright side of a brightness split this far below
+  // the band's bright level (snow-covered or not) is no sheet but reflections on water. L*
+  // units, > context_ice_margin_l.
+  double context_water_margin_l = 25.0;
+  // Without context or reference, a neutral surface at least this bright is ice: real open water
+  // in daylight stays darker (L* 33-51 over nine real frames under overcast, fog and sun,
+  // issue 18) except in glare, which the split handles. L* units, (0, 100].
+  double bright_ice_min_l = 62.0;
+  // Station reference: a surface within this many reference spreads (per feature, the spread
+  // floored at reference_min_spread) of the open-water reference is water.
+  double reference_water_sigmas = 3.0;
+  double reference_min_spread_l = 2.0;
+  double reference_min_spread_ab = 1.5;
+  // Station reference: a surface this many L* brighter than the open-water reference, and not
+  // bluer, is ice (snow, white or grey ice all outshine the same station's open water under
+  // comparable light; the L* spread of the reference is added to the margin). L* units, > 0.
+  double reference_ice_margin_l = 10.0;
+  void Check() const;  // throws std::invalid_argument naming the field
+};
+
+enum class SurfaceVerdict { kIce, kWater, kUndecided };
+
+struct SurfaceDecision {
+  SurfaceVerdict verdict = SurfaceVerdict::kUndecided;
+  std::string why;  // for logs and JSON
+};
+
+// Decides a one-class surface from its statistics, the shore context and, if the station has
+// one, its open-water reference (the strongest cue when present).
+SurfaceDecision DecideOneClassSurface(const SurfaceStats& surface, const ShoreContext& context,
+                                      const AppearanceReference* reference,
+                                      const SegmentationCueOptions& options);
+
+// Whether `surface` (e.g. the water side of a split) matches the open-water reference.
+bool MatchesOpenWater(const SurfaceStats& surface, const AppearanceReference& reference,
+                      const SegmentationCueOptions& options);
+
+// Colour distance of a surface from neutral towards blue/green: hypot(a, b) with a positive
+// (red) and b positive (yellow) parts left out.
+double WaterChroma(const SurfaceStats& s);
+
+// The shore context of a frame: bgr is the work image (CV_8UC3), roi its CV_8U mask (nonzero =
+// water surface). Reads only pixels outside the ROI within the band.
+ShoreContext MeasureShoreContext(const cv::Mat& bgr, const cv::Mat1b& roi, double roi_median_l,
+                                 const SegmentationCueOptions& options);
+
+// Folds a frame's open-water surface into a reference (a running mean over frames).
+void AddToReference(const SurfaceStats& open_water, AppearanceReference* reference);
+
+}  // namespace icewatch::measure

@@ -1,0 +1,225 @@
+#include "measure/segmentation_cues.h"
+
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "measure/segmentation.h"
+
+namespace icewatch::measure {
+namespace {
+
+SurfaceStats Surface(double l, double a = 0.0, double b = 0.0, double spread = 2.0) {
+  SurfaceStats s;
+  s.pixels = 10000;
+  s.l = l;
+  s.a = a;
+  s.b = b;
+  s.l_spread = spread;
+  s.texture = 1.0;
+  return s;
+}
+
+ShoreContext Snowy(double bright_l) {
+  ShoreContext c;
+  c.band_pixels = 1000;
+  c.neutral_pixels = 900;
+  c.bright_l = bright_l;
+  c.median_l = bright_l - 3.0;
+  c.has_bright_neutral = true;
+  c.snowy = true;
+  return c;
+}
+
+AppearanceReference OpenWater(double l, double a = 0.0, double b = 0.0) {
+  AppearanceReference r;
+  AddToReference(Surface(l, a, b, 2.5), &r);
+  return r;
+}
+
+// BGR of a neutral grey with the given L* (0..100).
+cv::Scalar GreyOfL(double l) {
+  cv::Mat lab(1, 1, CV_8UC3, cv::Scalar(l * 255.0 / 100.0, 128, 128)), bgr;
+  cv::cvtColor(lab, bgr, cv::COLOR_Lab2BGR);
+  const cv::Vec3b v = bgr.at<cv::Vec3b>(0, 0);
+  return cv::Scalar(v[0], v[1], v[2]);
+}
+
+void AddNoise(cv::Mat* img, double sigma) {
+  cv::Mat noise(img->size(), CV_16SC3);
+  cv::theRNG().state = 7;
+  cv::randn(noise, cv::Scalar::all(0), cv::Scalar::all(sigma));
+  cv::Mat wide;
+  img->convertTo(wide, CV_16SC3);
+  wide += noise;
+  wide.convertTo(*img, CV_8UC3);
+}
+
+// A 320x200 frame: the band rows 40..199 are the water surface (ROI), the rows above the shore.
+struct Scene {
+  cv::Mat frame;
+  cv::Mat1b roi;
+};
+
+Scene MakeScene(const cv::Scalar& shore, const cv::Scalar& surface) {
+  Scene s;
+  s.frame = cv::Mat(200, 320, CV_8UC3, shore);
+  s.frame(cv::Rect(0, 40, 320, 160)).setTo(surface);
+  s.roi = cv::Mat1b(200, 320, static_cast<unsigned char>(0));
+  s.roi(cv::Rect(0, 40, 320, 160)).setTo(255);
+  AddNoise(&s.frame, 1.5);
+  return s;
+}
+
+double IceShare(const SegmentationResult& r, const cv::Mat1b& roi) {
+  return static_cast<double>(cv::countNonZero((r.mask == kSegIce) & roi)) /
+         cv::countNonZero(roi);
+}
+
+TEST(SegmentationCues, TheStationsOpenWaterReferenceDecidesFirst) {
+  const SegmentationCueOptions o;
+  const AppearanceReference ref = OpenWater(48.0);
+  // A dull grey surface like the station's open water is water, even beside bright snow.
+  EXPECT_EQ(DecideOneClassSurface(Surface(49.0), Snowy(58.0), &ref, o).verdict,
+            SurfaceVerdict::kWater);
+  // Far brighter than the station's open water: ice, with no other cue.
+  EXPECT_EQ(DecideOneClassSurface(Surface(63.0), ShoreContext{}, &ref, o).verdict,
+            SurfaceVerdict::kIce);
+  // The same surface without the reference and without context: not bright enough to say.
+  EXPECT_EQ(DecideOneClassSurface(Surface(58.0), ShoreContext{}, nullptr, o).verdict,
+            SurfaceVerdict::kUndecided);
+}
+
+TEST(SegmentationCues, BlueOrGreenIsWaterButAYellowCastIsNot) {
+  const SegmentationCueOptions o;
+  EXPECT_EQ(DecideOneClassSurface(Surface(45.0, -2.0, -10.0), ShoreContext{}, nullptr, o).verdict,
+            SurfaceVerdict::kWater);
+  EXPECT_EQ(DecideOneClassSurface(Surface(45.0, -9.0, 1.0), ShoreContext{}, nullptr, o).verdict,
+            SurfaceVerdict::kWater);
+  // Snow in low sun is yellowish (b* +7): not water by colour; bright and neutral enough: ice.
+  EXPECT_EQ(DecideOneClassSurface(Surface(70.0, 1.0, 7.0), ShoreContext{}, nullptr, o).verdict,
+            SurfaceVerdict::kIce);
+  EXPECT_DOUBLE_EQ(WaterChroma(Surface(50.0, 3.0, 7.0)), 0.0);
+}
+
+TEST(SegmentationCues, TheSnowOnTheShoreDecidesADullSheet) {
+  const SegmentationCueOptions o;
+  // Overcast snow at L* 50 under a shore whose snow is at L* 56: ice.
+  EXPECT_EQ(DecideOneClassSurface(Surface(50.0), Snowy(56.0), nullptr, o).verdict,
+            SurfaceVerdict::kIce);
+  // Grey water at L* 45 under a shore whose snow is at L* 85: water.
+  EXPECT_EQ(DecideOneClassSurface(Surface(45.0, 0.0, 6.0), Snowy(85.0), nullptr, o).verdict,
+            SurfaceVerdict::kWater);
+  // In between: undecided.
+  EXPECT_EQ(DecideOneClassSurface(Surface(55.0), Snowy(73.0), nullptr, o).verdict,
+            SurfaceVerdict::kUndecided);
+  // A bright strip of gravel among grass is no snow: it does not make a grey surface ice.
+  ShoreContext gravel = Snowy(52.0);
+  gravel.snowy = false;
+  EXPECT_EQ(DecideOneClassSurface(Surface(48.0), gravel, nullptr, o).verdict,
+            SurfaceVerdict::kUndecided);
+}
+
+TEST(SegmentationCues, TheShoreContextFindsSnowAroundTheRoi) {
+  const SegmentationCueOptions o;
+  const Scene snow = MakeScene(GreyOfL(88.0), GreyOfL(45.0));
+  const ShoreContext c = MeasureShoreContext(snow.frame, snow.roi, 45.0, o);
+  EXPECT_TRUE(c.snowy);
+  EXPECT_NEAR(c.bright_l, 88.0, 2.0);
+  // Green grass around the surface: nothing neutral, no context.
+  const Scene grass = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(45.0));
+  const ShoreContext g = MeasureShoreContext(grass.frame, grass.roi, 45.0, o);
+  EXPECT_FALSE(g.has_bright_neutral);
+  EXPECT_FALSE(g.snowy);
+  EXPECT_GT(g.band_pixels, 0);
+}
+
+TEST(SegmentationCues, ReferencesAverageFrames) {
+  AppearanceReference r;
+  AddToReference(Surface(40.0, 0.0, -2.0), &r);
+  AddToReference(Surface(50.0, 0.0, -4.0), &r);
+  EXPECT_EQ(r.frames, 2);
+  EXPECT_DOUBLE_EQ(r.open_water.l, 45.0);
+  EXPECT_DOUBLE_EQ(r.open_water.b, -3.0);
+  EXPECT_TRUE(MatchesOpenWater(Surface(46.0, 0.0, -3.0), r, SegmentationCueOptions{}));
+  EXPECT_FALSE(MatchesOpenWater(Surface(60.0, 0.0, -3.0), r, SegmentationCueOptions{}));
+}
+
+TEST(SegmentationCues, BadOptionsNameTheField) {
+  SegmentationCueOptions o;
+  o.context_water_margin_l = 5.0;
+  try {
+    o.Check();
+    FAIL() << "no error";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("context_water_margin_l"), std::string::npos);
+  }
+  SegmentationCueOptions band;
+  band.context_band = 0.0;
+  EXPECT_THROW(band.Check(), std::invalid_argument);
+}
+
+// End to end through SegmentIce: each cue where it decides the answer.
+
+TEST(SegmentIceCues, ABrightSheetBesideDarkNeutralWaterIsSplitOnBrightness) {
+  // No colour contrast at all: ice L* 62 on the left, dark water L* 33 on the right (the real
+  // melt frame's figures), a dark tree line above.
+  Scene s = MakeScene(GreyOfL(20.0), GreyOfL(33.0));
+  s.frame(cv::Rect(0, 40, 180, 160)).setTo(GreyOfL(62.0));
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_TRUE(r.stats.split) << r.stats.decision;
+  EXPECT_TRUE(r.stats.by_brightness) << r.stats.decision;
+  cv::Mat1b truth(s.roi.size(), static_cast<unsigned char>(kSegWater));
+  truth(cv::Rect(0, 0, 180, 200)).setTo(kSegIce);
+  EXPECT_GT(LabelIoU(r.mask, truth, kSegIce, kSegIce, s.roi), 0.95);
+  // With brightness splits off (a contrast no frame reaches) the same frame is not split.
+  SegmentationOptions off;
+  off.min_split_dl = 90.0;
+  EXPECT_FALSE(SegmentIce(s.frame, s.roi, off).stats.split);
+}
+
+TEST(SegmentIceCues, ReflectionsOnWaterUnderSnowyShoresAreNotASheet) {
+  // Calm water: a dark band (trees' reflection, L* 25) and the sky's (L* 45), both far darker
+  // than the snow on the shore (L* 90): no split, and the surface is water.
+  Scene s = MakeScene(GreyOfL(90.0), GreyOfL(45.0));
+  s.frame(cv::Rect(0, 40, 320, 50)).setTo(GreyOfL(25.0));
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_FALSE(r.stats.split) << r.stats.decision;
+  EXPECT_LT(IceShare(r, s.roi), 0.01) << r.stats.decision;
+  EXPECT_EQ(r.stats.undecided_pixels, 0) << r.stats.decision;
+}
+
+TEST(SegmentIceCues, ADullSnowSheetUnderASnowyShoreIsIce) {
+  const Scene s = MakeScene(GreyOfL(60.0), GreyOfL(52.0));
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_GT(IceShare(r, s.roi), 0.99) << r.stats.decision;
+  // The same grey surface under a shore of bright snow is far darker than snow: water.
+  const Scene w = MakeScene(GreyOfL(92.0), GreyOfL(52.0));
+  const SegmentationResult rw = SegmentIce(w.frame, w.roi);
+  EXPECT_LT(IceShare(rw, w.roi), 0.01) << rw.stats.decision;
+  EXPECT_EQ(rw.stats.undecided_pixels, 0) << rw.stats.decision;
+}
+
+TEST(SegmentIceCues, WeakEvidenceIsUndecidedNotWater) {
+  // A grey surface under green grass: no snow to compare with, not bright, not blue.
+  const Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(52.0));
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_EQ(r.stats.undecided_pixels, r.stats.roi_pixels) << r.stats.decision;
+  EXPECT_EQ(cv::countNonZero(r.mask), 0);
+  EXPECT_NE(r.stats.decision.find("undecided"), std::string::npos);
+  // The station's open-water reference decides it: like the reference, water...
+  const AppearanceReference ref = OpenWater(52.0);
+  const SegmentationResult rw = SegmentIce(s.frame, s.roi, {}, &ref);
+  EXPECT_EQ(rw.stats.water_pixels, rw.stats.roi_pixels) << rw.stats.decision;
+  // ...and far brighter than it, ice.
+  const AppearanceReference darker = OpenWater(35.0);
+  const SegmentationResult ri = SegmentIce(s.frame, s.roi, {}, &darker);
+  EXPECT_EQ(ri.stats.ice_pixels, ri.stats.roi_pixels) << ri.stats.decision;
+  // The water side's statistics are what a reference is made of.
+  EXPECT_NEAR(rw.stats.water.l, 52.0, 1.5);
+}
+
+}  // namespace
+}  // namespace icewatch::measure
