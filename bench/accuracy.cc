@@ -614,6 +614,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
   std::vector<double> rmses;
   // The roll learnt from the stereo anchors, carried from patrol to patrol as the daemon would.
   measure::RollSelfCalState roll_state;
+  measure::AppearanceStore appearance;
   for (int e = 0; e < n_epochs; ++e) {
     const sim::IceEpoch& epoch = scenario.ice[e];
     // Shortly after the epoch starts (and before the next one).
@@ -645,7 +646,11 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       epoch_truths.push_back(truths);
       const auto t0 = std::chrono::steady_clock::now();
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
-                                                site.surface_up_m, &keyframes, pipeline));
+                                                site.surface_up_m, &keyframes, pipeline,
+                                                &appearance));
+      if (e == 0 && options.open_water_references && epoch.polygons.empty()) {
+        measure::RecordOpenWater(results.back(), pipe_cams, &appearance);
+      }
       fs.seconds += WallSince(t0);
       if (options.dump_frames && !options.diagnostics_prefix.empty()) {
         const auto& res = results.back();

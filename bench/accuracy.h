@@ -39,6 +39,11 @@ struct AccuracyOptions {
   // finding 11).
   bool roll_selfcal = true;
   measure::RollSelfCalOptions roll;
+  // Site memory (issue 18): the patrol of the first epoch records each station's open-water
+  // appearance when the installer would declare the surface open at commissioning: the bench
+  // stands in for that look at the lake with the first epoch's polygons (none: open). Later
+  // patrols segment with those references (measure/segmentation_cues.h).
+  bool open_water_references = true;
   bool verbose = false;  // progress on stderr
   // Scorer diagnostics: when set, per epoch <prefix><epoch>_edge.csv (truth-edge samples and
   // their distances) and <prefix><epoch>_map.txt (header + raw BEV raster).

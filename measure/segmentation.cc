@@ -375,19 +375,37 @@ std::string BrightnessVeto(const ClusterMeans& raw, const std::vector<bool>& is_
   return "";
 }
 
-SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
-                    const cv::Mat1f& samples, int k, bool by_brightness,
+// One k-means clustering of the samples, with its per-cluster means; read by colour and by
+// brightness without clustering twice.
+struct Clustering {
+  int k = 0;
+  cv::Mat1i labels;
+  cv::Mat1f centres;
+  ClusterMeans raw;
+  std::vector<long> counts;
+};
+
+Clustering Cluster(const Features& f, const std::vector<cv::Point>& pts, size_t step,
+                   const cv::Mat1f& samples, int k, const SegmentationOptions& o) {
+  Clustering c;
+  c.k = k;
+  cv::theRNG().state = o.seed;
+  cv::kmeans(samples, k, c.labels,
+             cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
+             o.kmeans_attempts, cv::KMEANS_PP_CENTERS, c.centres);
+  c.raw = MeansOf(f, pts, step, c.labels, k, &c.counts);
+  return c;
+}
+
+SplitTrial TrySplit(const Clustering& cl, const cv::Mat1f& samples, bool by_brightness,
                     const SegmentationOptions& o) {
   SplitTrial t;
-  t.k = k;
+  t.k = cl.k;
   t.by_brightness = by_brightness;
-  cv::Mat1i best;
-  cv::theRNG().state = o.seed;
-  cv::kmeans(samples, k, best,
-             cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.01),
-             o.kmeans_attempts, cv::KMEANS_PP_CENTERS, t.centres);
-  std::vector<long> cnt;
-  const ClusterMeans raw = MeansOf(f, pts, step, best, k, &cnt);
+  t.centres = cl.centres;
+  const cv::Mat1i& best = cl.labels;
+  const std::vector<long>& cnt = cl.counts;
+  const ClusterMeans& raw = cl.raw;
   const size_t ice = AssignIce(raw, by_brightness, o, &t.is_ice);
   long n_ice_set = 0, n_water = 0;
   double min_db = 1e9;  // over the water clusters; 1e9 when every cluster is ice
@@ -432,15 +450,17 @@ SplitTrial TrySplit(const Features& f, const std::vector<cv::Point>& pts, size_t
 SplitTrial BestSplit(const Features& f, const std::vector<cv::Point>& pts, size_t step,
                      const cv::Mat1f& samples, const SegmentationOptions& o) {
   SplitTrial first;
+  std::vector<Clustering> clusterings;
   for (int k = 2; k <= 4; ++k) {
-    SplitTrial t = TrySplit(f, pts, step, samples, k, false, o);
+    clusterings.push_back(Cluster(f, pts, step, samples, k, o));
+    SplitTrial t = TrySplit(clusterings.back(), samples, false, o);
     if (t.split) return t;
     if (k == 2) first = std::move(t);
   }
   // By brightness, three clusters first: dark water, grey bare ice and snow on ice are three
   // levels, and two clusters put the grey ice with the water.
   for (const int k : {3, 2, 4}) {
-    SplitTrial t = TrySplit(f, pts, step, samples, k, true, o);
+    SplitTrial t = TrySplit(clusterings[static_cast<size_t>(k - 2)], samples, true, o);
     if (t.split) return t;
   }
   return first;  // the colour 2-means trial: its reason and separation go to the stats

@@ -128,7 +128,7 @@ ShoreContext MeasureShoreContext(const cv::Mat& bgr, const cv::Mat1b& roi, doubl
   const int radius = std::max(2, static_cast<int>(std::lround(o.context_band * bgr.cols)));
   cv::Mat1b band;
   cv::dilate(roi, band,
-             cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * radius + 1, 2 * radius + 1)));
+             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * radius + 1, 2 * radius + 1)));
   band.setTo(0, roi != 0);
   std::vector<cv::Point> pts;
   cv::findNonZero(band, pts);
@@ -177,6 +177,23 @@ void AddToReference(const SurfaceStats& w, AppearanceReference* ref) {
   r.b = mix(r.b, w.b);
   r.texture = mix(r.texture, w.texture);
   ++ref->frames;
+}
+
+const AppearanceReference* AppearanceStore::Find(const std::string& station,
+                                                 const std::string& camera) const {
+  const auto it = refs_.find({station, camera});
+  return it == refs_.end() ? nullptr : &it->second;
+}
+
+void AppearanceStore::AddOpenWater(const std::string& station, const std::string& camera,
+                                   const SurfaceStats& open_water) {
+  if (open_water.pixels <= 0) return;
+  AddToReference(open_water, &refs_[{station, camera}]);
+}
+
+void AppearanceStore::Set(const std::string& station, const std::string& camera,
+                          AppearanceReference reference) {
+  refs_[{station, camera}] = std::move(reference);
 }
 
 }  // namespace icewatch::measure

@@ -6,8 +6,10 @@
 // as unobserved.
 #pragma once
 
+#include <map>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -91,6 +93,23 @@ struct SegmentationCueOptions {
   // comparable light; the L* spread of the reference is added to the margin). L* units, > 0.
   double reference_ice_margin_l = 10.0;
   void Check() const;  // throws std::invalid_argument naming the field
+};
+
+// The references of a site, one per (station, camera).
+class AppearanceStore {
+ public:
+  const AppearanceReference* Find(const std::string& station, const std::string& camera) const;
+  // Folds a frame's open-water surface into (station, camera)'s reference.
+  void AddOpenWater(const std::string& station, const std::string& camera,
+                    const SurfaceStats& open_water);
+  void Set(const std::string& station, const std::string& camera, AppearanceReference reference);
+  std::size_t size() const { return refs_.size(); }
+  const std::map<std::pair<std::string, std::string>, AppearanceReference>& all() const {
+    return refs_;
+  }
+
+ private:
+  std::map<std::pair<std::string, std::string>, AppearanceReference> refs_;
 };
 
 enum class SurfaceVerdict { kIce, kWater, kUndecided };

@@ -223,3 +223,25 @@ TEST(SegmentIceCues, WeakEvidenceIsUndecidedNotWater) {
 
 }  // namespace
 }  // namespace icewatch::measure
+
+namespace icewatch::measure {
+namespace {
+
+TEST(AppearanceStore, KeepsOneReferencePerStationAndCamera) {
+  AppearanceStore store;
+  EXPECT_EQ(store.Find("s01", "cam-a"), nullptr);
+  store.AddOpenWater("s01", "cam-a", Surface(40.0));
+  store.AddOpenWater("s01", "cam-a", Surface(44.0));
+  store.AddOpenWater("s01", "cam-b", Surface(60.0));
+  SurfaceStats empty;  // a frame whose ROI was too small: not recorded
+  store.AddOpenWater("s02", "cam-a", empty);
+  ASSERT_NE(store.Find("s01", "cam-a"), nullptr);
+  EXPECT_EQ(store.Find("s01", "cam-a")->frames, 2);
+  EXPECT_DOUBLE_EQ(store.Find("s01", "cam-a")->open_water.l, 42.0);
+  EXPECT_DOUBLE_EQ(store.Find("s01", "cam-b")->open_water.l, 60.0);
+  EXPECT_EQ(store.Find("s02", "cam-a"), nullptr);
+  EXPECT_EQ(store.size(), 2u);
+}
+
+}  // namespace
+}  // namespace icewatch::measure

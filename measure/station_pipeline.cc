@@ -297,8 +297,8 @@ namespace {
 // One camera's frame of a station: refinement, ROI, segmentation, edge (no stereo).
 void ProcessFrame(const std::string& station, const StationFrame& f, const PipelineCamera& cam,
                   const Ring2& shoreline, double surface_up_m, const KeyframeStore* keyframes,
-                  const StationPipelineOptions& options, StationCameraResult* result,
-                  StationTimings* timing) {
+                  const AppearanceReference* appearance, const StationPipelineOptions& options,
+                  StationCameraResult* result, StationTimings* timing) {
   StationCameraResult& res = *result;
   res.camera = f.camera;
   res.reported_view = ViewFromCalibration(cam.center_in_enu, cam.lens, cam.calibration, f.pan_deg,
@@ -361,7 +361,7 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
   timing->roi_s += Seconds(t0);
 
   t0 = std::chrono::steady_clock::now();
-  SegmentationResult seg = SegmentIce(f.image, res.roi, options.segmentation);
+  SegmentationResult seg = SegmentIce(f.image, res.roi, options.segmentation, appearance);
   if (options.refine_mask_edge && seg.stats.split) {
     seg.mask = RefineMaskEdge(f.image, seg.mask, options.mask_edge);
     seg.stats.ice_pixels = cv::countNonZero(seg.mask == kSegIce);
@@ -381,7 +381,8 @@ void ProcessFrame(const std::string& station, const StationFrame& f, const Pipel
 StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
                              const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
                              double surface_up_m, const KeyframeStore* keyframes,
-                             const StationPipelineOptions& options) {
+                             const StationPipelineOptions& options,
+                             const AppearanceStore* appearance) {
   options.Check();
   StationResult out;
   out.station = station;
@@ -405,8 +406,11 @@ StationResult ProcessStation(const std::string& station, const std::vector<Stati
       [&](const cv::Range& range) {
         for (int k = range.start; k < range.end; ++k) {
           try {
-            ProcessFrame(station, frames[k], cameras[frames[k].camera], shoreline, surface_up_m,
-                         keyframes, options, &results[k], &timings[k]);
+            const PipelineCamera& cam = cameras[frames[k].camera];
+            const AppearanceReference* reference =
+                appearance != nullptr ? appearance->Find(station, cam.id) : nullptr;
+            ProcessFrame(station, frames[k], cam, shoreline, surface_up_m, keyframes, reference,
+                         options, &results[k], &timings[k]);
           } catch (...) {
             errors[k] = std::current_exception();
           }
@@ -507,6 +511,14 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
     if (anchor != nullptr) *anchor = a;
   }
   return key;
+}
+
+void RecordOpenWater(const StationResult& station, const std::vector<PipelineCamera>& cameras,
+                     AppearanceStore* appearance) {
+  for (const StationCameraResult& c : station.cameras) {
+    if (c.camera < 0 || c.camera >= static_cast<int>(cameras.size())) continue;
+    appearance->AddOpenWater(station.station, cameras[c.camera].id, c.segmentation.surface);
+  }
 }
 
 IceMap MergePatrol(const std::vector<StationResult>& stations,

@@ -171,11 +171,20 @@ void ReservoirMasks(const CameraView& view, const Ring2& shoreline, double surfa
 ViewErrorModel ErrorOf(const PipelineCamera& camera, const StationCameraResult& view);
 
 // Processes one station. keyframes: used for refinement (kStereoRefined) when one is stored
-// for (station, camera); may be null.
+// for (station, camera); may be null. appearance: the station's open-water references, given to
+// the segmentation (measure/segmentation_cues.h) when one is stored for (station, camera); may
+// be null.
 StationResult ProcessStation(const std::string& station, const std::vector<StationFrame>& frames,
                              const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
                              double surface_up_m, const KeyframeStore* keyframes,
-                             const StationPipelineOptions& options);
+                             const StationPipelineOptions& options,
+                             const AppearanceStore* appearance = nullptr);
+
+// Records every camera's whole surface of a station measured while the surface is known to be
+// open water (at commissioning in autumn, declared by the installer) as that station's
+// open-water reference. Frames whose ROI is too small to segment are skipped.
+void RecordOpenWater(const StationResult& station, const std::vector<PipelineCamera>& cameras,
+                     AppearanceStore* appearance);
 
 // The stereo stage of ProcessStation: each camera's edge triangulated in the other camera's
 // mask, whose anchors correct each view's depression (stereo_iterations rounds). Starts from

@@ -35,6 +35,7 @@ constexpr const char* kUsage =
     "                               [--dump-frames]  (with --diagnostics: every station's frames)\n"
     "                               [--no-roll-selfcal]  (keep the GCP calibration's roll)\n"
     "                               [--no-shoreline-fit]  (poses not fitted to the shoreline)\n"
+    "                               [--no-appearance-references]  (no open-water references)\n"
     "                               [--oracle-poses]  (diagnostic: true poses before the merge)\n"
     "                               [--oracle-calibration]  (diagnostic: true mount + intrinsics)\n"
     "    --seeds: one run per seed of the cameras' noise, then the worst area error and the\n"
@@ -95,7 +96,8 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 int RunAccuracyCmd(const tools::Args& args) {
   args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
                       "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "no-shoreline-fit", "dump-frames", "jobs", "oracle-poses",
+                      "no-shoreline-fit", "no-appearance-references", "dump-frames", "jobs",
+                      "oracle-poses",
                       "oracle-calibration", "shore-gsd"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
@@ -121,6 +123,7 @@ int RunAccuracyCmd(const tools::Args& args) {
   options.verbose = !args.Flag("quiet");
   options.diagnostics_prefix = args.Str("diagnostics", "");
   options.roll_selfcal = !args.Flag("no-roll-selfcal");
+  options.open_water_references = !args.Flag("no-appearance-references");
   options.pipeline.keyframe_shoreline_fit = !args.Flag("no-shoreline-fit");
   options.pipeline.frame_shoreline_fit = options.pipeline.keyframe_shoreline_fit;
   options.dump_frames = args.Flag("dump-frames");
@@ -256,7 +259,7 @@ int RunBench(const Argv& argv) {
   const std::string& sub = argv[0];
   const tools::Args args(Argv(argv.begin() + 1, argv.end()),
                          {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames",
-                          "oracle-poses", "oracle-calibration"});
+                          "oracle-poses", "oracle-calibration", "no-appearance-references"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
