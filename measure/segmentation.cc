@@ -248,7 +248,8 @@ void RescueShoreIce(const cv::Mat1b& ice, const cv::Mat1b& roi, const cv::Mat& k
 //   beside a bright sheet is neutral too. The brightest cluster is the ice candidate, with every
 //   neutral cluster within min_split_dl / 2 of it; it must be min_split_dl brighter than every
 //   water cluster, not bluer than the water (a bright sky reflection is bluer than the dark
-//   water beside it) and not sparkling (sun glint).
+//   water beside it), not sparkling (sun glint), and the darker side no brighter than open water
+//   gets (haze over one sheet is a brightness ramp, not an edge).
 struct SplitTrial {
   bool split = false;
   bool by_brightness = false;
@@ -372,6 +373,9 @@ std::string BrightnessVeto(const ClusterMeans& raw, const std::vector<bool>& is_
     if (raw[c][1] > 2.0 * water_tex + 1.0) return "brighter side sparkles: glint";
   }
   if (ice_l - water_l < o.min_split_dl) return "no brightness contrast";
+  // Haze over one sheet brightens or dims it with range, not at an edge: a darker side as bright
+  // as a neutral sheet (cues.bright_ice_min_l) is no open water.
+  if (water_l >= o.cues.bright_ice_min_l) return "darker side too bright for water: haze";
   return "";
 }
 
@@ -572,6 +576,23 @@ bool BrightSideIsNotSnow(const SurfaceStats& ice_side, const ShoreContext& conte
   return context.has_bright_neutral && context.bright_l - ice_side.l >= cues.context_water_margin_l;
 }
 
+// Share of the water pixels of a split within `rows` pixels of the ROI's border.
+double WaterNearBorderShare(const cv::Mat1b& roi_w, const cv::Mat1b& lab_w, double rows) {
+  cv::Mat1f dist;
+  cv::distanceTransform(roi_w, dist, cv::DIST_L2, 3);
+  long near = 0, water = 0;
+  for (int r = 0; r < lab_w.rows; ++r) {
+    const unsigned char* l = lab_w[r];
+    const float* d = dist[r];
+    for (int c = 0; c < lab_w.cols; ++c) {
+      if (l[c] != kSegWater) continue;
+      ++water;
+      near += d[c] <= rows ? 1 : 0;
+    }
+  }
+  return water > 0 ? static_cast<double>(near) / static_cast<double>(water) : 0.0;
+}
+
 }  // namespace
 
 void SegmentationOptions::Check() const {
@@ -586,6 +607,10 @@ void SegmentationOptions::Check() const {
   Require(min_cluster_fraction >= 0 && min_cluster_fraction < 0.5, "min_cluster_fraction",
           min_cluster_fraction, "must be in [0, 0.5)");
   Require(min_split_dl > 0, "min_split_dl", min_split_dl, "must be > 0");
+  Require(wet_margin_rows > 0 && wet_margin_rows <= 0.5, "wet_margin_rows", wet_margin_rows,
+          "must be in (0, 0.5]");
+  Require(wet_margin_share > 0 && wet_margin_share <= 1, "wet_margin_share", wet_margin_share,
+          "must be in (0, 1]");
   Require(glare_l_margin > 0, "glare_l_margin", glare_l_margin, "must be > 0");
   Require(morph_radius >= 0 && morph_radius <= 20, "morph_radius", morph_radius,
           "must be in [0, 20]");
@@ -771,6 +796,9 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
         st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
         if (BrightSideIsNotSnow(ice_side, st.context, options.cues)) {
           veto = "the brighter side is far darker than the shore's bright surfaces";
+        } else if (WaterNearBorderShare(roi_w, lab_w, options.wet_margin_rows * ws.height) >=
+                   options.wet_margin_share) {
+          veto = "the darker side is a rim along the shore: a wet margin";
         }
       }
       split = veto.empty();

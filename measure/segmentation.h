@@ -44,6 +44,12 @@ struct SegmentationOptions {
   // Snow and ice scatter 0.5-0.9 of the light, dark open water a few percent plus the sky's
   // reflection (real frames: ice L* 53-62 beside water L* 33-35, issue 18). L* units, > 0.
   double min_split_dl = 15.0;
+  // A brightness split whose darker side lies mostly (wet_margin_share of it) within
+  // wet_margin_rows x the work image's height of the ROI's border is a wet or shaded margin of a
+  // sheet along the shore, not open water: slush at the shore is as dark as open water, but open
+  // water beside a sheet is a region, not a rim. Ranges (0, 0.5] and (0, 1].
+  double wet_margin_rows = 0.03;
+  double wet_margin_share = 0.8;
   // The one-class decision and the shore context (measure/segmentation_cues.h).
   SegmentationCueOptions cues;
   // Glare: pixels this much brighter (L units) than the ice cluster and sparkling (texture over

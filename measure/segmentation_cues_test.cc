@@ -245,3 +245,43 @@ TEST(AppearanceStore, KeepsOneReferencePerStationAndCamera) {
 
 }  // namespace
 }  // namespace icewatch::measure
+
+namespace icewatch::measure {
+namespace {
+
+TEST(SegmentIceCues, ADarkRimAlongTheShoreIsAWetMarginNotWater) {
+  // A bright sheet (L* 85) whose wet margin (L* 50) runs along the whole shore, 5 px wide (the
+  // default counts 3 % of the 200 rows, 6 px, as the rim). The ROI keeps clear of the frame's
+  // edges: they are no shore.
+  Scene s;
+  s.frame = cv::Mat(200, 320, CV_8UC3, cv::Scalar(60, 120, 70));
+  s.roi = cv::Mat1b(200, 320, static_cast<unsigned char>(0));
+  const cv::Rect lake(20, 40, 280, 140);
+  s.roi(lake).setTo(255);
+  s.frame(lake).setTo(GreyOfL(50.0));
+  s.frame(cv::Rect(25, 45, 270, 130)).setTo(GreyOfL(85.0));
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_FALSE(r.stats.split) << r.stats.decision;
+  EXPECT_NE(r.stats.decision.find("wet margin"), std::string::npos) << r.stats.decision;
+  EXPECT_GT(IceShare(r, s.roi), 0.99) << r.stats.decision;
+  // Counting only a 1-px rim as the margin, the same frame is split on brightness.
+  SegmentationOptions narrow;
+  narrow.wet_margin_rows = 0.001;
+  const SegmentationResult rn = SegmentIce(s.frame, s.roi, narrow);
+  EXPECT_TRUE(rn.stats.by_brightness) << rn.stats.decision;
+}
+
+TEST(SegmentIceCues, HazeOverOneSheetIsNoBrightnessEdge) {
+  // One snow sheet whose far half is dimmed by haze (L* 90 near, 70 far): both sides too bright
+  // for open water.
+  Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(90.0));
+  s.frame(cv::Rect(0, 40, 320, 80)).setTo(GreyOfL(70.0));
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_FALSE(r.stats.split) << r.stats.decision;
+  EXPECT_GT(IceShare(r, s.roi), 0.99) << r.stats.decision;
+}
+
+}  // namespace
+}  // namespace icewatch::measure
