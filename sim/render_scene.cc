@@ -288,7 +288,7 @@ void RowGeometry(const RowGeometryParams& p, int w, const float* __restrict xu,
 
 void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* image, cv::Mat* mask) {
   const Shading sh = MakeShading(ctx.appearance);
-  const float height = static_cast<float>(ctx.scenario->surface_up_m - rays.centre_enu.z());
+  const float height = static_cast<float>(ctx.surface_up_m - rays.centre_enu.z());
   const float inv_f = static_cast<float>(1.0 / rays.k.f_px);
   const float ce = static_cast<float>(rays.centre_enu.x());
   const float cn = static_cast<float>(rays.centre_enu.y());
@@ -370,9 +370,10 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
 
 StaticScene MakeStaticScene(const Scenario& scenario, const RenderOptions& options) {
   StaticScene sc;
-  sc.grid = MakeBevGrid(scenario.reservoir, options.bev_cell_m);
+  // Land and water meet at the true waterline, not at the surveyed shoreline.
+  sc.grid = MakeBevGrid(scenario.TrueWaterline(), options.bev_cell_m);
   // Shore and ice share one interleaved raster per epoch (BuildSceneRaster).
-  sc.shore = BuildShoreRaster(sc.grid, scenario.reservoir);
+  sc.shore = BuildShoreRaster(sc.grid, scenario.TrueWaterline());
   sc.boards = MakeGcpBoards(scenario);
   for (const auto& b : sc.boards) sc.marker_cells.push_back(MarkerCells(b.marker_id));
   sc.boxes = MakeBoxes(scenario, sc.boards);

@@ -39,6 +39,7 @@ struct FrameContext {
   const StaticScene* scene = nullptr;
   const cv::Mat* raster = nullptr;  // BuildSceneRaster of the epoch
   IceSurface surface = IceSurface::kGrey;
+  double surface_up_m = 0.0;  // the true water plane of this frame's epoch (ENU up, m)
   Appearance appearance;
   double time_s = 0.0;  // seconds, for animation (ripples)
 };

@@ -30,7 +30,8 @@ TrueIntrinsics TrueIntrinsicsAt(const ScenarioCamera& camera, double zoom) {
   k.f_px = focal_mm / (camera.sensor.pixel_um * 1e-3);
   k.cx = (camera.sensor.width - 1) / 2.0 + camera.truth.principal_offset_px.x();
   k.cy = (camera.sensor.height - 1) / 2.0 + camera.truth.principal_offset_px.y();
-  k.k1 = camera.lens.k1.empty() ? 0.0 : Interpolate(camera.lens.k1, zoom);
+  k.k1 = (camera.lens.k1.empty() ? 0.0 : Interpolate(camera.lens.k1, zoom)) +
+         camera.truth.k1_offset;
   k.k2 = camera.lens.k2.empty() ? 0.0 : Interpolate(camera.lens.k2, zoom);
   return k;
 }
@@ -67,8 +68,10 @@ struct Renderer::Impl {
       }
     }
     // Built outside the lock: two threads may build the same epoch once each, harmlessly.
-    const cv::Mat ice = epoch < 0 ? cv::Mat() : BuildIceRaster(scene.grid, scenario.reservoir,
-                                                             scenario.ice[epoch].polygons);
+    // Ice ends at the true waterline (the survey's shoreline may be off by decimetres).
+    const cv::Mat ice = epoch < 0 ? cv::Mat()
+                                  : BuildIceRaster(scene.grid, scenario.TrueWaterline(),
+                                                   scenario.ice[epoch].polygons);
     auto raster = std::make_shared<const cv::Mat>(BuildSceneRaster(scene.shore, ice));
     std::lock_guard lock(mutex);
     ice_cache[epoch] = raster;
@@ -175,6 +178,7 @@ void Renderer::RenderInto(const ScenarioCamera& camera, const TruePointing& poin
   ctx.scene = &impl_->scene;
   ctx.raster = raster.get();
   ctx.surface = epoch ? epoch->surface : IceSurface::kGrey;
+  ctx.surface_up_m = scenario_.TrueSurfaceUp(epoch);
   ctx.appearance = epoch ? epoch->appearance : scenario_.appearance;
   const double since_epoch = std::chrono::duration<double>(t.time_since_epoch()).count();
   ctx.time_s = std::fmod(since_epoch, 3600.0);

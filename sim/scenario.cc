@@ -144,6 +144,7 @@ ScenarioCamera ReadCamera(const Node& n) {
   c.truth.roll_deg = t["roll_deg"].Num(-180.0, 180.0);
   c.truth.focal_scale = t["focal_scale"].Positive();
   c.truth.principal_offset_px = t["principal_offset_px"].Vec2();
+  if (t.Has("k1_offset")) c.truth.k1_offset = t["k1_offset"].Num(-1.0, 1.0);
   const Node s = n["sensor"];
   c.sensor.width = static_cast<int>(s["width"].Int(16, 16384));
   c.sensor.height = static_cast<int>(s["height"].Int(16, 16384));
@@ -204,6 +205,10 @@ Scenario Read(const Node& root) {
   sc.surface_up_m = root["surface_up_m"].Num();
   sc.reservoir = ReadRing(root["reservoir"]);
   if (root.Has("reservoir_area_m2")) sc.reservoir_area_m2 = root["reservoir_area_m2"].Positive();
+  if (root.Has("truth")) {
+    const Node truth = root["truth"];
+    if (truth.Has("waterline")) sc.waterline = ReadRing(truth["waterline"]);
+  }
 
   const Node cams = root["cameras"];
   std::set<std::string> ids;
@@ -213,7 +218,12 @@ Scenario Read(const Node& root) {
   }
   const Node gcps = root["gcps"];
   for (std::size_t i = 0, n = gcps.Size(); i < n; ++i) {
-    sc.gcps.push_back(Gcp{gcps.At(i)["id"].Str(), gcps.At(i)["enu"].Vec3()});
+    const Node g = gcps.At(i);
+    Gcp gcp;
+    gcp.id = g["id"].Str();
+    gcp.enu = g["enu"].Vec3();
+    gcp.truth_enu = g.Has("truth_enu") ? g["truth_enu"].Vec3() : gcp.enu;
+    sc.gcps.push_back(gcp);
   }
   const Node lms = root["landmarks"];
   for (std::size_t i = 0, n = lms.Size(); i < n; ++i) {
@@ -246,6 +256,13 @@ Scenario Read(const Node& root) {
       ep.polygons.push_back(std::move(pg));
     }
     ep.truth_area_m2 = e["truth_area_m2"].Num(0.0, 1e12);
+    if (e.Has("truth")) {
+      const Node t = e["truth"];
+      if (t.Has("water_level_offset_m")) {
+        ep.water_level_offset_m = t["water_level_offset_m"].Num(-100.0, 100.0);
+      }
+    }
+    if (e.Has("gauge_up_m")) ep.gauge_up_m = e["gauge_up_m"].Num();
     ep.appearance = sc.appearance;
     if (e.Has("appearance")) ReadAppearanceFields(e["appearance"], false, &ep.appearance);
     sc.ice.push_back(std::move(ep));

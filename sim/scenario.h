@@ -61,6 +61,9 @@ struct CameraTruth {
   double roll_deg = 0.0;
   double focal_scale = 1.0;
   Eigen::Vector2d principal_offset_px = Eigen::Vector2d::Zero();
+  // The lens differs from its datasheet: true k1 = datasheet k1(zoom) + k1_offset at every zoom
+  // (JSON truth.k1_offset, optional, default 0; generated sites draw it within +-0.02).
+  double k1_offset = 0.0;
 };
 
 struct ScenarioCamera {
@@ -76,7 +79,10 @@ struct ScenarioCamera {
 
 struct Gcp {
   std::string id;
-  Eigen::Vector3d enu = Eigen::Vector3d::Zero();
+  Eigen::Vector3d enu = Eigen::Vector3d::Zero();  // surveyed (RTK): what the measuring side knows
+  // Where the marker really stands (JSON truth_enu, optional; absent: the surveyed enu). The
+  // renderer draws the board here; the measuring side must never read it.
+  Eigen::Vector3d truth_enu = Eigen::Vector3d::Zero();
 };
 
 struct Landmark {
@@ -107,13 +113,25 @@ struct IceEpoch {
   std::vector<Polygon> polygons;
   double truth_area_m2 = 0.0;
   Appearance appearance;  // the scenario's appearance with this epoch's overrides applied
+  // Truth (JSON truth.water_level_offset_m, optional, default 0): the water surface of this epoch
+  // stands at Scenario::surface_up_m + this (m, up positive). The renderer's plane; never read
+  // by the measuring side.
+  double water_level_offset_m = 0.0;
+  // What the site's level gauge reads during this epoch (JSON gauge_up_m, ENU up of the surface
+  // in m, optional): the measuring side MAY read it, as the daemon reads its site.surface.file
+  // ({"surface_up_m": x}). Absent: the gauge reads Scenario::surface_up_m.
+  std::optional<double> gauge_up_m;
 };
 
 struct Scenario {
   std::string name;
   GeoOrigin origin;
   double surface_up_m = 0.0;
-  Ring reservoir;  // shoreline, CCW
+  Ring reservoir;  // surveyed shoreline, CCW: what the measuring side knows
+  // Truth (JSON truth.waterline, optional): the real waterline, CCW; empty: the survey is exact.
+  // The renderer's land/water boundary and the truth areas' clip; never read by the measuring
+  // side.
+  Ring waterline;
   std::optional<double> reservoir_area_m2;
   std::vector<ScenarioCamera> cameras;
   std::vector<Gcp> gcps;
@@ -122,6 +140,16 @@ struct Scenario {
   std::vector<IceEpoch> ice;  // sorted by from
 
   const ScenarioCamera* FindCamera(const std::string& id) const;
+  // The true waterline: `waterline` if given, else the surveyed `reservoir`.
+  const Ring& TrueWaterline() const { return waterline.empty() ? reservoir : waterline; }
+  // The true water surface (ENU up, m) during epoch (nullptr: before the first epoch).
+  double TrueSurfaceUp(const IceEpoch* epoch) const {
+    return surface_up_m + (epoch ? epoch->water_level_offset_m : 0.0);
+  }
+  // The gauge reading during epoch: its gauge_up_m, else surface_up_m.
+  double GaugeUp(const IceEpoch* epoch) const {
+    return epoch && epoch->gauge_up_m ? *epoch->gauge_up_m : surface_up_m;
+  }
   // The ice epoch in force at t (the last whose from <= t); nullptr before the first.
   const IceEpoch* IceAt(Clock::time_point t) const;
 };

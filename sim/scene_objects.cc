@@ -25,7 +25,7 @@ std::vector<GcpBoard> MakeGcpBoards(const Scenario& scenario) {
   for (std::size_t i = 0; i < scenario.gcps.size(); ++i) {
     GcpBoard b;
     b.marker_id = static_cast<int>(i);
-    b.centre = scenario.gcps[i].enu;
+    b.centre = scenario.gcps[i].truth_enu;  // where the board really stands, not the survey
     Eigen::Vector3d n = cams - b.centre;
     n.z() = 0.0;
     if (n.norm() < 1e-6) n = Eigen::Vector3d::UnitY();

@@ -12,7 +12,7 @@
 
 namespace icewatch::sim {
 
-// A vertical square board. The GCP's ENU is the board (and marker) centre. Seen from the front,
+// A vertical square board. The GCP's true ENU (Gcp::truth_enu) is the board (and marker) centre. Seen from the front,
 // `right` points to the viewer's right and `down` is -up; the marker's corner 0 (ArUco
 // top-left) is centre - marker_m/2 (right + down). The back of the panel is plain grey.
 struct GcpBoard {
