@@ -21,6 +21,7 @@
 #include "tools/camsim/onvif_services.h"
 #include "tools/camsim/render_command.h"
 #include "tools/camsim/rtsp_server.h"
+#include "tools/camsim/scenario_command.h"
 #include "tools/common/args.h"
 
 namespace icewatch::camsim {
@@ -31,6 +32,7 @@ constexpr const char* kUsage =
     "         [--time ISO] [--time-scale K] [--user U] [--password P | --password-file F]\n"
     "         [--faults FILE] [--fps N] [--log-level info|warn|debug]\n"
     "       icewatch-camsim render ...   (one frame; see icewatch-camsim render --help)\n"
+    "       icewatch-camsim scenario --random --seed N --out FILE   (a generated site)\n"
     "Camera i: ONVIF/ISAPI/snapshot HTTP on port-base+10i, RTSP on +10i+1, control on +10i+2;\n"
     "--port-base 0 (the default) picks free ports. Prints one JSON ready line on stdout.\n";
 
@@ -198,6 +200,9 @@ int main(int argc, char** argv) {
     }
     if (!args.empty() && args[0] == "render") {
       return icewatch::tools::RunRenderCommand({args.begin() + 1, args.end()});
+    }
+    if (!args.empty() && args[0] == "scenario") {
+      return icewatch::tools::RunScenarioCommand({args.begin() + 1, args.end()});
     }
     return icewatch::camsim::Serve(args);
   } catch (const icewatch::tools::UsageError& e) {
