@@ -591,11 +591,11 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
         measure::ShorelineFitResult fit;
         measure::MarkerAnchorResult anchor;
         auto key = measure::BuildKeyframe(frames, pipe_cams[pose.camera], site.shoreline,
-                                          site.surface_up_m, options.pipeline, &fit, &anchor);
+                                          site.gauge_up_m.front(), options.pipeline, &fit, &anchor);
         if (options.verbose && key && options.pipeline.keyframe_shoreline_fit) {
           PrintKeyframeFit(st.name + " " + pipe_cams[pose.camera].id, fit, anchor, *key,
                            pipe_cams[pose.camera], frames.front(), scenario.cameras[pose.camera],
-                           first_truth, site.surface_up_m);
+                           first_truth, site.gauge_up_m.front());
         }
         if (key) keyframes.Set(st.name, pipe_cams[pose.camera].id, std::move(*key));
       }
@@ -612,10 +612,14 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                            ? static_cast<int>(scenario.ice.size())
                            : std::min<int>(options.max_epochs, scenario.ice.size());
   std::vector<double> rmses;
+  // Scorer: the ice edge is scored inside the true waterline (the survey's may be decimetres off).
+  const measure::Ring2 true_shore(scenario.TrueWaterline().begin(), scenario.TrueWaterline().end());
   // The roll learnt from the stereo anchors, carried from patrol to patrol as the daemon would.
   measure::RollSelfCalState roll_state;
   for (int e = 0; e < n_epochs; ++e) {
     const sim::IceEpoch& epoch = scenario.ice[e];
+    // The level gauge's reading for this patrol, as the daemon's site.surface.file gives it.
+    const double surface_up = site.gauge_up_m[e];
     // Shortly after the epoch starts (and before the next one).
     sim::Clock::time_point t = epoch.from + std::chrono::minutes(30);
     if (e + 1 < static_cast<int>(scenario.ice.size())) {
@@ -645,7 +649,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       epoch_truths.push_back(truths);
       const auto t0 = std::chrono::steady_clock::now();
       results.push_back(measure::ProcessStation(st.name, frames, pipe_cams, site.shoreline,
-                                                site.surface_up_m, &keyframes, pipeline));
+                                                surface_up, &keyframes, pipeline));
       fs.seconds += WallSince(t0);
       if (options.dump_frames && !options.diagnostics_prefix.empty()) {
         const auto& res = results.back();
@@ -684,7 +688,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
                        Percentile(d_st, 0.5), Percentile(d_st, 0.9), d_mo.size(),
                        Percentile(d_mo, 0.5), Percentile(d_mo, 0.9));
           PrintViewGroundError(st.name + " " + pipe_cams[c.camera].id, c,
-                               scenario.cameras[c.camera], truths[k], site.surface_up_m);
+                               scenario.cameras[c.camera], truths[k], surface_up);
           std::fprintf(stderr,
                        "[bench]  %s %s: seg vs truth in ROI: ice IoU %.3f, truth ice %.3f, "
                        "missed ice %.4f, false ice %.4f, undecided %.4f, ROI on land %.4f\n",
@@ -724,7 +728,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     const auto t0 = std::chrono::steady_clock::now();
     if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal &&
         !options.oracle_poses) {
-      const auto fits = measure::SelfCalibrateRoll(pipe_cams, site.surface_up_m, pipeline,
+      const auto fits = measure::SelfCalibrateRoll(pipe_cams, surface_up, pipeline,
                                                    options.roll, &results, &roll_state);
       for (const auto& f : fits) {
         log(pipe_cams[f.camera].id + " roll self-calibration: prior " +
@@ -742,16 +746,16 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
             const auto& c = results[s].cameras[k];
             PrintViewGroundError(results[s].station + " " + pipe_cams[c.camera].id + " (roll)", c,
                                  scenario.cameras[c.camera], epoch_truths[s][k],
-                                 site.surface_up_m);
+                                 surface_up);
           }
         }
       }
     }
     if (options.verbose) {
-      PrintEdgeNormalErrors(results, epoch_truths, scenario, epoch.polygons, site.surface_up_m);
+      PrintEdgeNormalErrors(results, epoch_truths, scenario, epoch.polygons, surface_up);
     }
     const measure::IceMap map =
-        measure::MergePatrol(results, pipe_cams, site.shoreline, site.surface_up_m, map_opts);
+        measure::MergePatrol(results, pipe_cams, site.shoreline, surface_up, map_opts);
     fs.seconds += WallSince(t0);
     fs.stations = static_cast<int>(results.size());
     // The unobserved share of the reservoir (coverage < 1) is assumed to hold ice at the
@@ -762,7 +766,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
 
     // Scorer: edges against the truth polygons, and the PTZ-only precision on them.
     std::vector<Eigen::Vector3d> edge_samples;
-    const EdgeScore es = ScoreEdge(map, epoch.polygons, site.shoreline, options.edge_sample_m,
+    const EdgeScore es = ScoreEdge(map, epoch.polygons, true_shore, options.edge_sample_m,
                                    options.shore_exclusion_m, &edge_samples);
     if (!options.diagnostics_prefix.empty()) {
       // Scorer diagnostics: every truth-edge sample with its distance, and the map's raster.
@@ -783,7 +787,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     fs.edge_p95_m = es.p95_m;
     fs.edge_samples = es.samples;
     std::vector<double> sn;
-    for (const auto& s : SampleTruthEdge(epoch.polygons, site.shoreline, options.edge_sample_m,
+    for (const auto& s : SampleTruthEdge(epoch.polygons, true_shore, options.edge_sample_m,
                                          options.shore_exclusion_m)) {
       std::vector<measure::EdgeView> views;
       for (std::size_t c = 0; c < site.cameras.size(); ++c) {
@@ -805,7 +809,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
             sc.lens, pcams[c].calibration.LensAt(best->zoom), best->zoom);
         const Eigen::Vector2d los = s.p - sc.center_in_enu.head<2>();
         const double r = los.norm();
-        const double h = sc.center_in_enu.z() - site.surface_up_m;
+        const double h = sc.center_in_enu.z() - scenario.TrueSurfaceUp(&epoch);
         const double sigma = PointingSigmaRad(scenario.cameras[c]);
         measure::EdgeView v;
         v.line_of_sight = los;

@@ -30,6 +30,7 @@ SiteKnowledge SiteKnowledgeFromScenario(const sim::Scenario& scenario) {
   for (std::size_t i = 0; i < scenario.gcps.size(); ++i) {
     site.gcps.push_back({scenario.gcps[i].id, static_cast<int>(i), scenario.gcps[i].enu});
   }
+  for (const auto& e : scenario.ice) site.gauge_up_m.push_back(scenario.GaugeUp(&e));
   return site;
 }
 
