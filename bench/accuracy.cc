@@ -728,8 +728,8 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
     const auto t0 = std::chrono::steady_clock::now();
     if (options.method != measure::PipelineMethod::kMono && options.roll_selfcal &&
         !options.oracle_poses) {
-      const auto fits = measure::SelfCalibrateRoll(pipe_cams, surface_up, pipeline,
-                                                   options.roll, &results, &roll_state);
+      const auto fits = measure::SelfCalibrateRoll(pipe_cams, surface_up, pipeline, options.roll,
+                                                   &results, &roll_state);
       for (const auto& f : fits) {
         log(pipe_cams[f.camera].id + " roll self-calibration: prior " +
             std::to_string(f.prior_deg) + " deg, this patrol " +
@@ -745,8 +745,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
           for (std::size_t k = 0; k < results[s].cameras.size(); ++k) {
             const auto& c = results[s].cameras[k];
             PrintViewGroundError(results[s].station + " " + pipe_cams[c.camera].id + " (roll)", c,
-                                 scenario.cameras[c.camera], epoch_truths[s][k],
-                                 surface_up);
+                                 scenario.cameras[c.camera], epoch_truths[s][k], surface_up);
           }
         }
       }

@@ -1,9 +1,9 @@
 // SiteKnowledge reads what a user knows of a site: the surveyed values, never the survey truth.
 #include "bench/site_knowledge.h"
 
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "sim/site_generator.h"
 

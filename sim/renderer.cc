@@ -30,8 +30,8 @@ TrueIntrinsics TrueIntrinsicsAt(const ScenarioCamera& camera, double zoom) {
   k.f_px = focal_mm / (camera.sensor.pixel_um * 1e-3);
   k.cx = (camera.sensor.width - 1) / 2.0 + camera.truth.principal_offset_px.x();
   k.cy = (camera.sensor.height - 1) / 2.0 + camera.truth.principal_offset_px.y();
-  k.k1 = (camera.lens.k1.empty() ? 0.0 : Interpolate(camera.lens.k1, zoom)) +
-         camera.truth.k1_offset;
+  k.k1 =
+      (camera.lens.k1.empty() ? 0.0 : Interpolate(camera.lens.k1, zoom)) + camera.truth.k1_offset;
   k.k2 = camera.lens.k2.empty() ? 0.0 : Interpolate(camera.lens.k2, zoom);
   return k;
 }

@@ -1,14 +1,14 @@
 #include "sim/site_generator.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
-#include <chrono>
 #include <numbers>
 #include <optional>
 #include <random>
-#include <string>
 #include <stdexcept>
+#include <string>
 
 namespace icewatch::sim {
 namespace {
@@ -115,7 +115,7 @@ double InsidePieces(const Vec2& p, const Vec2& q, const std::vector<const Ring*>
 // ---- shoreline ----
 
 struct Shoreline {
-  Ring ring;  // CCW, mm-rounded
+  Ring ring;                   // CCW, mm-rounded
   Vec2 kernel = Vec2::Zero();  // every ray from here meets the ring once (star-shaped)
   bool convex = false;
   double across_m = 0.0;
@@ -287,13 +287,13 @@ std::optional<Layout> PlaceCameras(Rng& rng, const Shoreline& s, double surface_
 
 // The catalogue: reservoir-a's camera model (1/2.8" 1080p, 4.8-120 mm); the PTZ error fields
 // are drawn per camera.
-json CameraJson(Rng& rng, const std::string& id, const Vec3& enu, unsigned seed,
-                bool imperfect) {
-  json truth = {{"pan_zero_azimuth_deg", Round(rng.U(0.0, 360.0), 1e-4)},
-                {"tilt_offset_deg", Round(rng.U(-1.5, 1.5), 1e-4)},
-                {"roll_deg", Round(rng.U(-0.4, 0.4), 1e-4)},
-                {"focal_scale", Round(1.0 + rng.U(-0.03, 0.03), 1e-5)},
-                {"principal_offset_px", {Round(rng.U(-4.0, 4.0), 0.01), Round(rng.U(-4.0, 4.0), 0.01)}}};
+json CameraJson(Rng& rng, const std::string& id, const Vec3& enu, unsigned seed, bool imperfect) {
+  json truth = {
+      {"pan_zero_azimuth_deg", Round(rng.U(0.0, 360.0), 1e-4)},
+      {"tilt_offset_deg", Round(rng.U(-1.5, 1.5), 1e-4)},
+      {"roll_deg", Round(rng.U(-0.4, 0.4), 1e-4)},
+      {"focal_scale", Round(1.0 + rng.U(-0.03, 0.03), 1e-5)},
+      {"principal_offset_px", {Round(rng.U(-4.0, 4.0), 0.01), Round(rng.U(-4.0, 4.0), 0.01)}}};
   const double k1_offset = Round(rng.U(-0.02, 0.02), 1e-5);
   if (imperfect) truth["k1_offset"] = k1_offset;
   return {{"id", id},
@@ -314,8 +314,9 @@ json CameraJson(Rng& rng, const std::string& id, const Vec3& enu, unsigned seed,
             {"backlash_deg", Round(rng.U(0.02, 0.05), 1e-4)},
             {"report_resolution_deg", 0.01},
             {"tilt_range_deg", {-5.0, 90.0}}}},
-          {"wind", {{"jitter_deg", Round(rng.U(0.005, 0.02), 1e-4)},
-                    {"period_s", Round(rng.U(1.2, 3.0), 0.01)}}},
+          {"wind",
+           {{"jitter_deg", Round(rng.U(0.005, 0.02), 1e-4)},
+            {"period_s", Round(rng.U(1.2, 3.0), 0.01)}}},
           {"seed", seed}};
 }
 
@@ -403,8 +404,9 @@ std::vector<GcpPlace> ChooseGcps(Rng& rng, const std::vector<GcpPlace>& cand, co
       for (const GcpPlace& g : chosen) {
         if ((g.truth - cand[k].truth).head<2>().norm() < 12.0) sep = -1.0;
         for (const CameraPlace& c : l.cam) {
-          sep = std::min(sep, std::abs(std::remainder(
-                                  Azimuth(c.enu, g.truth) - Azimuth(c.enu, cand[k].truth), 2 * kPi)));
+          sep =
+              std::min(sep, std::abs(std::remainder(
+                                Azimuth(c.enu, g.truth) - Azimuth(c.enu, cand[k].truth), 2 * kPi)));
         }
       }
       if (sep > best) {
@@ -459,7 +461,8 @@ std::vector<LandmarkPlace> PlaceLandmarks(Rng& rng, const Shoreline& s, const La
     for (const CameraPlace& c : l.cam) {
       ok = ok && (c.enu.head<2>() - lm.box.centre).norm() > 25.0 + lm.box.half_width;
       for (const GcpPlace& g : gcps) ok = ok && !Hides(lm.box, c.enu, g.truth, 1.0);
-      for (const Vec2& v : s.ring) ok = ok && !Hides(lm.box, c.enu, Vec3(v.x(), v.y(), surface_up), 0.5);
+      for (const Vec2& v : s.ring)
+        ok = ok && !Hides(lm.box, c.enu, Vec3(v.x(), v.y(), surface_up), 0.5);
     }
     for (const GcpPlace& g : gcps) {
       ok = ok && (g.truth.head<2>() - lm.box.centre).norm() > lm.box.half_width * 1.5 + 2.0;
@@ -577,7 +580,8 @@ Ring Enclosing(const Shoreline& s) {
   r = r / std::cos(kPi / 64) + 10.0;
   Ring out;
   for (int k = 0; k < 64; ++k) {
-    out.push_back(Round(s.kernel + r * Vec2(std::cos(2 * kPi * k / 64), std::sin(2 * kPi * k / 64))));
+    out.push_back(
+        Round(s.kernel + r * Vec2(std::cos(2 * kPi * k / 64), std::sin(2 * kPi * k / 64))));
   }
   return out;
 }
@@ -616,8 +620,7 @@ std::vector<Polygon> FullCover(Rng& rng, const Shoreline& s) {
   Polygon cover{Enclosing(s)};
   if (rng.Chance(0.5)) {  // an air hole / inflow polynya
     for (int tries = 0; tries < 100; ++tries) {
-      const Ring hole =
-          Reversed(Blob(rng, RandomPointIn(rng, s.ring), rng.U(4.0, 14.0), 16));
+      const Ring hole = Reversed(Blob(rng, RandomPointIn(rng, s.ring), rng.U(4.0, 14.0), 16));
       if (RingInside(hole, s.ring, 4.0)) {
         cover.push_back(hole);
         break;
@@ -656,8 +659,8 @@ std::string PickSurface(Rng& rng, double p_clear, double p_grey) {
 // small on purpose: sim/appearance_random.h's RandomAppearance replaces it when it lands.
 json DrawAppearance(Rng& rng, const std::string& surface, bool open_water) {
   const bool overcast = rng.Chance(0.45);
-  static const int kWater[][3] = {{78, 66, 48}, {92, 90, 86}, {42, 40, 34}, {70, 92, 62},
-                                  {52, 76, 96}};
+  static const int kWater[][3] = {
+      {78, 66, 48}, {92, 90, 86}, {42, 40, 34}, {70, 92, 62}, {52, 76, 96}};
   const int* w = kWater[rng.Int(0, 4)];
   json water = json::array();
   for (int c = 0; c < 3; ++c) water.push_back(std::clamp(w[c] + rng.Int(-8, 8), 0, 255));
@@ -666,8 +669,8 @@ json DrawAppearance(Rng& rng, const std::string& surface, bool open_water) {
             {"light", Round(overcast ? rng.U(0.5, 0.85) : rng.U(0.8, 1.3), 0.01)},
             {"sun_azimuth_deg", Round(rng.U(130.0, 230.0), 0.1)},
             {"sun_elevation_deg", Round(rng.U(4.0, 30.0), 0.1)},
-            {"fog_visibility_m", Round(rng.Chance(0.15) ? rng.U(600.0, 1500.0)
-                                                        : rng.U(3000.0, 20000.0), 1.0)},
+            {"fog_visibility_m",
+             Round(rng.Chance(0.15) ? rng.U(600.0, 1500.0) : rng.U(3000.0, 20000.0), 1.0)},
             {"noise_sigma", Round(rng.U(1.0, 3.0), 0.01)},
             {"jpeg_quality", rng.Int(75, 92)},
             {"glare", !overcast && rng.Chance(0.3)},
@@ -742,7 +745,8 @@ void SiteGeneratorOptions::Check() const {
   if (!(min_across_m >= 50.0) || !(max_across_m <= 2000.0) || !(min_across_m <= max_across_m)) {
     throw std::invalid_argument(
         "SiteGeneratorOptions: min_across_m/max_across_m must satisfy 50 <= min <= max <= 2000, "
-        "got " + std::to_string(min_across_m) + "/" + std::to_string(max_across_m));
+        "got " +
+        std::to_string(min_across_m) + "/" + std::to_string(max_across_m));
   }
 }
 
@@ -832,9 +836,9 @@ json GenerateSite(unsigned seed, const SiteGeneratorOptions& options) {
                                    {"height_m", Round(l.box.top_up - surface_up, 0.01)},
                                    {"width_m", Round(2.0 * l.box.half_width, 1e-3)}});
     }
-    site["appearance"] = {{"sun_azimuth_deg", 165.0}, {"sun_elevation_deg", 20.0},
+    site["appearance"] = {{"sun_azimuth_deg", 165.0},   {"sun_elevation_deg", 20.0},
                           {"fog_visibility_m", 8000.0}, {"noise_sigma", 2.0},
-                          {"jpeg_quality", 85},       {"glare", false}};
+                          {"jpeg_quality", 85},         {"glare", false}};
 
     site["ice"] = json::array();
     json kinds = json::array();
@@ -856,15 +860,16 @@ json GenerateSite(unsigned seed, const SiteGeneratorOptions& options) {
       kinds.push_back(ep.kind + " (" + ep.surface + ")");
       day += days(rng.Int(6, 25));
     }
-    site["generator"] = {{"seed", seed},
-                         {"version", 1},
-                         {"attempts", attempt + 1},
-                         {"layout", layout->opposite ? "opposite shores" : "one shore"},
-                         {"convex", shore.convex},
-                         {"across_m", Round(shore.across_m, 0.1)},
-                         {"baseline_m", Round((layout->cam[0].enu - layout->cam[1].enu).head<2>().norm(), 0.1)},
-                         {"survey_imperfections", imperfect},
-                         {"epochs", kinds}};
+    site["generator"] = {
+        {"seed", seed},
+        {"version", 1},
+        {"attempts", attempt + 1},
+        {"layout", layout->opposite ? "opposite shores" : "one shore"},
+        {"convex", shore.convex},
+        {"across_m", Round(shore.across_m, 0.1)},
+        {"baseline_m", Round((layout->cam[0].enu - layout->cam[1].enu).head<2>().norm(), 0.1)},
+        {"survey_imperfections", imperfect},
+        {"epochs", kinds}};
     return site;
   }
 }

@@ -4,10 +4,9 @@
 // the truth areas come from an exact polygon clip written here.
 #pragma once
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "sim/scenario.h"
 

@@ -3,14 +3,14 @@
 // rendered frames. Seeds 1..50 for the geometry, 1..3 for the rendered markers.
 #include "sim/site_generator.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numbers>
-#include <set>
-
-#include <gtest/gtest.h>
 #include <opencv2/aruco.hpp>
+#include <set>
 
 #include "sim/renderer.h"
 #include "sim/scene_objects.h"
@@ -77,7 +77,8 @@ std::vector<double> RowCrossings(const std::vector<const Ring*>& rings, double y
     for (std::size_t i = 0; i < r->size(); ++i) {
       const Vec2& a = (*r)[i];
       const Vec2& b = (*r)[(i + 1) % r->size()];
-      if ((a.y() > y) != (b.y() > y)) xs.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
+      if ((a.y() > y) != (b.y() > y))
+        xs.push_back(a.x() + (y - a.y()) * (b.x() - a.x()) / (b.y() - a.y()));
     }
   }
   std::sort(xs.begin(), xs.end());
@@ -347,7 +348,8 @@ TEST(SiteGeneratorTest, FiftySeedsLoadAndHoldTheirPromises) {
       }
       if (kind == "full cover") {  // the whole water but its air hole, if any
         double holes = 0.0;
-        for (std::size_t r = 1; r < ep.polygons.front().size(); ++r) holes += Area(ep.polygons.front()[r]);
+        for (std::size_t r = 1; r < ep.polygons.front().size(); ++r)
+          holes += Area(ep.polygons.front()[r]);
         EXPECT_NEAR(ep.truth_area_m2, Area(water) + holes, 0.02);
       }
       if (kind == "shore ice" || kind == "sheet with leads" || kind == "floes") {

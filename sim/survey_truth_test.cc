@@ -1,12 +1,12 @@
 // The survey-truth fields (docs/site-generator.md): parsed when present, defaults when absent,
 // and the renderer draws the truth (waterline, water level, GCP boards, lens k1) rather than
 // the survey. Built on reservoir-a with fields added here.
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
-#include <numbers>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <opencv2/aruco.hpp>
 
 #include "sim/camera_rays.h"
@@ -167,10 +167,10 @@ TEST(SurveyTruthTest, ShoreIsRenderedAtTheTrueWaterline) {
     const Vec2 mid = 0.5 * (r[i] + r[(i + 1) % r.size()]);
     const Vec2 n = EdgeNormal(r, i);
     // The camera farther from this edge sees it across the water.
-    const ScenarioCamera& c =
-        (survey.cameras[0].enu.head<2>() - mid).norm() > (survey.cameras[1].enu.head<2>() - mid).norm()
-            ? survey.cameras[0]
-            : survey.cameras[1];
+    const ScenarioCamera& c = (survey.cameras[0].enu.head<2>() - mid).norm() >
+                                      (survey.cameras[1].enu.head<2>() - mid).norm()
+                                  ? survey.cameras[0]
+                                  : survey.cameras[1];
     const auto at = [&](double d_out) {
       const Vec2 p = mid + d_out * n;
       return Vec3(p.x(), p.y(), up);

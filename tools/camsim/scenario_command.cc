@@ -3,7 +3,6 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
-
 #include <nlohmann/json.hpp>
 
 #include "sim/scenario.h"
@@ -49,8 +48,8 @@ int Run(const std::vector<std::string>& argv) {
     std::cout << kUsage;
     return 0;
   }
-  args.RejectUnknown({"random", "seed", "out", "perfect-survey", "min-across", "max-across",
-                      "help"});
+  args.RejectUnknown(
+      {"random", "seed", "out", "perfect-survey", "min-across", "max-across", "help"});
   if (!args.positional().empty()) {
     throw UsageError("unexpected argument '" + args.positional().front() + "'");
   }

@@ -1,13 +1,12 @@
 #include "tools/camsim/scenario_command.h"
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "sim/scenario.h"
 
@@ -61,7 +60,8 @@ TEST_F(ScenarioCommandTest, WritesALoadableSiteAndItsSummary) {
   // The same seed writes the same bytes; --perfect-survey drops the truth fields.
   ASSERT_EQ(RunCmd({"--random", "--seed", "12", "--out", Path("b.json")}).code, 0);
   EXPECT_EQ(Slurp(Path("a.json")), Slurp(Path("b.json")));
-  ASSERT_EQ(RunCmd({"--random", "--seed", "12", "--out", Path("c.json"), "--perfect-survey"}).code, 0);
+  ASSERT_EQ(RunCmd({"--random", "--seed", "12", "--out", Path("c.json"), "--perfect-survey"}).code,
+            0);
   EXPECT_TRUE(sim::LoadScenario(Path("c.json")).waterline.empty());
 }
 
