@@ -93,7 +93,9 @@ void RenderObjects(const FrameContext& ctx, const CameraRays& rays, cv::Mat* ima
           double t;
           Eigen::Vector3d normal;
           if (!IntersectBox(b, o, dir, &t, &normal)) continue;
-          const float lambert = static_cast<float>(std::max(0.0, normal.dot(sh.sun)));
+          // Overcast: diffuse light from the whole sky, the same on every face.
+          const float lambert =
+              sh.overcast ? 0.35f : static_cast<float>(std::max(0.0, normal.dot(sh.sun)));
           const Bgr c{b.bgr.x(), b.bgr.y(), b.bgr.z()};
           Store(ApplyFog(sh, c * (sh.light * (0.55f + 0.6f * lambert)), t * dir.norm()),
                 image->ptr<std::uint8_t>(v) + 3 * static_cast<std::ptrdiff_t>(u));

@@ -163,7 +163,7 @@ inline void SampleGroundTextures(const GroundSamplers& smp, double time_s, IceSu
 // The sky reflection terms of water (and clear ice) for a run of pixels: Schlick's Fresnel term
 // with the ripples tilting the facets, and the sky LUT index of the reflected elevation. Two
 // pixels at a time in SSE2 doubles, the same operations in the same order as the scalar tail.
-void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n,
+void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n, float ripple_scale,
                 float* __restrict fresnel, int* __restrict sky_index) {
   int u = 0;
 #if defined(__SSE2__)
@@ -173,7 +173,8 @@ void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n,
   for (; u + 2 <= n; u += 2) {
     // ripple = (tex - 128) / 128 is exact in float and in double.
     const __m128i t = _mm_set_epi32(0, 0, tex_a[u + 1] - 128, tex_a[u] - 128);
-    const __m128d ripple = _mm_mul_pd(_mm_cvtepi32_pd(t), _mm_set1_pd(1.0 / 128.0));
+    const __m128d ripple = _mm_mul_pd(_mm_mul_pd(_mm_cvtepi32_pd(t), _mm_set1_pd(1.0 / 128.0)),
+                                      _mm_set1_pd(static_cast<double>(ripple_scale)));
     const __m128d grazing =
         _mm_set_pd(-static_cast<double>(uz[u + 1]), -static_cast<double>(uz[u]));
     __m128d g = _mm_mul_pd(grazing, _mm_add_pd(one, _mm_mul_pd(k06, ripple)));
@@ -190,7 +191,7 @@ void WaterTerms(const int* __restrict tex_a, const float* __restrict uz, int n,
   }
 #endif
   for (; u < n; ++u) {
-    const float ripple = (tex_a[u] - 128) * (1.0f / 128.0f);
+    const float ripple = (tex_a[u] - 128) * (1.0f / 128.0f) * ripple_scale;
     const double grazing = -uz[u];
     const double g = std::clamp(grazing * (1.0 + 0.6 * ripple), 0.005, 1.0);
     const double m = 1.0 - g;
@@ -211,7 +212,7 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
     if (shore_sd > -2.5) c = Mix(kGravel, c, static_cast<float>(-shore_sd / 2.5));
     return c * (sh.light * (0.7f + 0.3f * detail));
   }
-  const float ripple = (tex_a - 128) * (1.0f / 128.0f);
+  const float ripple = (tex_a - 128) * (1.0f / 128.0f) * sh.ripple_scale;
   if (cls == kMaskIce) {
     Bgr ice;
     const float detail = tex_b * (1.0f / 128.0f) - 1.0f;
@@ -220,11 +221,16 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
         ice = Mix(sh.clear_lit, sky, 0.6f * fresnel) + Bgr{3, 3, 3} * detail;
         break;
       case IceSurface::kGrey:
-        ice = kGreyIce * (sh.light * (1.0f + 0.07f * detail));
+        ice = sh.grey_ice * (sh.light * (1.0f + 0.07f * detail));
         break;
       case IceSurface::kSnow:
-        ice = kSnow * (sh.light * (1.0f + 0.05f * detail));
+        ice = sh.snow * (sh.light * (1.0f + 0.05f * detail));
         break;
+    }
+    if (sh.wet > 0.0f) {
+      // Wet ice and snow: darker, towards slush, with a film that reflects the sky.
+      ice = Mix(ice, sh.slush_lit * 0.85f, 0.55f * sh.wet);
+      if (surface != IceSurface::kClear) ice = Mix(ice, sky, 0.6f * sh.wet * fresnel);
     }
     // The slush band: wet grey at the edge, fading into the ice over 1.5 m.
     if (ice_sd < 1.5) {
@@ -284,6 +290,99 @@ void RowGeometry(const RowGeometryParams& p, int w, const float* __restrict xu,
   }
 }
 
+// Per-frame tan(elevation) thresholds of the skyline: the tree tops seen from the camera and,
+// for the mirror image, tree and landmark tops seen from the mirror camera (h below the plane).
+struct SkylineFrame {
+  const Skyline* sky = nullptr;
+  bool trees = false;   // draw the tree line in the direct view
+  bool mirror = false;  // mirror image on water and clear or wet ice
+  float height_m = 0.0f;  // camera above the water plane
+  std::vector<float> tree_top_tan, tree_mirror_tan, box_mirror_tan;
+};
+
+SkylineFrame MakeSkylineFrame(const Shading& sh, const Skyline* sky, float height_m) {
+  SkylineFrame f;
+  if (!sky) return f;
+  f.sky = sky;
+  f.height_m = height_m;
+  f.trees = sh.treeline_m > 0.0f;
+  f.mirror = sh.reflection > 0.0f;
+  f.tree_top_tan.resize(kSkylineBins);
+  f.tree_mirror_tan.resize(kSkylineBins);
+  f.box_mirror_tan.resize(kSkylineBins);
+  for (int b = 0; b < kSkylineBins; ++b) {
+    const float top = sh.treeline_m * sky->tree_scale[b];
+    const float d = sky->tree_dist_m[b];
+    f.tree_top_tan[b] = f.trees && d < kNoObject ? (top - height_m) / d : -1e9f;
+    f.tree_mirror_tan[b] = f.trees && d < kNoObject ? (top + height_m) / d : -1e9f;
+    const float bd = sky->box_dist_m[b];
+    f.box_mirror_tan[b] = bd < kNoObject ? (sky->box_top_m[b] + height_m) / bd : -1e9f;
+  }
+  return f;
+}
+
+inline Bgr TreeColour(const Shading& sh, const Skyline& sky, int bin) {
+  return Mix(kConifer, kBareTrees, sky.tree_tint[bin]) * sh.light;
+}
+
+// The skyline's share of a row: tree pixels in the direct view (cls becomes land, colour in
+// special[u], flag 1) and the mirrored tree or landmark colour for water and mirroring ice
+// (special[u], flag 2). Ripples tilt the water's facets and smear the mirror image vertically.
+void SkylineRow(const Shading& sh, const SkylineFrame& sf, const TextureSampler& land,
+                IceSurface surface, float inv_f, int w, const float* __restrict ux,
+                const float* __restrict uy, const float* __restrict uz,
+                const float* __restrict dist, const int* __restrict tex_a, std::uint8_t* cls,
+                std::uint8_t* flag, Bgr* special) {
+  const Skyline& sky = *sf.sky;
+  const bool ice_mirrors = surface == IceSurface::kClear || sh.wet > 0.0f;
+  for (int u = 0; u < w; ++u) {
+    flag[u] = 0;
+    const float hl = std::max(std::sqrt(ux[u] * ux[u] + uy[u] * uy[u]), 1e-6f);
+    const float tan_el = uz[u] / hl;
+    // The nearest bin for distances and colours; tree tops interpolated between bins (no
+    // staircase on the crowns' flanks when zoomed in).
+    const float pos = PseudoAzimuth(ux[u], uy[u]) * (kSkylineBins / 4.0f) - 0.5f;
+    const int b0 = static_cast<int>(pos + 1.0f) - 1;  // floor for pos >= -1
+    const float frac = pos - static_cast<float>(b0);
+    const int lo = b0 < 0 ? kSkylineBins - 1 : b0;
+    const int hi = b0 + 1 >= kSkylineBins ? 0 : b0 + 1;
+    const int b = frac < 0.5f ? lo : hi;
+    const float tree_d = sky.tree_dist_m[b];
+    const float tree_top = sf.tree_top_tan[lo] + frac * (sf.tree_top_tan[hi] - sf.tree_top_tan[lo]);
+    if (sf.trees && tan_el < tree_top &&
+        (cls[u] == kMaskSky || dist[u] * hl > tree_d)) {
+      const float z = tree_d * tan_el + sf.height_m;  // height on the tree wall
+      const float along = tree_d / hl;
+      const int tex = land.Sample(b * 0.15, z * 0.8, along * inv_f);
+      const float shade = (0.5f + 0.5f * tex * (1.0f / 128.0f)) *
+                          (0.75f + 0.25f * std::min(1.0f, z / std::max(1.0f, sh.treeline_m)));
+      special[u] = Mix(sh.horizon, TreeColour(sh, sky, b) * shade, FogTransmission(sh, along));
+      flag[u] = 1;
+      cls[u] = kMaskLand;
+      continue;
+    }
+    if (!sf.mirror) continue;
+    const bool water = cls[u] == kMaskWater;
+    if (!water && !(cls[u] == kMaskIce && ice_mirrors)) continue;
+    const float d_water = dist[u] * hl;  // horizontal distance to the reflecting point
+    float tan_r = -tan_el;
+    if (water) tan_r += 0.012f * sh.ripple_scale * (tex_a[u] - 128) * (1.0f / 128.0f);
+    const float box_d = sky.box_dist_m[b];
+    if (box_d > d_water && tan_r < sf.box_mirror_tan[b]) {
+      const auto& c = sky.box_bgr[b];
+      special[u] = Mix(sh.horizon, Bgr{c[0], c[1], c[2]} * (0.8f * sh.light),
+                       FogTransmission(sh, (box_d - d_water) / hl));
+      flag[u] = 2;
+    } else if (tree_d > d_water &&
+               tan_r < sf.tree_mirror_tan[lo] +
+                           frac * (sf.tree_mirror_tan[hi] - sf.tree_mirror_tan[lo])) {
+      special[u] = Mix(sh.horizon, TreeColour(sh, sky, b) * 0.9f,
+                       FogTransmission(sh, (tree_d - d_water) / hl));
+      flag[u] = 2;
+    }
+  }
+}
+
 }  // namespace
 
 void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* image, cv::Mat* mask) {
@@ -328,6 +427,12 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   std::vector<std::uint8_t> cls_buf(static_cast<std::size_t>(w));
   std::uint8_t* cls = cls_buf.data();
   const bool above = height < 0.0f;
+  const SkylineFrame sf = MakeSkylineFrame(sh, ctx.skyline, -height);
+  const bool skyline = sf.trees || sf.mirror;
+  std::vector<std::uint8_t> flag_buf(skyline ? static_cast<std::size_t>(w) : 0);
+  std::vector<Bgr> special_buf(skyline ? static_cast<std::size_t>(w) : 0);
+  std::uint8_t* flag = flag_buf.data();
+  Bgr* special = special_buf.data();
   const GroundSamplers smp{SceneSampler(ctx.scene->grid, *ctx.raster),
                            TextureSampler(ctx.scene->land), TextureSampler(ctx.scene->land_coarse),
                            TextureSampler(ctx.scene->ripple)};
@@ -346,18 +451,25 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
       SampleGroundTextures(smp, ctx.time_s, ctx.surface, cls[u], pe[u], pn[u], foot[u], &tex_a[u],
                            &tex_b[u]);
     }
-    WaterTerms(tex_a, uz, w, fresnel, sky_index);
+    WaterTerms(tex_a, uz, w, sh.ripple_scale, fresnel, sky_index);
     FogRow(sh, dist, w, fog);
+    if (skyline) {
+      SkylineRow(sh, sf, smp.land, ctx.surface, inv_f, w, ux, uy, uz, dist, tex_a, cls, flag,
+                 special);
+    }
     float* px = colour;
     for (int u = 0; u < w; ++u, px += 3) {
       Bgr c;
-      if (cls[u] == kMaskSky) {
+      if (skyline && flag[u] == 1) {
+        c = special[u];  // the tree line
+      } else if (cls[u] == kMaskSky) {
         c = SkyColour(sh, uz[u], Eigen::Vector3d(ux[u], uy[u], uz[u]));
       } else {
-        const Bgr ground =
-            ShadeGround(sh, ctx.surface, cls[u], shore_sd[u], ice_sd[u], tex_a[u], tex_b[u],
-                        fresnel[u], sh.sky_lut[sky_index[u]], ux[u], uy[u], uz[u]);
-        c = Mix(kHorizon, ground, fog[u]);
+        Bgr reflected = sh.sky_lut[sky_index[u]];
+        if (skyline && flag[u] == 2) reflected = Mix(reflected, special[u], sh.reflection);
+        const Bgr ground = ShadeGround(sh, ctx.surface, cls[u], shore_sd[u], ice_sd[u], tex_a[u],
+                                       tex_b[u], fresnel[u], reflected, ux[u], uy[u], uz[u]);
+        c = Mix(sh.horizon, ground, fog[u]);
       }
       px[0] = c.b;
       px[1] = c.g;

@@ -15,6 +15,7 @@
 #include "sim/camera_rays.h"
 #include "sim/renderer.h"
 #include "sim/scene_objects.h"
+#include "sim/skyline.h"
 #include "sim/textures.h"
 
 namespace icewatch::sim {
@@ -41,6 +42,9 @@ struct FrameContext {
   IceSurface surface = IceSurface::kGrey;
   Appearance appearance;
   double time_s = 0.0;  // seconds, for animation (ripples)
+  // The camera's skyline (tree line, landmarks by azimuth); null when the appearance has no
+  // tree line and no mirror reflection.
+  const Skyline* skyline = nullptr;
 };
 
 // out[i] = in[i] rounded half up and saturated to 0..255: (int)(clamp(in + 0.5, 0, 255)), the

@@ -55,6 +55,26 @@ struct Renderer::Impl {
   // Scene rasters (shore + ice) by epoch index (-1: before the first); only the two most recently used are kept (memory).
   mutable std::map<int, std::shared_ptr<const cv::Mat>> ice_cache;
   mutable std::vector<int> lru;
+  // Skylines by camera position (built on first use by an appearance with trees or reflection).
+  mutable std::vector<std::shared_ptr<const Skyline>> skylines;
+
+  std::shared_ptr<const Skyline> SkylineFor(const Scenario& scenario,
+                                            const Eigen::Vector3d& enu) const {
+    {
+      std::lock_guard lock(mutex);
+      for (const auto& s : skylines) {
+        if (s->camera_enu == enu) return s;
+      }
+    }
+    auto built = std::make_shared<const Skyline>(
+        BuildSkyline(scene.grid, scene.shore, scene.boxes, scenario.surface_up_m, enu));
+    std::lock_guard lock(mutex);
+    for (const auto& s : skylines) {
+      if (s->camera_enu == enu) return s;
+    }
+    skylines.push_back(built);
+    return built;
+  }
 
   std::shared_ptr<const cv::Mat> SceneRaster(const Scenario& scenario, int epoch) const {
     {
@@ -176,6 +196,11 @@ void Renderer::RenderInto(const ScenarioCamera& camera, const TruePointing& poin
   ctx.raster = raster.get();
   ctx.surface = epoch ? epoch->surface : IceSurface::kGrey;
   ctx.appearance = epoch ? epoch->appearance : scenario_.appearance;
+  std::shared_ptr<const Skyline> skyline;
+  if (ctx.appearance.treeline_m > 0.0 || ctx.appearance.reflection > 0.0) {
+    skyline = impl_->SkylineFor(scenario_, camera.enu);
+    ctx.skyline = skyline.get();
+  }
   const double since_epoch = std::chrono::duration<double>(t.time_since_epoch()).count();
   ctx.time_s = std::fmod(since_epoch, 3600.0);
 

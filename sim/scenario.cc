@@ -131,6 +131,35 @@ void ReadAppearanceFields(const Node& n, bool all_required, Appearance* a) {
   field("noise_sigma", [&](const Node& v) { a->noise_sigma = v.Num(0.0, 100.0); });
   field("jpeg_quality", [&](const Node& v) { a->jpeg_quality = static_cast<int>(v.Int(1, 100)); });
   field("glare", [&](const Node& v) { a->glare = v.Bool(); });
+  // The optional fields of issue 18 (absent: the first version's look).
+  auto optional = [&](const char* key, auto&& read) {
+    if (n.Has(key)) read(n[key]);
+  };
+  optional("sky", [&](const Node& v) {
+    const std::string s = v.Str();
+    if (s == "clear") {
+      a->sky = SkyKind::kClear;
+    } else if (s == "overcast") {
+      a->sky = SkyKind::kOvercast;
+    } else {
+      v.Fail("expected \"clear\" or \"overcast\", got " + Describe(v.raw()));
+    }
+  });
+  auto bgr = [](const Node& v) {
+    if (v.Size() != 3) v.Fail("expected [b, g, r], got " + Describe(v.raw()));
+    return Eigen::Vector3f(static_cast<float>(v.At(0).Num(0.0, 255.0)),
+                           static_cast<float>(v.At(1).Num(0.0, 255.0)),
+                           static_cast<float>(v.At(2).Num(0.0, 255.0)));
+  };
+  optional("light", [&](const Node& v) { a->light = v.Num(0.3, 1.5); });
+  optional("water_bgr", [&](const Node& v) { a->water_bgr = bgr(v); });
+  optional("reflection", [&](const Node& v) { a->reflection = v.Num(0.0, 1.0); });
+  optional("ripple", [&](const Node& v) { a->ripple = v.Num(0.0, 2.0); });
+  optional("snow_bgr", [&](const Node& v) { a->snow_bgr = bgr(v); });
+  optional("grey_ice_bgr", [&](const Node& v) { a->grey_ice_bgr = bgr(v); });
+  optional("clear_ice_bgr", [&](const Node& v) { a->clear_ice_bgr = bgr(v); });
+  optional("wet", [&](const Node& v) { a->wet = v.Num(0.0, 1.0); });
+  optional("treeline_m", [&](const Node& v) { a->treeline_m = v.Num(0.0, 40.0); });
 }
 
 ScenarioCamera ReadCamera(const Node& n) {

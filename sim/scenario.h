@@ -86,13 +86,29 @@ struct Landmark {
   double width_m = 0.0;
 };
 
+// How a frame looks (weather, light, colours). The first six fields are required at the top level
+// of a scenario; the others are optional (issue 18, docs/scenario-format.md) and their defaults
+// render exactly the palette of the first format version. Colours are [b, g, r], 0..255.
+enum class SkyKind { kClear, kOvercast };
+
 struct Appearance {
-  double sun_azimuth_deg = 180.0;
-  double sun_elevation_deg = 20.0;
+  double sun_azimuth_deg = 180.0;   // degrees clockwise from north
+  double sun_elevation_deg = 20.0;  // degrees above the horizon
   double fog_visibility_m = 10000.0;
-  double noise_sigma = 0.0;
+  double noise_sigma = 0.0;  // sensor noise, grey levels (1 sigma)
   int jpeg_quality = 90;
-  bool glare = false;
+  bool glare = false;  // sun glitter on open water (clear sky, sun above the horizon only)
+  // Optional fields (issue 18).
+  SkyKind sky = SkyKind::kClear;  // overcast: grey sky, diffuse light, no sun glow, no glare
+  double light = 1.0;             // illumination multiplier, 0.3..1.5
+  Eigen::Vector3f water_bgr = Eigen::Vector3f(78, 66, 48);  // the water's body colour
+  double reflection = 0.0;  // 0..1: mirror image of shore, trees and landmarks on open water
+  double ripple = 1.0;      // 0..2: wave amplitude scale (0 = mirror-flat)
+  Eigen::Vector3f snow_bgr = Eigen::Vector3f(238, 238, 234);
+  Eigen::Vector3f grey_ice_bgr = Eigen::Vector3f(152, 152, 148);
+  Eigen::Vector3f clear_ice_bgr = Eigen::Vector3f(66, 62, 56);
+  double wet = 0.0;         // 0..1: wetness of the ice surface (darker, more sky reflection)
+  double treeline_m = 0.0;  // 0..40: height of the trees beyond the far shore (0 = none)
 };
 
 enum class IceSurface { kClear, kGrey, kSnow };

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <numbers>
 
+#include "sim/appearance_random.h"
 #include "sim/scenario.h"
 
 namespace icewatch::sim {
@@ -33,17 +34,33 @@ const Bgr kSoil{62, 84, 104};
 const Bgr kGrass{70, 106, 92};
 const Bgr kGravel{120, 126, 130};
 
+// The overcast sky (the camera's exposure follows the scene, so it stays light grey) and the
+// tree line beyond the far shore (winter conifers; bare grey-brown deciduous trees).
+const Bgr kOvercastHorizon{200, 199, 196};
+const Bgr kOvercastZenith{218, 217, 215};
+const Bgr kConifer{38, 50, 42};
+const Bgr kBareTrees{72, 78, 84};
+
+inline Bgr ToBgr(const Eigen::Vector3f& v) { return {v.x(), v.y(), v.z()}; }
+
 // Per-frame constants for shading.
 struct Shading {
   Eigen::Vector3d sun = Eigen::Vector3d::UnitZ();
   float light = 1.0f;  // diffuse illumination factor
   bool glare = false;
+  bool overcast = false;  // diffuse light: no sun-facing shading on objects
   double fog_k = 0.0;  // 3 / visibility: 5% contrast left at the visibility distance
   std::array<float, 1025> fog_lut{};
   double fog_lut_scale = 0.0;  // entries per unit of fog_k * distance
   float sun_glow = 0.0f;
   std::array<Bgr, 257> sky_lut{};       // sky colour by elevation sine 0..1
+  Bgr horizon = kHorizon;               // the sky at the horizon, also the fog's colour
   Bgr water_lit, slush_lit, clear_lit;  // the base colours times light, once per frame
+  Bgr grey_ice = kGreyIce, snow = kSnow;
+  float ripple_scale = 1.0f;  // Appearance::ripple
+  float reflection = 0.0f;    // Appearance::reflection
+  float wet = 0.0f;           // Appearance::wet
+  float treeline_m = 0.0f;    // Appearance::treeline_m
 };
 
 inline Shading MakeShading(const Appearance& a) {
@@ -51,19 +68,31 @@ inline Shading MakeShading(const Appearance& a) {
   const double az = a.sun_azimuth_deg * kDegToRad;
   const double el = a.sun_elevation_deg * kDegToRad;
   s.sun = Eigen::Vector3d(std::sin(az) * std::cos(el), std::cos(az) * std::cos(el), std::sin(el));
-  s.light = static_cast<float>(0.78 + 0.22 * std::max(0.0, std::sin(el)));
-  s.glare = a.glare && a.sun_elevation_deg > 0.0;
-  s.sun_glow = a.sun_elevation_deg > -2.0 ? 1.0f : 0.0f;
+  s.overcast = a.sky == SkyKind::kOvercast;
+  s.light = static_cast<float>(DiffuseLight(a));
+  s.glare = a.glare && a.sun_elevation_deg > 0.0 && !s.overcast;
+  s.sun_glow = a.sun_elevation_deg > -2.0 && !s.overcast ? 1.0f : 0.0f;
   s.fog_k = 3.0 / a.fog_visibility_m;
   constexpr double kMaxOptical = 12.0;
   s.fog_lut_scale = 1024 / kMaxOptical;
   for (int i = 0; i <= 1024; ++i) s.fog_lut[i] = static_cast<float>(std::exp(-i / s.fog_lut_scale));
+  // The sky follows the light only partly (the exposure adapts): x (0.5 + 0.5 light), 1 at 1.
+  const float sky_gain = static_cast<float>(0.5 + 0.5 * a.light);
+  const Bgr horizon = s.overcast ? kOvercastHorizon : kHorizon;
+  const Bgr zenith = s.overcast ? kOvercastZenith : kZenith;
   for (int i = 0; i <= 256; ++i) {
-    s.sky_lut[i] = Mix(kHorizon, kZenith, static_cast<float>(std::sqrt(i / 256.0)));
+    s.sky_lut[i] = Mix(horizon, zenith, static_cast<float>(std::sqrt(i / 256.0))) * sky_gain;
   }
-  s.water_lit = kWater * s.light;
+  s.horizon = horizon * sky_gain;
+  s.water_lit = ToBgr(a.water_bgr) * s.light;
   s.slush_lit = kSlush * s.light;
-  s.clear_lit = kClearIce * s.light;
+  s.clear_lit = ToBgr(a.clear_ice_bgr) * s.light;
+  s.grey_ice = ToBgr(a.grey_ice_bgr);
+  s.snow = ToBgr(a.snow_bgr);
+  s.ripple_scale = static_cast<float>(a.ripple);
+  s.reflection = static_cast<float>(a.reflection);
+  s.wet = static_cast<float>(a.wet);
+  s.treeline_m = static_cast<float>(a.treeline_m);
   return s;
 }
 
@@ -104,7 +133,7 @@ inline void Store(const Bgr& c, std::uint8_t* px) {
 }
 
 inline Bgr ApplyFog(const Shading& sh, const Bgr& c, double distance) {
-  return Mix(kHorizon, c, FogTransmission(sh, distance));
+  return Mix(sh.horizon, c, FogTransmission(sh, distance));
 }
 
 }  // namespace icewatch::sim
