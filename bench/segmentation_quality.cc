@@ -2,13 +2,21 @@
 // For every ice epoch of a scenario, both cameras look at several points of the reservoir at two
 // zooms; the ROI is the truth reservoir surface (mask 2 or 3), a stand-in for the projected
 // shoreline. Prints per-condition ice IoU, edge distance (median / p95, px) and CPU time.
-// usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR]
+// With --appearance-seeds (issue 18), the scenario is run again once per seed with every ice
+// epoch's appearance replaced by sim::RandomAppearance(seed, epoch surface), and ice IoU is
+// reported per appearance class (sim::AppearanceClass) and per part of the class (ice look, sky,
+// water tint, atmosphere): median and minimum over all frames of all seeds, with frame counts.
+// usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] [--no-refine]
+//                             [--appearance-seeds LIST]   LIST: "1-20", "3,5,8" or "1-5,9"
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
 #include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -21,6 +29,7 @@
 #include "measure/mask_edge_refine.h"
 #include "measure/registration.h"
 #include "measure/segmentation.h"
+#include "sim/appearance_random.h"
 #include "sim/renderer.h"
 #include "sim/scenario.h"
 
@@ -60,50 +69,28 @@ std::vector<Eigen::Vector2d> Targets(const sim::Scenario& s) {
   return t;
 }
 
-}  // namespace
 
-int main(int argc, char** argv) {
-  std::string path = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
-  std::string json_out, dump_dir;
-  bool refine = true;
-  measure::MaskEdgeRefineOptions refine_options;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--json" && i + 1 < argc) {
-      json_out = argv[++i];
-    } else if (a == "--refine-share" && i + 1 < argc) {
-      refine_options.ice_share = std::stod(argv[++i]);
-    } else if (a == "--refine-band" && i + 1 < argc) {
-      refine_options.band_px = std::stoi(argv[++i]);
-    } else if (a == "--no-refine") {
-      refine = false;
-    } else if (a == "--dump" && i + 1 < argc) {
-      dump_dir = argv[++i];
-    } else if (!a.empty() && a[0] != '-') {
-      path = a;
-    } else {
-      std::fprintf(stderr,
-                   "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] [--no-refine]\n");
-      return 2;
-    }
-  }
-  cv::setNumThreads(1);
-  const sim::Scenario scenario = sim::LoadScenario(path);
-  sim::RenderOptions ro;
-  const sim::Renderer renderer(scenario, ro);
-  const auto targets = Targets(scenario);
+// One evaluated frame.
+struct FrameResult {
+  std::string condition;
+  double iou = 0.0;
+  std::vector<double> edge_px;
+  double segment_ms = 0.0;
+  double bias_px = NAN;
+  nlohmann::json json;
+};
 
-  struct Acc {
-    std::vector<double> iou, edge, ms, fp_water, bias;
-    int frames = 0;
-  };
-  std::map<std::string, Acc> by_cond;
-  std::vector<std::string> order;
-  nlohmann::json frames = nlohmann::json::array();
+// Renders every ice epoch of the scenario from both cameras at every target and two zooms,
+// segments each frame and hands the scores to sink. label: prefixed to the condition and dump
+// names ("" for the scenario as written, "s7 " for appearance seed 7).
+template <typename Sink>
+void EvaluateEpochs(const sim::Scenario& scenario, const sim::Renderer& renderer,
+                    const std::vector<Eigen::Vector2d>& targets, bool refine,
+                    const measure::MaskEdgeRefineOptions& refine_options,
+                    const std::string& dump_dir, const std::string& label, Sink&& sink) {
   for (size_t ei = 0; ei < scenario.ice.size(); ++ei) {
     const sim::IceEpoch& epoch = scenario.ice[ei];
-    const std::string cond = std::to_string(ei) + " " + Condition(epoch);
-    order.push_back(cond);
+    const std::string cond = label + std::to_string(ei) + " " + Condition(epoch);
     const Clock::time_point t = epoch.from + std::chrono::hours(12);
     for (const auto& cam : scenario.cameras) {
       for (size_t ti = 0; ti < targets.size(); ++ti) {
@@ -142,19 +129,22 @@ int main(int argc, char** argv) {
           const double bias_px = boundary_px > 50 ? static_cast<double>(false_ice - missed_ice) /
                                                         static_cast<double>(boundary_px)
                                                   : NAN;
-          Acc& acc = by_cond[cond];
-          if (std::isfinite(bias_px)) acc.bias.push_back(bias_px);
-          acc.iou.push_back(iou);
-          for (double x : dist) acc.edge.push_back(x);
-          acc.ms.push_back(c1 - c0);
-          ++acc.frames;
-          nlohmann::json j;
+          FrameResult r;
+          r.condition = cond;
+          r.iou = iou;
+          r.edge_px = dist;
+          r.segment_ms = c1 - c0;
+          r.bias_px = bias_px;
+          nlohmann::json& j = r.json;
           j["epoch"] = ei;
           j["condition"] = cond;
           j["camera"] = cam.id;
           j["target"] = ti;
           j["zoom"] = zoom;
           j["truth_ice_fraction"] = static_cast<double>(truth_ice) / roi_px;
+          const long truth_water = cv::countNonZero(water_t & roi);
+          j["false_ice_share_of_water"] =
+              truth_water > 0 ? static_cast<double>(false_ice) / truth_water : 0.0;
           j["ice_fraction"] = seg.stats.ice_fraction;
           j["ice_iou"] = iou;
           j["decision"] = seg.stats.decision;
@@ -164,10 +154,12 @@ int main(int argc, char** argv) {
           j["edge_p95_px"] = dist.empty() ? -1.0 : Percentile(dist, 0.95);
           j["segment_cpu_ms"] = c1 - c0;
           j["edge_cpu_ms"] = c2 - c1;
-          frames.push_back(j);
+          sink(r);
           if (!dump_dir.empty()) {
-            const std::string base = dump_dir + "/e" + std::to_string(ei) + "_" + cam.id + "_t" +
-                                     std::to_string(ti) + "_z" +
+            std::string tag = label;
+            std::replace(tag.begin(), tag.end(), ' ', '_');
+            const std::string base = dump_dir + "/" + tag + "e" + std::to_string(ei) + "_" +
+                                     cam.id + "_t" + std::to_string(ti) + "_z" +
                                      std::to_string(static_cast<int>(zoom * 100));
             cv::Mat small;
             cv::resize(f.image, small, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
@@ -188,6 +180,189 @@ int main(int argc, char** argv) {
       }
     }
   }
+}
+
+// "1-20", "3,5,8", "1-5,9" -> the seeds in order; throws std::invalid_argument naming the bad
+// item.
+std::vector<unsigned> ParseSeedList(const std::string& list) {
+  std::vector<unsigned> seeds;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    unsigned long a = 0, b = 0;
+    char dash = 0;
+    std::istringstream is(item);
+    if (!(is >> a)) throw std::invalid_argument("--appearance-seeds: bad item '" + item + "'");
+    b = a;
+    if (is >> dash) {
+      if (dash != '-' || !(is >> b)) {
+        throw std::invalid_argument("--appearance-seeds: bad item '" + item + "'");
+      }
+    }
+    std::string rest;
+    if (is >> rest || b < a || b > 0xffffffffUL || b - a > 100000) {
+      throw std::invalid_argument("--appearance-seeds: bad item '" + item + "'");
+    }
+    for (unsigned long k = a; k <= b; ++k) seeds.push_back(static_cast<unsigned>(k));
+  }
+  if (seeds.empty()) throw std::invalid_argument("--appearance-seeds: empty list");
+  return seeds;
+}
+
+
+// The --appearance-seeds pass: per seed a copy of the scenario whose every ice epoch has the
+// appearance sim::RandomAppearance(seed, surface); ice IoU per appearance class and per class
+// part (median and minimum over the frames of all seeds). Frame records are appended to frames.
+nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
+                                       const std::vector<unsigned>& seeds,
+                                       const std::vector<Eigen::Vector2d>& targets, bool refine,
+                                       const measure::MaskEdgeRefineOptions& refine_options,
+                                       const std::string& dump_dir, nlohmann::json* frames) {
+  struct Group {
+    std::vector<double> iou, false_ice;
+    std::set<unsigned> seeds;
+  };
+  std::map<std::string, Group> by_class, by_part;
+  std::string seed_text;
+  for (unsigned seed : seeds) seed_text += (seed_text.empty() ? "" : ",") + std::to_string(seed);
+  std::printf("\nappearance seeds: %s (each epoch: RandomAppearance(seed, its surface))\n",
+              seed_text.c_str());
+  for (unsigned seed : seeds) {
+    sim::Scenario sc = base;
+    std::vector<std::string> classes;
+    for (auto& epoch : sc.ice) {
+      epoch.appearance = sim::RandomAppearance(seed, epoch.surface);
+      std::string cls = sim::AppearanceClass(epoch.appearance, epoch.surface);
+      // An epoch without polygons is open water: its ice look is not seen.
+      if (epoch.polygons.empty()) cls = "no ice" + cls.substr(cls.find(','));
+      classes.push_back(cls);
+    }
+    const sim::Renderer renderer(sc, sim::RenderOptions{});
+    const std::string label = "s" + std::to_string(seed) + " ";
+    std::vector<double> seed_iou;
+    EvaluateEpochs(sc, renderer, targets, refine, refine_options, dump_dir, label,
+                   [&](const FrameResult& r) {
+                     const size_t ei = r.json["epoch"].get<size_t>();
+                     const std::string& cls = classes[ei];
+                     const double false_ice = r.json["false_ice_share_of_water"].get<double>();
+                     by_class[cls].iou.push_back(r.iou);
+                     by_class[cls].false_ice.push_back(false_ice);
+                     by_class[cls].seeds.insert(seed);
+                     std::stringstream parts(cls);
+                     std::string part;
+                     while (std::getline(parts, part, ',')) {
+                       if (!part.empty() && part[0] == ' ') part.erase(0, 1);
+                       by_part[part].iou.push_back(r.iou);
+                       by_part[part].false_ice.push_back(false_ice);
+                       by_part[part].seeds.insert(seed);
+                     }
+                     seed_iou.push_back(r.iou);
+                     nlohmann::json j = r.json;
+                     j["appearance_seed"] = seed;
+                     j["appearance_class"] = cls;
+                     frames->push_back(j);
+                   });
+    std::printf("  seed %u: %zu frames, ice IoU median %.3f min %.3f; epochs:", seed,
+                seed_iou.size(), Percentile(seed_iou, 0.5),
+                seed_iou.empty() ? NAN : *std::min_element(seed_iou.begin(), seed_iou.end()));
+    for (size_t ei = 0; ei < classes.size(); ++ei) {
+      std::printf(" [%zu] %s;", ei, classes[ei].c_str());
+    }
+    std::printf("\n");
+  }
+  nlohmann::json out;
+  out["seeds"] = seeds;
+  const auto table = [&](const char* title, const std::map<std::string, Group>& groups,
+                         const char* key) {
+    std::printf(
+        "\nice IoU per %s over seeds %s (target: median >= 0.95 per class; frames without true "
+        "ice score 1 or 0; false ice %% = median share of the true water called ice)\n",
+        title, seed_text.c_str());
+    std::printf("%-58s %6s %6s %8s %8s %8s %11s\n", title, "frames", "seeds", "IoU med",
+                "IoU p10", "IoU min", "false ice %");
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& [name, g] : groups) {
+      const double mn = *std::min_element(g.iou.begin(), g.iou.end());
+      std::printf("%-58s %6zu %6zu %8.3f %8.3f %8.3f %11.1f\n", name.c_str(), g.iou.size(),
+                  g.seeds.size(), Percentile(g.iou, 0.5), Percentile(g.iou, 0.1), mn,
+                  100.0 * Percentile(g.false_ice, 0.5));
+      rows.push_back({{key, name},
+                      {"frames", g.iou.size()},
+                      {"seeds", g.seeds.size()},
+                      {"iou_median", Percentile(g.iou, 0.5)},
+                      {"iou_p10", Percentile(g.iou, 0.1)},
+                      {"iou_min", mn},
+                      {"false_ice_share_of_water_median", Percentile(g.false_ice, 0.5)}});
+    }
+    return rows;
+  };
+  out["parts"] = table("class part", by_part, "part");
+  out["classes"] = table("appearance class", by_class, "class");
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string path = std::string(ICEWATCH_SHARED_DIR) + "/scenarios/reservoir-a.json";
+  std::string json_out, dump_dir;
+  bool refine = true;
+  measure::MaskEdgeRefineOptions refine_options;
+  std::vector<unsigned> appearance_seeds;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--json" && i + 1 < argc) {
+      json_out = argv[++i];
+    } else if (a == "--refine-share" && i + 1 < argc) {
+      refine_options.ice_share = std::stod(argv[++i]);
+    } else if (a == "--refine-band" && i + 1 < argc) {
+      refine_options.band_px = std::stoi(argv[++i]);
+    } else if (a == "--no-refine") {
+      refine = false;
+    } else if (a == "--dump" && i + 1 < argc) {
+      dump_dir = argv[++i];
+    } else if (a == "--appearance-seeds" && i + 1 < argc) {
+      try {
+        appearance_seeds = ParseSeedList(argv[++i]);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "segmentation_quality: %s\n", e.what());
+        return 2;
+      }
+    } else if (!a.empty() && a[0] != '-') {
+      path = a;
+    } else {
+      std::fprintf(stderr,
+                   "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] "
+                   "[--no-refine] [--appearance-seeds 1-20]\n");
+      return 2;
+    }
+  }
+  cv::setNumThreads(1);
+  const sim::Scenario scenario = sim::LoadScenario(path);
+  sim::RenderOptions ro;
+  const sim::Renderer renderer(scenario, ro);
+  const auto targets = Targets(scenario);
+
+  struct Acc {
+    std::vector<double> iou, edge, ms, fp_water, bias;
+    int frames = 0;
+  };
+  std::map<std::string, Acc> by_cond;
+  std::vector<std::string> order;
+  nlohmann::json frames = nlohmann::json::array();
+  const auto add = [&](const FrameResult& r) {
+    Acc& acc = by_cond[r.condition];
+    if (std::isfinite(r.bias_px)) acc.bias.push_back(r.bias_px);
+    acc.iou.push_back(r.iou);
+    for (double x : r.edge_px) acc.edge.push_back(x);
+    acc.ms.push_back(r.segment_ms);
+    ++acc.frames;
+    frames.push_back(r.json);
+  };
+  for (size_t ei = 0; ei < scenario.ice.size(); ++ei) {
+    order.push_back(std::to_string(ei) + " " + Condition(scenario.ice[ei]));
+  }
+  EvaluateEpochs(scenario, renderer, targets, refine, refine_options, dump_dir, "", add);
   std::printf("segmentation_quality: %s (%s), ROI = truth reservoir surface, 1 thread\n",
               scenario.name.c_str(), path.c_str());
   std::printf("%-26s %6s %9s %9s %11s %10s %8s %9s\n", "condition", "frames", "IoU mean",
@@ -211,6 +386,11 @@ int main(int argc, char** argv) {
                        {"edge_p95_px", Percentile(a.edge, 0.95)},
                        {"edge_bias_px_median", Percentile(a.bias, 0.5)},
                        {"segment_cpu_ms_median", Percentile(a.ms, 0.5)}});
+  }
+  nlohmann::json appearance_json;
+  if (!appearance_seeds.empty()) {
+    appearance_json = EvaluateAppearanceSeeds(scenario, appearance_seeds, targets, refine,
+                                              refine_options, dump_dir, &frames);
   }
   // Registration cost for one 1080p frame pair on the land (ECC, the default options).
   {
@@ -251,8 +431,9 @@ int main(int argc, char** argv) {
   }
   if (!json_out.empty()) {
     std::ofstream out(json_out);
-    out << nlohmann::json{{"scenario", path}, {"conditions", summary}, {"frames", frames}}.dump(2)
-        << "\n";
+    nlohmann::json doc{{"scenario", path}, {"conditions", summary}, {"frames", frames}};
+    if (!appearance_json.is_null()) doc["appearance"] = appearance_json;
+    out << doc.dump(2) << "\n";
     if (!out) {
       std::fprintf(stderr, "cannot write %s\n", json_out.c_str());
       return 1;
