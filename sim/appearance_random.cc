@@ -113,9 +113,10 @@ Appearance RandomAppearance(unsigned seed, IceSurface surface) {
   Rng rng(0x1CE0A77EA2ULL ^ (static_cast<std::uint64_t>(seed) << 8) ^
           static_cast<std::uint64_t>(surface));
   Appearance a;
-  // Sky and sun: winter, northern hemisphere (the sun in the southern sky, never high).
+  // Sky and sun: a winter sun, never high; any azimuth (as if the site's cameras could face any
+  // way), so that glare on the water and the sun's glow are sometimes in view.
   a.sky = rng.Chance(0.5) ? SkyKind::kOvercast : SkyKind::kClear;
-  a.sun_azimuth_deg = rng.Uniform(125.0, 235.0);
+  a.sun_azimuth_deg = rng.Uniform(0.0, 360.0);
   const bool low_sun = rng.Chance(0.35);
   a.sun_elevation_deg = low_sun ? rng.Uniform(2.0, 10.0) : rng.Uniform(10.0, 28.0);
   a.glare = a.sky == SkyKind::kClear && low_sun && rng.Chance(0.6);
