@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <numbers>
 
 #include "sim/shading.h"
 
@@ -298,9 +299,56 @@ struct SkylineFrame {
   bool mirror = false;  // mirror image on water and clear or wet ice
   float height_m = 0.0f;  // camera above the water plane
   std::vector<float> tree_top_tan, tree_mirror_tan, box_mirror_tan;
+  // Bounds for a per-pixel early out: the highest tree top (tan, from the camera), the highest
+  // mirrored object (tan, from the mirror camera) and the nearest tree wall (m).
+  float max_top_tan = -1e9f, max_mirror_tan = -1e9f, min_tree_dist_m = 1e9f;
 };
 
-SkylineFrame MakeSkylineFrame(const Shading& sh, const Skyline* sky, float height_m) {
+// Which skyline bins the frame can see: the bins of the image border's rays, as a set of bin
+// flags (the shortest arc covering them, a few bins of margin); every bin when the view holds
+// the nadir or the zenith (then every azimuth is inside the border).
+std::vector<std::uint8_t> VisibleBins(const CameraRays& rays) {
+  std::vector<float> az;
+  const auto add = [&](int u, int v) {
+    double xu, yu;
+    rays.Undistorted(u, v, &xu, &yu);
+    const Eigen::Vector3d d = rays.Ray(xu, yu);
+    az.push_back(PseudoAzimuth(static_cast<float>(d.x()), static_cast<float>(d.y())));
+  };
+  for (int u = 0; u < rays.width; u += 8) {
+    add(u, 0);
+    add(u, rays.height - 1);
+  }
+  for (int v = 0; v < rays.height; v += 8) {
+    add(0, v);
+    add(rays.width - 1, v);
+  }
+  add(rays.width - 1, rays.height - 1);
+  std::vector<std::uint8_t> visible(kSkylineBins, 1);
+  const double half_diag = std::atan(std::hypot(rays.xd.front(), rays.yd.front()) * 1.5);
+  const double up = std::asin(std::clamp(rays.forward.z(), -1.0, 1.0));
+  if (std::abs(up) + half_diag >= 0.5 * std::numbers::pi) return visible;
+  std::sort(az.begin(), az.end());
+  // The largest gap between neighbours (circularly) is the part of the circle not seen.
+  float gap = az.front() + 4.0f - az.back(), gap_start = az.back();
+  for (std::size_t i = 1; i < az.size(); ++i) {
+    if (az[i] - az[i - 1] > gap) {
+      gap = az[i] - az[i - 1];
+      gap_start = az[i - 1];
+    }
+  }
+  constexpr float kPerUnit = kSkylineBins / 4.0f;
+  constexpr int kMargin = 8;
+  const int first = static_cast<int>((gap_start + gap) * kPerUnit) - kMargin;
+  const int last = static_cast<int>(gap_start * kPerUnit) + kMargin;
+  const int span = ((last - first) % kSkylineBins + kSkylineBins) % kSkylineBins;
+  std::fill(visible.begin(), visible.end(), 0);
+  for (int k = 0; k <= span; ++k) visible[((first + k) % kSkylineBins + kSkylineBins) % kSkylineBins] = 1;
+  return visible;
+}
+
+SkylineFrame MakeSkylineFrame(const Shading& sh, const Skyline* sky, float height_m,
+                              const CameraRays& rays) {
   SkylineFrame f;
   if (!sky) return f;
   f.sky = sky;
@@ -310,6 +358,7 @@ SkylineFrame MakeSkylineFrame(const Shading& sh, const Skyline* sky, float heigh
   f.tree_top_tan.resize(kSkylineBins);
   f.tree_mirror_tan.resize(kSkylineBins);
   f.box_mirror_tan.resize(kSkylineBins);
+  const std::vector<std::uint8_t> visible = VisibleBins(rays);
   for (int b = 0; b < kSkylineBins; ++b) {
     const float top = sh.treeline_m * sky->tree_scale[b];
     const float d = sky->tree_dist_m[b];
@@ -317,6 +366,15 @@ SkylineFrame MakeSkylineFrame(const Shading& sh, const Skyline* sky, float heigh
     f.tree_mirror_tan[b] = f.trees && d < kNoObject ? (top + height_m) / d : -1e9f;
     const float bd = sky->box_dist_m[b];
     f.box_mirror_tan[b] = bd < kNoObject ? (sky->box_top_m[b] + height_m) / bd : -1e9f;
+    if (!visible[b]) continue;  // the bounds only serve pixels of this view
+    if (f.trees) {
+      f.max_top_tan = std::max(f.max_top_tan, f.tree_top_tan[b]);
+      f.min_tree_dist_m = std::min(f.min_tree_dist_m, d);
+    }
+    if (f.mirror) {
+      f.max_mirror_tan =
+          std::max({f.max_mirror_tan, f.tree_mirror_tan[b], f.box_mirror_tan[b]});
+    }
   }
   return f;
 }
@@ -335,8 +393,16 @@ void SkylineRow(const Shading& sh, const SkylineFrame& sf, const TextureSampler&
                 std::uint8_t* flag, Bgr* special) {
   const Skyline& sky = *sf.sky;
   const bool ice_mirrors = surface == IceSurface::kClear || sh.wet > 0.0f;
+  // |tan(elevation)| >= |uz| and the horizontal distance <= dist: pixels whose ray is above every
+  // tree top, or whose ground point is nearer than every tree wall and whose reflected ray
+  // (ripple tilt included) is above every mirrored object, need nothing.
+  const float mirror_limit = sf.mirror ? sf.max_mirror_tan + 0.012f * sh.ripple_scale : -1e9f;
   for (int u = 0; u < w; ++u) {
     flag[u] = 0;
+    if (uz[u] >= 0.0f ? uz[u] >= sf.max_top_tan
+                      : dist[u] < sf.min_tree_dist_m && -uz[u] > mirror_limit) {
+      continue;
+    }
     const float hl = std::max(std::sqrt(ux[u] * ux[u] + uy[u] * uy[u]), 1e-6f);
     const float tan_el = uz[u] / hl;
     // The nearest bin for distances and colours; tree tops interpolated between bins (no
@@ -427,7 +493,7 @@ void RenderGround(const FrameContext& ctx, const CameraRays& rays, cv::Mat* imag
   std::vector<std::uint8_t> cls_buf(static_cast<std::size_t>(w));
   std::uint8_t* cls = cls_buf.data();
   const bool above = height < 0.0f;
-  const SkylineFrame sf = MakeSkylineFrame(sh, ctx.skyline, -height);
+  const SkylineFrame sf = MakeSkylineFrame(sh, ctx.skyline, -height, rays);
   const bool skyline = sf.trees || sf.mirror;
   std::vector<std::uint8_t> flag_buf(skyline ? static_cast<std::size_t>(w) : 0);
   std::vector<Bgr> special_buf(skyline ? static_cast<std::size_t>(w) : 0);
