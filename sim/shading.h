@@ -25,11 +25,7 @@ inline Bgr Mix(const Bgr& a, const Bgr& b, float w) { return a * (1.0f - w) + b 
 
 const Bgr kHorizon{200, 196, 192};
 const Bgr kZenith{190, 138, 92};
-const Bgr kWater{78, 66, 48};
 const Bgr kSlush{112, 112, 106};
-const Bgr kClearIce{66, 62, 56};
-const Bgr kGreyIce{152, 152, 148};
-const Bgr kSnow{238, 238, 234};
 const Bgr kSoil{62, 84, 104};
 const Bgr kGrass{70, 106, 92};
 const Bgr kGravel{120, 126, 130};
@@ -56,7 +52,7 @@ struct Shading {
   std::array<Bgr, 257> sky_lut{};       // sky colour by elevation sine 0..1
   Bgr horizon = kHorizon;               // the sky at the horizon, also the fog's colour
   Bgr water_lit, slush_lit, clear_lit;  // the base colours times light, once per frame
-  Bgr grey_ice = kGreyIce, snow = kSnow;
+  Bgr grey_ice, snow;  // before light (the water, ice and snow colours: Appearance)
   float ripple_scale = 1.0f;  // Appearance::ripple
   float reflection = 0.0f;    // Appearance::reflection
   float wet = 0.0f;           // Appearance::wet
