@@ -85,7 +85,8 @@ Eigen::Vector3f BgrFromLab(double l, double a, double b) {
   const double g = -0.9692660 * x + 1.8760108 * y + 0.0415560 * z;
   const double bl = 0.0556434 * x - 0.2040259 * y + 1.0572252 * z;
   const auto byte = [](double c) {
-    return static_cast<float>(std::clamp(255.0 * LinearToSrgb(std::clamp(c, 0.0, 1.0)), 0.0, 255.0));
+    return static_cast<float>(
+        std::clamp(255.0 * LinearToSrgb(std::clamp(c, 0.0, 1.0)), 0.0, 255.0));
   };
   return {byte(bl), byte(g), byte(r)};
 }
@@ -122,14 +123,14 @@ Appearance RandomAppearance(unsigned seed, IceSurface surface) {
   a.glare = a.sky == SkyKind::kClear && low_sun && rng.Chance(0.6);
   // Atmosphere: fog sometimes, haze more often.
   const double atmosphere = rng.Uniform();
-  a.fog_visibility_m = atmosphere < 0.15   ? rng.Uniform(350.0, 1400.0)
+  a.fog_visibility_m = atmosphere < 0.15  ? rng.Uniform(350.0, 1400.0)
                        : atmosphere < 0.4 ? rng.Uniform(2000.0, 6000.0)
                                           : rng.Uniform(8000.0, 20000.0);
   // Light: snow's rendered lightness, dull under overcast, brighter in sunshine; every surface
   // shares the light.
   a.snow_bgr = BgrFromLab(rng.Uniform(93.0, 98.0), rng.Uniform(-1.0, 1.0), rng.Uniform(-2.0, 2.5));
-  const double snow_l = a.sky == SkyKind::kOvercast ? rng.Uniform(44.0, 68.0)
-                                                    : rng.Uniform(56.0, 84.0);
+  const double snow_l =
+      a.sky == SkyKind::kOvercast ? rng.Uniform(44.0, 68.0) : rng.Uniform(56.0, 84.0);
   a.light = 1.0;
   const double base = DiffuseLight(a);
   const double snow_seen = MeanGrey(BgrFromLab(snow_l, 0.0, 0.0));
@@ -146,10 +147,10 @@ Appearance RandomAppearance(unsigned seed, IceSurface surface) {
   }
   a.treeline_m = rng.Chance(0.75) ? rng.Uniform(6.0, 25.0) : 0.0;
   // Ice surface colours, as rendered lightness under this light.
-  a.grey_ice_bgr = SurfaceColour(rng.Uniform(31.0, 53.0), rng.Uniform(-1.4, 2.7),
-                                 rng.Uniform(0.9, 2.4), lit);
-  a.clear_ice_bgr = SurfaceColour(rng.Uniform(12.0, 32.0), rng.Uniform(-3.0, 1.0),
-                                  rng.Uniform(-6.0, 1.0), lit);
+  a.grey_ice_bgr =
+      SurfaceColour(rng.Uniform(31.0, 53.0), rng.Uniform(-1.4, 2.7), rng.Uniform(0.9, 2.4), lit);
+  a.clear_ice_bgr =
+      SurfaceColour(rng.Uniform(12.0, 32.0), rng.Uniform(-3.0, 1.0), rng.Uniform(-6.0, 1.0), lit);
   switch (surface) {
     case IceSurface::kSnow:
       a.wet = rng.Chance(0.2) ? rng.Uniform(0.2, 0.6) : 0.0;
@@ -172,8 +173,9 @@ std::string AppearanceClass(const Appearance& a, IceSurface surface) {
   switch (surface) {
     case IceSurface::kSnow: {
       const Eigen::Vector3f seen = a.snow_bgr * static_cast<float>(DiffuseLight(a));
-      ice = wet ? "snow wet" : LabFromBgr(seen.cwiseMin(255.0f)).x() < 62.0 ? "snow dull"
-                                                                             : "snow bright";
+      ice = wet                                            ? "snow wet"
+            : LabFromBgr(seen.cwiseMin(255.0f)).x() < 62.0 ? "snow dull"
+                                                           : "snow bright";
       break;
     }
     case IceSurface::kGrey:

@@ -12,9 +12,8 @@
 // reflects the sky at grazing angles.
 #pragma once
 
-#include <string>
-
 #include <Eigen/Core>
+#include <string>
 
 #include "sim/scenario.h"
 

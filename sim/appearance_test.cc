@@ -3,15 +3,15 @@
 // landmarks and the tree line, wetness, ripple), the default look unchanged, and the random
 // draw (deterministic, in range, every class reachable, rendered lightness inside the real
 // frames' CIELAB ranges).
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <numbers>
+#include <opencv2/imgproc.hpp>
 #include <set>
 #include <sstream>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "sim/appearance_random.h"
 #include "sim/renderer.h"
@@ -124,15 +124,21 @@ TEST(AppearanceParseTest, ErrorsNameThePathAndTheRange) {
       {"sky", "cloudy", false, "$.appearance.sky: expected \"clear\" or \"overcast\""},
       {"sky", 3, true, "$.ice[1].appearance.sky: expected a string"},
       {"water_bgr", {1, 2}, false, "$.appearance.water_bgr: expected [b, g, r]"},
-      {"water_bgr", {1, 2, 300}, true,
+      {"water_bgr",
+       {1, 2, 300},
+       true,
        "$.ice[1].appearance.water_bgr[2]: expected a number in [0, 255], got 300"},
       {"snow_bgr", "white", false, "$.appearance.snow_bgr: expected an array"},
-      {"grey_ice_bgr", {1, -2, 3}, true, "$.ice[1].appearance.grey_ice_bgr[1]: expected a number in [0, 255]"},
+      {"grey_ice_bgr",
+       {1, -2, 3},
+       true,
+       "$.ice[1].appearance.grey_ice_bgr[1]: expected a number in [0, 255]"},
       {"clear_ice_bgr", {1, 2, "x"}, false, "$.appearance.clear_ice_bgr[2]: expected a number"},
       {"reflection", 1.5, false, "$.appearance.reflection: expected a number in [0, 1], got 1.5"},
       {"ripple", -1, true, "$.ice[1].appearance.ripple: expected a number in [0, 2], got -1"},
       {"wet", 2, false, "$.appearance.wet: expected a number in [0, 1], got 2"},
-      {"treeline_m", 41, true, "$.ice[1].appearance.treeline_m: expected a number in [0, 40], got 41"},
+      {"treeline_m", 41, true,
+       "$.ice[1].appearance.treeline_m: expected a number in [0, 40], got 41"},
   };
   for (const Case& c : cases) {
     auto doc = Doc();
@@ -219,21 +225,21 @@ TEST(AppearanceRenderTest, OvercastSnowIsMidGreyUnderAGreySky) {
   const RenderedFrame sun = RenderWith({}, kSnowView);
   const RenderedFrame dull = RenderWith({{"sky", "overcast"}, {"light", 0.65}}, kSnowView);
   const cv::Vec3d snow_sun = MeanLab(sun, kMaskIce), snow_dull = MeanLab(dull, kMaskIce);
-  EXPECT_GT(snow_sun[0], 75.0);  // the first palette's bright snow
+  EXPECT_GT(snow_sun[0], 75.0);   // the first palette's bright snow
   EXPECT_GT(snow_dull[0], 46.0);  // issue 18's real overcast frames: L* 46-66
   EXPECT_LT(snow_dull[0], 66.0);
   const cv::Vec3d sky_sun = MeanLab(sun, kMaskSky, 0), sky_dull = MeanLab(dull, kMaskSky, 0);
   EXPECT_LT(sky_sun[2], -4.0);  // blue
   EXPECT_LT(std::abs(sky_dull[1]), 2.0);
-  EXPECT_LT(std::abs(sky_dull[2]), 2.5);  // grey
+  EXPECT_LT(std::abs(sky_dull[2]), 2.5);        // grey
   EXPECT_GT(sky_dull[0], snow_dull[0] + 10.0);  // the sky stays lighter than the dull snow
   EXPECT_EQ(cv::countNonZero(sun.truth_mask != dull.truth_mask), 0);
 }
 
 TEST(AppearanceRenderTest, OvercastHasNoSunGlowAndNoGlare) {
   // Looking into the low sun over open water with glare on: glow and glitter; overcast: neither.
-  const nlohmann::json sunny = {{"sun_azimuth_deg", 340.0}, {"sun_elevation_deg", 3.0},
-                                {"glare", true}};
+  const nlohmann::json sunny = {
+      {"sun_azimuth_deg", 340.0}, {"sun_elevation_deg", 3.0}, {"glare", true}};
   nlohmann::json grey = sunny;
   grey["sky"] = "overcast";
   const RenderedFrame a = RenderWith(sunny, kWaterView);
@@ -282,10 +288,10 @@ TEST(AppearanceRenderTest, MirrorShowsTheLandmarkOnTheWaterBelowIt) {
   const nlohmann::json calm = {{"reflection", 1.0}, {"ripple", 0.0}};
   const RenderedFrame flat = RenderWith({{"ripple", 0.0}}, view);
   const RenderedFrame mirror = RenderWith(calm, view);
-  const int u = static_cast<int>(std::lround((cam.sensor.width - 1) / 2.0 +
-                                             cam.truth.principal_offset_px.x()));
-  const int r = static_cast<int>(std::lround((cam.sensor.height - 1) / 2.0 +
-                                             cam.truth.principal_offset_px.y()));
+  const int u = static_cast<int>(
+      std::lround((cam.sensor.width - 1) / 2.0 + cam.truth.principal_offset_px.x()));
+  const int r = static_cast<int>(
+      std::lround((cam.sensor.height - 1) / 2.0 + cam.truth.principal_offset_px.y()));
   const cv::Rect patch(u - 3, r - 3, 7, 7);
   ASSERT_EQ(cv::countNonZero(mirror.truth_mask(patch) != kMaskWater), 0) << "not water";
   const cv::Scalar sky_reflection = cv::mean(flat.image(patch));
@@ -444,11 +450,28 @@ TEST(RandomAppearanceTest, EveryClassPartIsReachable) {
       }
     }
   }
-  for (const char* want :
-       {"snow bright", "snow dull", "snow wet", "grey ice", "grey ice wet", "clear ice", "sun",
-        "low sun", "low sun glare", "overcast", "water blue", "water grey", "water dark",
-        "water green", "water brown", "water blue mirror", "water grey mirror",
-        "water dark mirror", "water green mirror", "water brown mirror", "fog", "haze"}) {
+  for (const char* want : {"snow bright",
+                           "snow dull",
+                           "snow wet",
+                           "grey ice",
+                           "grey ice wet",
+                           "clear ice",
+                           "sun",
+                           "low sun",
+                           "low sun glare",
+                           "overcast",
+                           "water blue",
+                           "water grey",
+                           "water dark",
+                           "water green",
+                           "water brown",
+                           "water blue mirror",
+                           "water grey mirror",
+                           "water dark mirror",
+                           "water green mirror",
+                           "water brown mirror",
+                           "fog",
+                           "haze"}) {
     EXPECT_EQ(parts.count(want), 1u) << want;
   }
 }
@@ -465,7 +488,8 @@ TEST(RandomAppearanceTest, ClassNamesReadTheFields) {
   EXPECT_EQ(AppearanceClass(a, IceSurface::kSnow), "snow dull, overcast, water dark mirror, haze");
   a.wet = 0.5;
   a.fog_visibility_m = 600;
-  EXPECT_EQ(AppearanceClass(a, IceSurface::kGrey), "grey ice wet, overcast, water dark mirror, fog");
+  EXPECT_EQ(AppearanceClass(a, IceSurface::kGrey),
+            "grey ice wet, overcast, water dark mirror, fog");
   Appearance low;
   low.sun_elevation_deg = 5;
   low.glare = true;
@@ -479,7 +503,7 @@ TEST(RandomAppearanceTest, ClassNamesReadTheFields) {
 
 TEST(RandomAppearanceTest, LabConversionRoundTrips) {
   for (const Eigen::Vector3d& lab : {Eigen::Vector3d(50, 0, 0), Eigen::Vector3d(35, -10, 5),
-                                    Eigen::Vector3d(70, 3, -15), Eigen::Vector3d(20, 1, -3)}) {
+                                     Eigen::Vector3d(70, 3, -15), Eigen::Vector3d(20, 1, -3)}) {
     const Eigen::Vector3d back = LabFromBgr(BgrFromLab(lab.x(), lab.y(), lab.z()));
     EXPECT_LT((back - lab).norm(), 0.05) << lab.transpose();
   }

@@ -29,8 +29,8 @@ bool WaterAt(const BevGrid& grid, const cv::Mat& shore, double e, double n, bool
 double CrownHeight(const Eigen::Vector2d& p) {
   constexpr double kCrown = 2.5;
   const double ce = std::floor(p.x() / kCrown), cn = std::floor(p.y() / kCrown);
-  const double crown = 0.8 + 0.4 * Hash01(static_cast<std::int64_t>(ce),
-                                         static_cast<std::int64_t>(cn), 12);
+  const double crown =
+      0.8 + 0.4 * Hash01(static_cast<std::int64_t>(ce), static_cast<std::int64_t>(cn), 12);
   const Eigen::Vector2d centre((ce + 0.5) * kCrown, (cn + 0.5) * kCrown);
   const double shape = 1.0 - 0.3 * std::min(1.0, (p - centre).norm() / (0.6 * kCrown));
   const double stand = 0.88 + 0.15 * ValueNoise(p.x() / 40.0, p.y() / 40.0, 13);
@@ -60,7 +60,7 @@ void AddTrees(const BevGrid& grid, const cv::Mat& shore, Skyline* sky) {
       bool seen_water = false, inside = true;
       double land_start = -1.0, setback = 12.0;
       found = std::max(t1, 30.0) + 12.0;
-      for (double r = t0; ; r += step) {
+      for (double r = t0;; r += step) {
         const Eigen::Vector2d p = c + r * dir;
         const bool water = r < t1 && WaterAt(grid, shore, p.x(), p.y(), &inside);
         if (water) {
@@ -104,9 +104,8 @@ void AddBoxes(const std::vector<BoxObject>& boxes, double surface_up_m, Skyline*
     const double tan_mirror = (top + h) / nearest;
     const auto cover = [&](int b0, int b1) {
       for (int b = std::max(0, b0); b <= std::min(kSkylineBins - 1, b1); ++b) {
-        const double old = sky->box_dist_m[b] < kNoObject
-                               ? (sky->box_top_m[b] + h) / sky->box_dist_m[b]
-                               : -1.0;
+        const double old =
+            sky->box_dist_m[b] < kNoObject ? (sky->box_top_m[b] + h) / sky->box_dist_m[b] : -1.0;
         if (tan_mirror <= old) continue;
         sky->box_dist_m[b] = static_cast<float>(nearest);
         sky->box_top_m[b] = static_cast<float>(top);

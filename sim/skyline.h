@@ -6,13 +6,12 @@
 // Internal to sim/ (render_scene.cc); built once per camera position.
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <vector>
-
-#include <Eigen/Core>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "sim/bev_raster.h"
 #include "sim/scene_objects.h"
