@@ -1,6 +1,8 @@
 // icewatch calibrate: per-camera calibration from ground control points by Levenberg-Marquardt.
 //   --scenario F: simulated site; the GCP targets are found in frames rendered through the sim
-//                 mechanics and renderer (only what a user knows of the site is used).
+//                 mechanics and renderer (only what a user knows of the site is used), by the
+//                 survey `icewatch commission` runs over the network (measure/gcp_survey.h):
+//                 no prior on the heads' pan zero.
 //   --config F --observations OBS.json: a real site; OBS holds clicked or detected GCP pixels at
 //                 known (reported) PTZ positions.
 // Prints the solved parameters with standard errors and the residual of every GCP in px and m;
@@ -120,9 +122,15 @@ int RunFromScenario(const tools::Args& args) {
                       static_cast<unsigned>(seed) * 7919u + static_cast<unsigned>(i) * 104729u + 1u,
                       sim::PtzMechanics::Options{}, start);
   }
-  const auto results = bench::CalibrateSimCameras(site, cams, bench::SimCalibrationOptions{});
+  // No prior on the heads' pan zero: the survey sweeps the pan circle first (progress on stderr).
+  const auto results = bench::CalibrateSimCameras(
+      site, cams, bench::SimCalibrationOptions{},
+      [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); });
   for (const auto& r : results) {
-    std::printf("[%d frames, %d without the marker]\n", r.frames, r.missed);
+    std::printf("[%d frames (%d of %zu sweep frames), %d without the aimed-at marker; coarse "
+                "mount pan zero %.2f tilt offset %.2f from %d GCPs]\n",
+                r.frames, r.sweep_frames, r.sweep.poses.size(), r.missed,
+                r.coarse.mount.pan_zero_azimuth_deg, r.coarse.mount.tilt_offset_deg, r.coarse.gcps);
     PrintCalibration(r.camera_id, r.calibration);
   }
   if (auto out = args.OptStr("out")) WriteOut(*out, bench::CalibrationFileJson(results));
