@@ -1,5 +1,6 @@
 #include "measure/gcp_survey.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -115,6 +116,14 @@ std::optional<PairAim> AimAtPair(const SurveyCamera& sc, const CameraCalibration
   return PairAim{axis.pan_deg, axis.tilt_deg, *zoom};
 }
 
+// A shot at a pose the head can take: pan wrapped to [-180, 180), tilt inside its range.
+ShotRequest Request(const SurveyCamera& sc, std::string key, double pan, double tilt, double zoom,
+                    double approach) {
+  return ShotRequest{std::move(key), WrapDeg180(pan),
+                     std::clamp(tilt, sc.tilt_min_deg, sc.tilt_max_deg), std::clamp(zoom, 0.0, 1.0),
+                     approach};
+}
+
 std::string Fixed(double v, int digits) {
   char buf[64];
   std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
@@ -216,7 +225,7 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
   for (const SurveyGcp& g : gcps) {
     const AimResult aim = AimAtGroundPoint(sc.center_in_enu, nominal.mount, sc.lens,
                                            nominal.LensAt(0.0), g.enu, options.coarse_gsd_m);
-    ShotRequest req{"aim/" + g.id, aim.pan_deg, aim.tilt_deg, aim.zoom, 0.0};
+    const ShotRequest req = Request(sc, "aim/" + g.id, aim.pan_deg, aim.tilt_deg, aim.zoom, 0.0);
     ++res.frames;
     if (!Observe(shoot, req, by_marker, g.marker_id, res.frames, &coarse)) ++res.missed;
   }
@@ -270,8 +279,9 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
         ++res.frames;
         ++tried;
         const double approach = (shot++ % 2 == 0 ? -1.0 : 1.0) * options.approach_deg;
-        ShotRequest req{pass + "/" + g.id + "/" + std::to_string(i), aim.pan_deg - off.x() * half_h,
-                        aim.tilt_deg - off.y() * half_v, aim.zoom, approach};
+        const ShotRequest req =
+            Request(sc, pass + "/" + g.id + "/" + std::to_string(i), aim.pan_deg - off.x() * half_h,
+                    aim.tilt_deg - off.y() * half_v, aim.zoom, approach);
         if (Observe(shoot, req, by_marker, g.marker_id, res.frames, &all)) {
           ++found;
         } else {
@@ -297,8 +307,9 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
         ++res.frames;
         ++res.pair_frames;
         const double approach = (shot++ % 2 == 0 ? -1.0 : 1.0) * options.approach_deg;
-        ShotRequest req{"pair/" + gcps[i].id + "+" + gcps[j].id + "/" + std::to_string(k),
-                        aim->pan_deg, aim->tilt_deg, aim->zoom, approach};
+        const ShotRequest req =
+            Request(sc, "pair/" + gcps[i].id + "+" + gcps[j].id + "/" + std::to_string(k),
+                    aim->pan_deg, aim->tilt_deg, aim->zoom, approach);
         std::vector<GcpObservation> seen;
         Observe(shoot, req, by_marker, -1, res.frames, &seen);
         if (seen.size() >= 2) {

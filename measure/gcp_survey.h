@@ -41,7 +41,8 @@ struct SurveyGcp {
 };
 
 // One frame to shoot: move to (pan, tilt, zoom), wait until still, grab a frame, read the head
-// position back, find the markers.
+// position back, find the markers. The survey asks for pan in [-180, 180) and tilt within the
+// camera's range (the approach move may go past them).
 struct ShotRequest {
   // Names the shot within one camera's survey; the same on a rerun with the same inputs (a
   // shooting function may answer a rerun's shot from a record of the first run).

@@ -11,6 +11,8 @@ const std::vector<Command>& AllCommands() {
       {"geo", "WGS84 <-> ENU conversions and RTK baselines", RunGeo},
       {"measure-image", "segment ice/water in one image: JSON, mask, overlay", RunMeasureImage},
       {"calibrate", "per-camera calibration from GCPs (LM): parameters, residuals", RunCalibrate},
+      {"commission", "calibrate a site's cameras over their drivers: sweep, markers, LM",
+       RunCommission},
       {"bench", "accuracy|speed benchmarks with the simulated cameras", RunBench},
   };
   return commands;

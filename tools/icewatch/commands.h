@@ -26,5 +26,6 @@ int RunGeo(const Argv& args);
 int RunMeasureImage(const Argv& args);
 int RunCalibrate(const Argv& args);  // pipe
 int RunBench(const Argv& args);      // pipe
+int RunCommission(const Argv& args);  // commission: over the network drivers
 
 }  // namespace icewatch::cli
