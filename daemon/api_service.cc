@@ -3,6 +3,7 @@
 #include <openssl/crypto.h>
 
 #include <charconv>
+#include <cmath>
 #include <filesystem>
 
 namespace icewatch::daemon {
@@ -108,6 +109,13 @@ Json ApiService::MeasurementJson(const MeasurementRecord& m) {
           {"ice_fraction", OptNum(m.ice_fraction)},
           {"reservoir_area_m2", m.reservoir_area_m2},
           {"coverage", m.coverage},
+          // area_m2 = observed_ice_m2 + estimated_ice_m2: the part no camera saw this patrol
+          // (unobserved_area_m2) is estimated, with its own sigma.
+          {"observed_area_m2", m.reservoir_area_m2 * m.coverage},
+          {"observed_ice_m2", OptNum(m.observed_ice_m2)},
+          {"unobserved_area_m2", OptNum(m.unobserved_area_m2)},
+          {"estimated_ice_m2", OptNum(m.estimated_ice_m2)},
+          {"estimated_ice_sigma_m2", OptNum(m.estimated_ice_sigma_m2)},
           {"method", m.method},
           {"quality", m.quality},
           {"patrol", m.patrol},
@@ -186,6 +194,39 @@ Json ApiService::RunPatrol(const std::string& name) {
     case TriggerResult::kShuttingDown: throw ApiError(ErrorCode::kShuttingDown, "");
   }
   throw ApiError(ErrorCode::kInternal, "unexpected trigger result");
+}
+
+Json ApiService::References() {
+  Json refs = Json::array();
+  for (const auto& r : Guard([&] { return store_->ReferenceList(); })) {
+    refs.push_back({{"station", r.station},
+                    {"camera_id", r.camera_id},
+                    {"time", FormatIso(r.time)},
+                    {"reported", PoseJson(r.reported)},
+                    {"pointing",
+                     {{"azimuth_deg", r.azimuth_deg},
+                      {"depression_deg", r.depression_deg},
+                      {"roll_deg", r.roll_deg}}},
+                    {"absolute_depression_sigma_deg", r.absolute_depression_sigma_deg},
+                    {"quality", r.quality},
+                    {"poor_patrols", r.poor_patrols}});
+  }
+  Json rolls = Json::array();
+  for (const auto& r : Guard([&] { return store_->LearntRolls(); })) {
+    rolls.push_back({{"camera_id", r.camera_id},
+                     {"roll_correction_deg", r.roll_correction_deg},
+                     {"std_error_deg", std::sqrt(r.variance_deg2)},
+                     {"patrols", r.patrols},
+                     {"calibration_roll_deg", r.calibration_roll_deg},
+                     {"time", FormatIso(r.time)}});
+  }
+  return {{"references", refs}, {"rolls", rolls}};
+}
+
+Json ApiService::ForgetReferences() {
+  const ForgetResult r = Guard([&] { return runtime_->ForgetLearnt(); });
+  if (r.busy) throw ApiError(ErrorCode::kPatrolBusy, "wait for the running patrol to finish");
+  return {{"references_deleted", r.references}, {"rolls_deleted", r.rolls}};
 }
 
 std::string ApiService::OverlayPath(std::int64_t id) {

@@ -40,6 +40,13 @@ struct PatrolView {
 
 enum class TriggerResult { kStarted, kBusy, kUnknown, kShuttingDown };
 
+// What DELETE /api/v1/references did: refused while a patrol runs, else the counts forgotten.
+struct ForgetResult {
+  bool busy = false;
+  int references = 0;
+  int rolls = 0;
+};
+
 // What the API needs from the running daemon (implemented by the runtime, faked in tests).
 class RuntimeView {
  public:
@@ -47,6 +54,8 @@ class RuntimeView {
   virtual std::vector<CameraView> Cameras() = 0;
   virtual std::vector<PatrolView> Patrols() = 0;
   virtual TriggerResult TriggerPatrol(const std::string& name) = 0;
+  // Forgets the learnt reference keyframes and rolls (the next patrol rebuilds them).
+  virtual ForgetResult ForgetLearnt() = 0;
 };
 
 // Raw query strings as they arrived; ValidateHistoryQuery turns them into a HistoryQuery.
@@ -82,6 +91,10 @@ class ApiService {
   nlohmann::json Cameras();
   nlohmann::json Patrols();
   nlohmann::json RunPatrol(const std::string& name);
+  // GET /api/v1/references: the stored reference keyframes (metadata) and learnt rolls.
+  nlohmann::json References();
+  // DELETE /api/v1/references: kPatrolBusy while a patrol runs.
+  nlohmann::json ForgetReferences();
   // The overlay image's file path (exists at the time of the call).
   std::string OverlayPath(std::int64_t observation_id);
   nlohmann::json Ready(bool* ready);

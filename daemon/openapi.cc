@@ -44,7 +44,6 @@ Json OpenApiDocument() {
   const std::vector<ErrorCode> common = {ErrorCode::kStorageError, ErrorCode::kInternal};
   Json error_slugs = Json::array();
   for (const auto& e : ErrorTable()) error_slugs.push_back(e.slug);
-  Json num_or_null = {{"type", "number"}, {"nullable", true}};
 
   Json schemas = {
       {"Error",
@@ -66,9 +65,27 @@ Json OpenApiDocument() {
         {"properties",
          {{"id", {{"type", "integer"}}},
           {"time", {{"type", "string"}, {"format", "date-time"}}},
-          {"area_m2", num_or_null},
-          {"area_sigma_m2", num_or_null},
-          {"ice_fraction", num_or_null},
+          {"area_m2", {{"type", "number"}, {"nullable", true},
+                       {"description", "ice area of the whole reservoir: observed_ice_m2 + "
+                                       "estimated_ice_m2"}}},
+          {"area_sigma_m2", {{"type", "number"}, {"nullable", true},
+                             {"description", "1 sigma: the boundary's pointing, registration "
+                                             "and segmentation errors and the unobserved "
+                                             "estimate's"}}},
+          {"ice_fraction", {{"type", "number"}, {"nullable", true},
+                            {"description", "area_m2 / reservoir_area_m2"}}},
+          {"observed_area_m2", {{"type", "number"},
+                                {"description", "the part of the reservoir seen this patrol"}}},
+          {"observed_ice_m2", {{"type", "number"}, {"nullable", true},
+                               {"description", "ice in the observed part"}}},
+          {"unobserved_area_m2", {{"type", "number"}, {"nullable", true},
+                                  {"description", "the part no camera saw this patrol"}}},
+          {"estimated_ice_m2", {{"type", "number"}, {"nullable", true},
+                                {"description", "ice estimated in the unobserved part (from "
+                                                "its observed surroundings, or the previous "
+                                                "patrol's map)"}}},
+          {"estimated_ice_sigma_m2", {{"type", "number"}, {"nullable", true},
+                                      {"description", "1 sigma of estimated_ice_m2"}}},
           {"reservoir_area_m2", {{"type", "number"}}},
           {"coverage", {{"type", "number"}, {"minimum", 0}, {"maximum", 1},
                         {"description", "share of the reservoir observed by this patrol"}}},
@@ -127,6 +144,22 @@ Json OpenApiDocument() {
        WithErrors({{"202", JsonResponse("started", Ref("Object"))}},
                   {ErrorCode::kUnauthorized, ErrorCode::kForbidden, ErrorCode::kWritesDisabled,
                    ErrorCode::kUnknownPatrol, ErrorCode::kPatrolBusy, ErrorCode::kShuttingDown})}};
+  paths["/api/v1/references"]["get"] = {
+      {"summary",
+       "What the patrols learnt and keep across restarts: the reference keyframe of each "
+       "station and camera (frame time, reported pose, pointing, last registration quality) "
+       "and each camera's learnt roll correction"},
+      {"responses", WithErrors({{"200", JsonResponse("references and rolls", Ref("Object"))}},
+                               {ErrorCode::kStorageError})}};
+  paths["/api/v1/references"]["delete"] = {
+      {"summary",
+       "Forget every reference keyframe and learnt roll (e.g. after re-aiming or recalibrating "
+       "a camera); the next patrol builds them again. Refused while a patrol runs"},
+      {"security", {{{"bearer", Json::array()}}}},
+      {"responses",
+       WithErrors({{"200", JsonResponse("references_deleted, rolls_deleted", Ref("Object"))}},
+                  {ErrorCode::kUnauthorized, ErrorCode::kForbidden, ErrorCode::kWritesDisabled,
+                   ErrorCode::kPatrolBusy, ErrorCode::kStorageError})}};
   paths["/api/v1/observations/{id}/overlay.jpg"]["get"] = {
       {"summary", "A camera frame with the detected ice edge drawn"},
       {"parameters", {IdParam("observation id")}},

@@ -134,6 +134,10 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   rec.ice_fraction = m.ice_fraction;
   rec.reservoir_area_m2 = config.site.reservoir_area_m2;
   rec.coverage = m.coverage;
+  rec.observed_ice_m2 = m.observed_ice_m2;
+  rec.unobserved_area_m2 = m.unobserved_area_m2;
+  rec.estimated_ice_m2 = m.estimated_ice_m2;
+  rec.estimated_ice_sigma_m2 = m.estimated_ice_sigma_m2;
   rec.method = m.method;
   rec.stations_ok = out.stations_ok;
   rec.stations_total = static_cast<int>(stations.size());
@@ -173,6 +177,12 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
                             {"coverage", m.coverage},
                             {"time", FormatIso(rec.time)}};
     if (m.area_m2) props["area_m2"] = *m.area_m2;
+    if (m.area_sigma_m2) props["area_sigma_m2"] = *m.area_sigma_m2;
+    if (m.observed_ice_m2) props["observed_ice_m2"] = *m.observed_ice_m2;
+    if (m.unobserved_area_m2) props["unobserved_area_m2"] = *m.unobserved_area_m2;
+    if (m.estimated_ice_m2) props["estimated_ice_m2"] = *m.estimated_ice_m2;
+    if (m.estimated_ice_sigma_m2) props["estimated_ice_sigma_m2"] = *m.estimated_ice_sigma_m2;
+    if (!m.uncertainty.empty()) props["uncertainty"] = m.uncertainty;
     std::string geojson = BoundaryFeatureCollection(m.polygons, config.site, props).dump();
     try {
       out.measurement_id = store_->InsertMeasurement(rec, geojson, records);
@@ -214,9 +224,15 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   metrics_->Add("icewatch_patrol_duration_seconds_count", {{"patrol", patrol.name}});
   metrics_->Set("icewatch_patrol_last_duration_seconds", {{"patrol", patrol.name}}, out.duration_s);
   spdlog::info(
-      "patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.2f}",
+      "patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.3f}",
       patrol.name, out.run_id, out.status, out.duration_s, out.stations_ok, out.stations_failed,
-      m.area_m2 ? std::to_string(*m.area_m2) + " m2" : "n/a", m.coverage);
+      m.area_m2 ? fmt::format("{:.0f} m2 (sigma {:.0f}; observed {:.0f}, estimated {:.0f} in "
+                              "{:.0f} m2 unobserved)",
+                              *m.area_m2, m.area_sigma_m2.value_or(0.0),
+                              m.observed_ice_m2.value_or(*m.area_m2),
+                              m.estimated_ice_m2.value_or(0.0), m.unobserved_area_m2.value_or(0.0))
+                : "n/a",
+      m.coverage);
   return out;
 }
 

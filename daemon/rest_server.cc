@@ -103,6 +103,15 @@ void RestServer::Routes() {
              res.status = 202;
            });
          });
+  s.Get("/api/v1/references", [this](const httplib::Request&, httplib::Response& res) {
+    Handle(res, [&] { SendJson(res, service_->References()); });
+  });
+  s.Delete("/api/v1/references", [this](const httplib::Request& req, httplib::Response& res) {
+    Handle(res, [&] {
+      service_->Authorize(Header(req, "Authorization"));
+      SendJson(res, service_->ForgetReferences());
+    });
+  });
   s.Get(R"(/api/v1/observations/([^/]+)/overlay\.jpg)",
         [this](const httplib::Request& req, httplib::Response& res) {
           Handle(res, [&] {

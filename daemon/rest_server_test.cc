@@ -36,8 +36,15 @@ class FakeRuntime : public RuntimeView {
     busy = true;
     return TriggerResult::kStarted;
   }
+  // As the runtime does through its measurer: refused while a patrol runs.
+  ForgetResult ForgetLearnt() override {
+    if (busy) return {true, 0, 0};
+    const auto [refs, rolls] = store->DeleteLearnt();
+    return {false, refs, rolls};
+  }
   bool online = true;
   bool busy = false;
+  Store* store = nullptr;
 };
 
 class DaemonRestTest : public ::testing::Test {
@@ -47,6 +54,7 @@ class DaemonRestTest : public ::testing::Test {
     fs::remove_all(dir_);
     fs::create_directories(dir_);
     store_ = std::make_unique<Store>((dir_ / "db.sqlite").string());
+    runtime_.store = store_.get();
     service_ = std::make_unique<ApiService>(store_.get(), &runtime_, &metrics_);
     service_->SetToken("s3cret");
     server_ = std::make_unique<RestServer>(service_.get(), &metrics_);
@@ -167,6 +175,46 @@ TEST_F(DaemonRestTest, TableOfRequestsBeforeAndAfterFirstMeasurement) {
   auto doc = Json::parse(client_->Get("/api/v1/openapi.json")->body);
   EXPECT_EQ(doc["openapi"], "3.0.3");
   EXPECT_TRUE(doc["paths"].contains("/api/v1/patrols/{name}/run"));
+}
+
+TEST_F(DaemonRestTest, ReferencesAreListedAndForgottenWithTheToken) {
+  ReferenceRecord r;
+  r.station = "s02";
+  r.camera_id = "cam-west";
+  r.time = *ParseIso("2026-12-05T10:00:00Z");
+  r.image = {1, 2, 3};
+  r.land = {4, 5};
+  r.reported = {12.5, 3.0, 0.4};
+  r.azimuth_deg = 12.75;
+  r.quality = 0.97;
+  store_->PutReference(r);
+  store_->PutLearntRoll({"cam-west", -0.05, 0.0004, 3, 0.1, r.time});
+  auto list = Json::parse(client_->Get("/api/v1/references")->body);
+  ASSERT_EQ(list["references"].size(), 1u);
+  EXPECT_EQ(list["references"][0]["station"], "s02");
+  EXPECT_DOUBLE_EQ(list["references"][0]["pointing"]["azimuth_deg"].get<double>(), 12.75);
+  EXPECT_DOUBLE_EQ(list["references"][0]["quality"].get<double>(), 0.97);
+  EXPECT_FALSE(list["references"][0].contains("image")) << "no pixels in the listing";
+  ASSERT_EQ(list["rolls"].size(), 1u);
+  EXPECT_NEAR(list["rolls"][0]["std_error_deg"].get<double>(), 0.02, 1e-12);
+
+  EXPECT_EQ(client_->Delete("/api/v1/references")->status, 401);
+  EXPECT_EQ(client_->Delete("/api/v1/references", httplib::Headers{{"Authorization", "Bearer nope"}})->status,
+            403);
+  runtime_.busy = true;
+  auto busy = client_->Delete("/api/v1/references", httplib::Headers{{"Authorization", "Bearer s3cret"}});
+  EXPECT_EQ(busy->status, 409);
+  EXPECT_EQ(Json::parse(busy->body)["error"]["slug"], "patrol_busy");
+  EXPECT_EQ(store_->ReferenceList().size(), 1u) << "kept while a patrol runs";
+  runtime_.busy = false;
+  auto ok = client_->Delete("/api/v1/references", httplib::Headers{{"Authorization", "Bearer s3cret"}});
+  ASSERT_EQ(ok->status, 200) << ok->body;
+  EXPECT_EQ(Json::parse(ok->body)["references_deleted"], 1);
+  EXPECT_EQ(Json::parse(ok->body)["rolls_deleted"], 1);
+  EXPECT_TRUE(store_->ReferenceList().empty());
+  EXPECT_TRUE(store_->LearntRolls().empty());
+  auto doc = Json::parse(client_->Get("/api/v1/openapi.json")->body);
+  EXPECT_TRUE(doc["paths"]["/api/v1/references"].contains("delete"));
 }
 
 TEST_F(DaemonRestTest, WritesDisabledWithoutToken) {

@@ -80,6 +80,48 @@ RollLearner::RollLearner(std::string path) : path_(std::move(path)) {
   }
 }
 
+RollLearner::RollLearner(Store* store, const std::string& legacy_path) : store_(store) {
+  try {
+    for (const LearntRollRecord& r : store_->LearntRolls()) {
+      StoredRoll s;
+      s.learnt.known = true;
+      s.learnt.roll_correction_deg = r.roll_correction_deg;
+      s.learnt.variance_deg2 = r.variance_deg2;
+      s.learnt.patrols = r.patrols;
+      s.calibration_roll_deg = r.calibration_roll_deg;
+      stored_[r.camera_id] = s;
+      spdlog::info(
+          "roll self-calibration: {} roll correction {:+.3f} deg from {} patrol(s) loaded from "
+          "the database",
+          r.camera_id, r.roll_correction_deg, r.patrols);
+    }
+  } catch (const StoreError& e) {
+    spdlog::error("roll self-calibration: learnt rolls not read, starting over: {}", e.what());
+  }
+  if (!stored_.empty() || legacy_path.empty()) return;
+  std::ifstream in(legacy_path);
+  if (!in) return;
+  try {
+    stored_ = RollStateFromJson(nlohmann::json::parse(in), legacy_path);
+    for (const auto& [id, r] : stored_) {
+      store_->PutLearntRoll({id, r.learnt.roll_correction_deg, r.learnt.variance_deg2,
+                             r.learnt.patrols, r.calibration_roll_deg, Clock::now()});
+    }
+    spdlog::info("roll self-calibration: {} camera(s) imported from {} into the database",
+                 stored_.size(), legacy_path);
+  } catch (const std::exception& e) {
+    spdlog::error("roll self-calibration: {} not imported: {}", legacy_path, e.what());
+  }
+}
+
+void RollLearner::Forget() {
+  Wait();
+  stored_.clear();
+  state_ = {};
+  ids_.clear();
+  calibration_rolls_.clear();
+}
+
 void RollLearner::Sync(const std::vector<measure::PipelineCamera>& cameras) {
   std::vector<std::string> ids;
   std::vector<double> rolls;
@@ -144,8 +186,17 @@ void RollLearner::Save(const std::vector<measure::PipelineCamera>& cameras) {
   for (std::size_t k = 0; k < cameras.size() && k < state_.cameras.size(); ++k) {
     if (!state_.cameras[k].known) continue;
     stored_[cameras[k].id] = {state_.cameras[k], cameras[k].calibration.mount.roll_deg};
+    if (store_ == nullptr) continue;
+    const StoredRoll& r = stored_[cameras[k].id];
+    try {
+      store_->PutLearntRoll({cameras[k].id, r.learnt.roll_correction_deg, r.learnt.variance_deg2,
+                             r.learnt.patrols, r.calibration_roll_deg, Clock::now()});
+    } catch (const StoreError& e) {
+      spdlog::error("roll self-calibration: {}'s roll not stored (kept in memory): {}",
+                    cameras[k].id, e.what());
+    }
   }
-  if (path_.empty()) return;
+  if (store_ != nullptr || path_.empty()) return;
   // Written aside and renamed: a crash mid-write leaves the previous file.
   const std::string tmp = path_ + ".tmp";
   {

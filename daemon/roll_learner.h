@@ -1,5 +1,6 @@
 // Each camera's roll learnt from the patrols' stereo anchors (measure/roll_selfcal: the GCP
-// calibration's roll is the weak part of the pose), kept in the state directory so that a restart
+// calibration's roll is the weak part of the pose), kept in the SQLite store (table learnt_rolls;
+// before schema 2 a roll_selfcal.json beside the database, imported once) so that a restart
 // does not start over. A patrol's measurement gets the roll learnt so far; its own fit (six
 // re-runs of every station's stereo step) runs on a thread after the measurement, for the next
 // patrol, so the patrol does not wait for it.
@@ -11,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "daemon/store.h"
 #include "measure/roll_selfcal.h"
 #include "measure/station_pipeline.h"
 
@@ -35,6 +37,9 @@ class RollLearner {
   // path: the state file ("" keeps the learnt roll in memory only). A missing file starts
   // empty; an unreadable or invalid one is logged and ignored (the daemon goes on).
   explicit RollLearner(std::string path = "");
+  // store: where the learnt rolls are kept (not null). legacy_path: a roll_selfcal.json of an
+  // older icewatchd, imported into the store when the store has none ("" for none).
+  RollLearner(Store* store, const std::string& legacy_path);
   ~RollLearner() { Wait(); }
   RollLearner(const RollLearner&) = delete;
   RollLearner& operator=(const RollLearner&) = delete;
@@ -48,6 +53,9 @@ class RollLearner {
              measure::StationPipelineOptions options, std::vector<measure::StationResult> stations);
   // Waits for a running fit, then the learnt rolls by camera id (for tests and logs).
   std::map<std::string, StoredRoll> Learnt();
+  // Forgets every learnt roll in memory (waits for a running fit first); the store's rows are
+  // deleted by Store::DeleteLearnt. The next patrol starts over from the calibration's roll.
+  void Forget();
 
  private:
   void Wait() {
@@ -58,6 +66,7 @@ class RollLearner {
   void Sync(const std::vector<measure::PipelineCamera>& cameras);
   void Save(const std::vector<measure::PipelineCamera>& cameras);
 
+  Store* store_ = nullptr;
   std::string path_;
   std::map<std::string, StoredRoll> stored_;  // as loaded / last saved
   measure::RollSelfCalState state_;  // only the worker or (after Wait) the caller touches it

@@ -116,6 +116,29 @@ TEST_F(RollLearnerTest, AnInvalidFileIsIgnoredNotFatal) {
   EXPECT_EQ(learner.Apply(Cameras(0.09, -0.27), 0.0, {}, &stations), 0);
 }
 
+TEST_F(RollLearnerTest, TheStoreKeepsTheRollAcrossARestartAndImportsTheOldFile) {
+  // An older icewatchd's file beside the database: imported once into the store.
+  Write(RollStateToJson({{"cam-west", Roll(-0.046, 1e-4, 3, 0.09)}}).dump());
+  const std::string db = (dir_ / "icewatch.db").string();
+  {
+    Store store(db);
+    RollLearner learner(&store, path_);
+    EXPECT_DOUBLE_EQ(learner.Learnt().at("cam-west").learnt.roll_correction_deg, -0.046);
+    ASSERT_EQ(store.LearntRolls().size(), 1u);
+    EXPECT_DOUBLE_EQ(store.LearntRolls()[0].roll_correction_deg, -0.046);
+  }
+  fs::remove(path_);  // from now on the store alone
+  Store store(db);
+  RollLearner restarted(&store, path_);
+  const auto learnt = restarted.Learnt();
+  ASSERT_EQ(learnt.count("cam-west"), 1u);
+  EXPECT_DOUBLE_EQ(learnt.at("cam-west").learnt.variance_deg2, 1e-4);
+  EXPECT_EQ(learnt.at("cam-west").learnt.patrols, 3);
+  EXPECT_DOUBLE_EQ(learnt.at("cam-west").calibration_roll_deg, 0.09);
+  restarted.Forget();
+  EXPECT_TRUE(restarted.Learnt().empty());
+}
+
 TEST(RollLearnerMemoryTest, NoPathKeepsNothingOnDisk) {
   RollLearner learner;
   std::vector<measure::StationResult> stations;

@@ -54,7 +54,7 @@ Runtime::Runtime(Config config, std::string config_path)
   store_ = std::make_unique<Store>(cfg.storage.database);
   spdlog::info("database {} (schema {}, {} measurements)", cfg.storage.database,
                store_->user_version(), store_->MeasurementCount());
-  measurer_ = MakeStationMeasurer(cfg);
+  measurer_ = MakeStationMeasurer(cfg, store_.get());
   for (const auto& cam : cfg.cameras) {
     CameraIo io = MakeCameraIo(cam);
     if (!io.unavailable.empty()) spdlog::error("[{}] {}", cam.id, io.unavailable);
@@ -146,6 +146,20 @@ TriggerResult Runtime::TriggerPatrol(const std::string& name) {
   if (!running_patrol_.empty() || !pending_.empty()) return TriggerResult::kBusy;
   pending_.emplace_back(name, "api");
   return TriggerResult::kStarted;
+}
+
+ForgetResult Runtime::ForgetLearnt() {
+  ForgetResult r;
+  // Held across the forget: no patrol starts meanwhile (StartNextPatrol takes the same lock).
+  std::lock_guard lock(mutex_);
+  if (!running_patrol_.empty() || !patrol_done_) {
+    r.busy = true;
+    return r;
+  }
+  const StationMeasurer::LearntCounts n = measurer_->ForgetLearnt();
+  r.references = n.references;
+  r.rolls = n.rolls;
+  return r;
 }
 
 void Runtime::ScheduleTick() {

@@ -35,6 +35,7 @@ class Runtime : public RuntimeView {
   std::vector<CameraView> Cameras() override;
   std::vector<PatrolView> Patrols() override;
   TriggerResult TriggerPatrol(const std::string& name) override;
+  ForgetResult ForgetLearnt() override;
 
  private:
   std::shared_ptr<const Config> config() const;

@@ -3,7 +3,7 @@
 namespace icewatch::daemon {
 
 // station_measurer_stereo.cc
-std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config);
+std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config, Store* store);
 
 namespace {
 
@@ -87,9 +87,9 @@ double StationCoverage(const std::vector<StationObservations>& stations) {
   return static_cast<double>(complete) / static_cast<double>(stations.size());
 }
 
-std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config) {
+std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config, Store* store) {
   if (config.measurement.method == "fixed") return std::make_unique<FixedMeasurer>();
-  return MakePipelineMeasurer(config);
+  return MakePipelineMeasurer(config, store);
 }
 
 }  // namespace icewatch::daemon

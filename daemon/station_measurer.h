@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "daemon/config.h"
+#include "daemon/store.h"
 #include "drivers/frame_source.h"
 
 namespace icewatch::daemon {
@@ -45,10 +46,17 @@ using EnuRing = std::vector<Eigen::Vector2d>;  // [e, n], not closed
 using EnuPolygon = std::vector<EnuRing>;       // exterior (CCW), then holes
 
 struct IceMeasurement {
-  std::optional<double> area_m2;
-  std::optional<double> area_sigma_m2;
-  std::optional<double> ice_fraction;
+  std::optional<double> area_m2;        // the whole reservoir's: observed + estimated
+  std::optional<double> area_sigma_m2;  // measure/area_uncertainty.h
+  std::optional<double> ice_fraction;   // area_m2 / the reservoir's area
   double coverage = 0.0;  // share of the reservoir observed, 0..1
+  // The split of area_m2 (absent for methods that do not map): the ice seen, and the ice
+  // estimated in the unobserved part (unobserved_area_m2) with its own sigma.
+  std::optional<double> observed_ice_m2;
+  std::optional<double> unobserved_area_m2;
+  std::optional<double> estimated_ice_m2;
+  std::optional<double> estimated_ice_sigma_m2;
+  nlohmann::json uncertainty = nlohmann::json::object();  // the sigma's parts (diagnostics)
   std::string method;
   std::vector<EnuPolygon> polygons;
   std::vector<CameraObservationStats> stats;
@@ -76,11 +84,20 @@ class StationMeasurer {
   virtual std::unique_ptr<PatrolMeasurement> Begin(const Config& config) = 0;
   // All stations at once: Begin, AddStation each, Finish, with every station's stats gathered.
   IceMeasurement Measure(const std::vector<StationObservations>& stations, const Config& config);
+
+  struct LearntCounts {
+    int references = 0;  // reference keyframes forgotten
+    int rolls = 0;       // learnt camera rolls forgotten
+  };
+  // Forgets what the patrols learnt (reference keyframes, learnt rolls), in memory and in the
+  // store; the next patrol starts over. Not while a patrol runs (the caller makes sure).
+  virtual LearntCounts ForgetLearnt() { return {}; }
 };
 
 // measurement.method "fixed": reports fixed_area_m2 scaled by the stations covered (tests, dry
-// runs). "stereo": the measure/ pipeline.
-std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config);
+// runs). "stereo": the measure/ pipeline; what it learns is kept in `store` (null: in memory,
+// and the learnt roll in roll_selfcal.json beside the database).
+std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config, Store* store = nullptr);
 
 // Share of stations at which every targeted camera delivered a frame.
 double StationCoverage(const std::vector<StationObservations>& stations);

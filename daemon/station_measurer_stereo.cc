@@ -1,6 +1,8 @@
-// measurement.method "stereo": the measure/ pipeline per station (each frame's pose fitted to
-// the surveyed shoreline, ROI, segmentation, edge, stereo triangulation), fused over the patrol
-// on the BEV ice map.
+// measurement.method "stereo": the measure/ pipeline per station as the benchmark runs it (each
+// frame registered to its station's reference keyframe, or fitted to the surveyed shoreline
+// where it has none; ROI, segmentation, edge, stereo triangulation), fused over the patrol on the
+// BEV ice map. The keyframes and the learnt roll are kept in the store (daemon/reference_keyframes.h,
+// daemon/roll_learner.h).
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -8,9 +10,11 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 
+#include "daemon/reference_keyframes.h"
 #include "daemon/roll_learner.h"
 #include "daemon/station_measurer.h"
 #include "daemon/station_planner.h"
+#include "measure/area_uncertainty.h"
 #include "measure/calibration.h"
 #include "measure/station_pipeline.h"
 
@@ -38,8 +42,15 @@ std::string RollStatePath(const Config& config) {
 // One patrol: each station through the station pipeline as it arrives, fused at the end.
 class PipelinePatrol : public PatrolMeasurement {
  public:
-  PipelinePatrol(const Config& config, const Calibrations& calibrations, RollLearner* roll)
-      : config_(config), roll_(roll) {
+  // previous: the last patrol's map raster (read, then replaced by this patrol's).
+  PipelinePatrol(const Config& config, const Calibrations& calibrations, RollLearner* roll,
+                 ReferenceBook* references, const ReferencePolicy& policy,
+                 std::shared_ptr<measure::IceMap>* previous)
+      : config_(config),
+        roll_(roll),
+        references_(references),
+        policy_(policy),
+        previous_(previous) {
     for (const auto& c : config.cameras) {
       measure::PipelineCamera pc;
       pc.id = c.id;
@@ -53,11 +64,13 @@ class PipelinePatrol : public PatrolMeasurement {
             {config.site.gcps[i].id, static_cast<int>(i), config.site.gcps[i].enu});
       }
       index_[c.id] = static_cast<int>(cameras_.size());
+      calibration_keys_.push_back(measure::CalibrationToJson(pc.calibration).dump());
       cameras_.push_back(pc);
     }
-    // Refined without keyframes (none stored yet): each frame's own shoreline fit makes its pose
-    // absolute (measure/shoreline_fit.h); a frame whose fit fails keeps its reported pose and
-    // the stereo anchors' depression correction.
+    // Refined against the station's keyframe where one is stored; a frame without one (the
+    // first patrol) or that does not register is fitted to the shoreline itself
+    // (measure/shoreline_fit.h), and one whose fit fails keeps its reported pose and the stereo
+    // anchors' depression correction.
     options_.method = measure::PipelineMethod::kStereoRefined;
   }
 
@@ -70,14 +83,18 @@ class PipelinePatrol : public PatrolMeasurement {
                         c.reported->tilt_deg, c.reported->zoom});
     }
     if (frames.empty()) return out;
+    measure::KeyframeStore keyframes;  // this station's, decoded for it only (memory)
+    std::map<int, ReferenceRecord> used;
+    LoadKeyframes(st.station, frames, &keyframes, &used);
     try {
       results_.push_back(measure::ProcessStation(st.station, frames, cameras_,
                                                  config_.site.shoreline_enu,
-                                                 config_.site.surface_up_m, nullptr, options_));
+                                                 config_.site.surface_up_m, &keyframes, options_));
     } catch (const std::exception& e) {
       spdlog::error("station {}: measurement failed: {}", st.station, e.what());
       return out;
     }
+    UpdateKeyframes(st, frames, results_.back(), used);
     for (const auto& r : results_.back().cameras) {
       CameraObservationStats s;
       s.camera_id = cameras_[r.camera].id;
@@ -88,7 +105,13 @@ class PipelinePatrol : public PatrolMeasurement {
                         {"ice_fraction", r.segmentation.ice_fraction},
                         {"decision", r.segmentation.decision},
                         {"edges", r.edges.size()},
-                        {"depression_correction_deg", r.depression_correction_deg}};
+                        {"depression_correction_deg", r.depression_correction_deg},
+                        {"keyframe", used.count(r.camera) > 0}};
+      if (r.refinement) {
+        s.segmentation["registration"] = {{"accepted", r.refinement->accepted},
+                                          {"reason", r.refinement->reason},
+                                          {"quality", r.refinement->quality}};
+      }
       if (r.shoreline_fit) {
         const measure::ShorelineFitResult& f = *r.shoreline_fit;
         s.segmentation["shoreline_fit"] = {{"accepted", f.accepted},
@@ -126,17 +149,135 @@ class PipelinePatrol : public PatrolMeasurement {
     measure::IceMap map = measure::MergePatrol(results_, cameras_, config_.site.shoreline_enu,
                                                config_.site.surface_up_m);
     roll_->Learn(cameras_, config_.site.surface_up_m, options_, std::move(as_measured));
-    m.area_m2 = map.ice_area_m2;
-    m.area_sigma_m2 = map.area_sigma_m2;
-    m.ice_fraction = map.ice_fraction;
+    // The whole reservoir: the unobserved part estimated (its surroundings, or the previous
+    // patrol's map), and the sigma from the error sources that dominate.
+    const measure::UnobservedEstimate unobserved =
+        measure::EstimateUnobserved(map, previous_->get());
+    const measure::AreaUncertainty u = measure::EstimateAreaUncertainty(
+        map, measure::PatrolObservations(results_, cameras_), config_.site.surface_up_m,
+        map.area_sigma_m2, unobserved.sigma_m2);
+    m.area_m2 = map.ice_area_m2 + unobserved.ice_m2;
+    m.area_sigma_m2 = u.total_sigma_m2;
+    m.ice_fraction = map.reservoir_area_m2 > 0.0 ? *m.area_m2 / map.reservoir_area_m2 : 0.0;
     m.coverage = map.coverage;
+    m.observed_ice_m2 = map.ice_area_m2;
+    m.unobserved_area_m2 = unobserved.area_m2;
+    m.estimated_ice_m2 = unobserved.ice_m2;
+    m.estimated_ice_sigma_m2 = unobserved.sigma_m2;
+    m.uncertainty = {{"edge_length_m", u.edge_length_m},
+                     {"edge_sigma_m2", u.edge_sigma_m2},
+                     {"median_edge_normal_sigma_m", u.median_normal_sigma_m},
+                     {"unseen_edge_cells", u.unseen_edge_cells},
+                     {"random_sigma_m2", u.random_sigma_m2},
+                     {"unobserved_sigma_m2", u.unobserved_sigma_m2},
+                     {"unobserved_regions", unobserved.regions},
+                     {"unobserved_from_previous_m2", unobserved.from_previous_m2}};
+    spdlog::info(
+        "patrol map: observed ice {:.0f} m2 over {:.0f} m2; unobserved {:.0f} m2 in {} region(s) "
+        "estimated {:.0f} m2 ice (sigma {:.0f}); sigma {:.0f} m2 = edge {:.0f} ({:.0f} m, "
+        "median s_n {:.3f} m) + points {:.0f} + unobserved {:.0f}",
+        map.ice_area_m2, map.observed_area_m2, unobserved.area_m2, unobserved.regions,
+        unobserved.ice_m2, unobserved.sigma_m2, u.total_sigma_m2, u.edge_sigma_m2,
+        u.edge_length_m, u.median_normal_sigma_m, u.random_sigma_m2, u.unobserved_sigma_m2);
+    // Only the raster is kept for the next patrol (a few MB).
+    auto keep = std::make_shared<measure::IceMap>();
+    keep->raster = map.raster;
+    keep->raster_origin_en = map.raster_origin_en;
+    keep->cell_m = map.cell_m;
+    *previous_ = std::move(keep);
     m.polygons = map.ice_polygons;
     return m;
   }
 
  private:
+  // The stored keyframes of the station's cameras that still match their frames.
+  void LoadKeyframes(const std::string& station, const std::vector<measure::StationFrame>& frames,
+                     measure::KeyframeStore* keyframes, std::map<int, ReferenceRecord>* used) {
+    for (const auto& f : frames) {
+      const std::string& id = cameras_[f.camera].id;
+      std::optional<ReferenceRecord> r = references_->Find(station, id);
+      if (!r) continue;
+      std::string why;
+      if (!ReferenceMatches(*r, {f.pan_deg, f.tilt_deg, f.zoom}, calibration_keys_[f.camera],
+                            policy_, &why)) {
+        spdlog::info("station {} [{}]: stored keyframe not used ({}): a new one is built", station,
+                     id, why);
+        continue;
+      }
+      try {
+        measure::KeyframeStore::Keyframe key = KeyframeFromReference(*r);
+        if (key.gray.size() != f.image.size()) {
+          spdlog::info("station {} [{}]: stored keyframe is {}x{}, the frame {}x{}: not used",
+                       station, id, key.gray.cols, key.gray.rows, f.image.cols, f.image.rows);
+          continue;
+        }
+        keyframes->Set(station, id, std::move(key));
+        r->image.clear();
+        r->land.clear();
+        (*used)[f.camera] = std::move(*r);
+      } catch (const std::exception& e) {
+        spdlog::error("station {} [{}]: stored keyframe unreadable ({}): a new one is built",
+                      station, id, e.what());
+      }
+    }
+  }
+
+  // Keyframes for the cameras that had none (or a poor one for refresh_patrols patrols), from
+  // this frame when its pose fits the shoreline or the markers; the quality of the others.
+  void UpdateKeyframes(const StationObservations& st,
+                       const std::vector<measure::StationFrame>& frames,
+                       const measure::StationResult& result,
+                       const std::map<int, ReferenceRecord>& used) {
+    for (const auto& r : result.cameras) {
+      const std::string& id = cameras_[r.camera].id;
+      auto u = used.find(r.camera);
+      bool build = u == used.end();
+      if (!build) {
+        const double q = r.refinement && r.refinement->accepted ? r.refinement->quality : 0.0;
+        const int poor = q < policy_.refresh_quality ? u->second.poor_patrols + 1 : 0;
+        build = poor >= policy_.refresh_patrols;
+        if (!build) {
+          references_->UpdateQuality(st.station, id, q, poor);
+          continue;
+        }
+        spdlog::info("station {} [{}]: registration poor on {} patrols (quality {:.3f}): "
+                     "rebuilding its keyframe",
+                     st.station, id, poor, q);
+      }
+      const measure::StationFrame* frame = nullptr;
+      for (const auto& f : frames) frame = f.camera == r.camera ? &f : frame;
+      if (frame == nullptr) continue;
+      const auto t0 = std::chrono::steady_clock::now();
+      std::optional<measure::KeyframeStore::Keyframe> key =
+          measure::BuildKeyframe({*frame}, cameras_[r.camera], config_.site.shoreline_enu,
+                                 config_.site.surface_up_m, options_);
+      // Only an absolute pose is worth keeping: the next frames inherit it.
+      if (!key || !(key->absolute_depression_sigma_deg > 0.0)) {
+        spdlog::debug("station {} [{}]: no keyframe (its shoreline fit and markers failed)",
+                      st.station, id);
+        continue;
+      }
+      Clock::time_point taken = Clock::now();
+      for (const auto& c : st.captures) {
+        if (c.camera_id == id && c.frame) taken = c.frame->captured_at;
+      }
+      references_->Put(ReferenceFromKeyframe(*key, st.station, id, taken,
+                                             {frame->pan_deg, frame->tilt_deg, frame->zoom},
+                                             calibration_keys_[r.camera]));
+      spdlog::info("station {} [{}]: reference keyframe stored (depression sigma {:.4f} deg, "
+                   "{:.0f} ms)",
+                   st.station, id, key->absolute_depression_sigma_deg,
+                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                       .count());
+    }
+  }
+
   const Config& config_;
   RollLearner* roll_;
+  ReferenceBook* references_;
+  ReferencePolicy policy_;
+  std::shared_ptr<measure::IceMap>* previous_;
+  std::vector<std::string> calibration_keys_;  // by camera index
   std::vector<measure::PipelineCamera> cameras_;
   std::map<std::string, int> index_;
   measure::StationPipelineOptions options_;
@@ -145,7 +286,9 @@ class PipelinePatrol : public PatrolMeasurement {
 
 class PipelineMeasurer : public StationMeasurer {
  public:
-  explicit PipelineMeasurer(const Config& config) : roll_(RollStatePath(config)) {
+  PipelineMeasurer(const Config& config, Store* store)
+      : store_(store), references_(store), roll_(MakeRollLearner(config, store)) {
+    policy_.Check();
     if (config.site.calibration_file.empty()) return;
     std::ifstream in(config.site.calibration_file);
     if (!in) {
@@ -167,18 +310,44 @@ class PipelineMeasurer : public StationMeasurer {
   }
 
   std::unique_ptr<PatrolMeasurement> Begin(const Config& config) override {
-    return std::make_unique<PipelinePatrol>(config, calibrations_, &roll_);
+    return std::make_unique<PipelinePatrol>(config, calibrations_, roll_.get(), &references_,
+                                            policy_, &previous_map_);
+  }
+
+  LearntCounts ForgetLearnt() override {
+    roll_->Forget();
+    LearntCounts n;
+    if (store_ != nullptr) {
+      const auto [refs, rolls] = store_->DeleteLearnt();
+      n.references = refs;
+      n.rolls = rolls;
+    } else {
+      n.references = references_.ClearMemory();
+    }
+    spdlog::info("reference keyframes ({}) and learnt rolls ({}) forgotten: the next patrol "
+                 "builds them again",
+                 n.references, n.rolls);
+    return n;
   }
 
  private:
+  static std::unique_ptr<RollLearner> MakeRollLearner(const Config& config, Store* store) {
+    if (store == nullptr) return std::make_unique<RollLearner>(RollStatePath(config));
+    return std::make_unique<RollLearner>(store, RollStatePath(config));
+  }
+
+  Store* store_;
   Calibrations calibrations_;
-  RollLearner roll_;
+  ReferenceBook references_;
+  ReferencePolicy policy_;
+  std::unique_ptr<RollLearner> roll_;
+  std::shared_ptr<measure::IceMap> previous_map_;  // the last patrol's raster (memory only)
 };
 
 }  // namespace
 
-std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config) {
-  return std::make_unique<PipelineMeasurer>(config);
+std::unique_ptr<StationMeasurer> MakePipelineMeasurer(const Config& config, Store* store) {
+  return std::make_unique<PipelineMeasurer>(config, store);
 }
 
 }  // namespace icewatch::daemon

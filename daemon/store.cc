@@ -51,6 +51,10 @@ class Stmt {
     sqlite3_bind_null(stmt_, i);
     return *this;
   }
+  Stmt& Bind(int i, const std::vector<unsigned char>& blob) {
+    sqlite3_bind_blob(stmt_, i, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
+    return *this;
+  }
   // True while rows come; throws on error.
   bool Step() {
     int rc = sqlite3_step(stmt_);
@@ -69,6 +73,11 @@ class Stmt {
     return t ? reinterpret_cast<const char*>(t) : "";
   }
   bool Null(int c) const { return sqlite3_column_type(stmt_, c) == SQLITE_NULL; }
+  std::vector<unsigned char> Blob(int c) const {
+    const auto* p = static_cast<const unsigned char*>(sqlite3_column_blob(stmt_, c));
+    const int n = sqlite3_column_bytes(stmt_, c);
+    return p ? std::vector<unsigned char>(p, p + n) : std::vector<unsigned char>();
+  }
 
  private:
   sqlite3* db_;
@@ -77,7 +86,8 @@ class Stmt {
 
 constexpr const char* kMeasurementColumns =
     "id, time_ms, patrol, patrol_run_id, area_m2, area_sigma_m2, ice_fraction, reservoir_area_m2, "
-    "coverage, method, quality, stations_ok, stations_total";
+    "coverage, method, quality, stations_ok, stations_total, observed_ice_m2, unobserved_area_m2, "
+    "estimated_ice_m2, estimated_ice_sigma_m2";
 
 MeasurementRecord ReadMeasurement(const Stmt& s) {
   MeasurementRecord m;
@@ -94,6 +104,10 @@ MeasurementRecord ReadMeasurement(const Stmt& s) {
   m.quality = s.Text(10);
   m.stations_ok = static_cast<int>(s.Int(11));
   m.stations_total = static_cast<int>(s.Int(12));
+  m.observed_ice_m2 = s.OptReal(13);
+  m.unobserved_area_m2 = s.OptReal(14);
+  m.estimated_ice_m2 = s.OptReal(15);
+  m.estimated_ice_sigma_m2 = s.OptReal(16);
   return m;
 }
 
@@ -217,12 +231,15 @@ std::int64_t Store::InsertMeasurement(const MeasurementRecord& m,
     Stmt s(db_,
            "INSERT INTO measurements(time, time_ms, patrol, patrol_run_id, area_m2, area_sigma_m2, "
            "ice_fraction, reservoir_area_m2, coverage, method, quality, stations_ok, "
-           "stations_total) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+           "stations_total, observed_ice_m2, unobserved_area_m2, estimated_ice_m2, "
+           "estimated_ice_sigma_m2) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     s.Bind(1, FormatIso(m.time)).Bind(2, ToUnixMs(m.time)).Bind(3, m.patrol);
     if (m.patrol_run_id > 0) s.Bind(4, m.patrol_run_id);
     s.Bind(5, m.area_m2).Bind(6, m.area_sigma_m2).Bind(7, m.ice_fraction);
     s.Bind(8, m.reservoir_area_m2).Bind(9, m.coverage).Bind(10, m.method).Bind(11, m.quality);
     s.Bind(12, m.stations_ok).Bind(13, m.stations_total);
+    s.Bind(14, m.observed_ice_m2).Bind(15, m.unobserved_area_m2).Bind(16, m.estimated_ice_m2);
+    s.Bind(17, m.estimated_ice_sigma_m2);
     s.Step();
     std::int64_t id = sqlite3_last_insert_rowid(db_);
     Stmt b(db_, "INSERT INTO boundaries(measurement_id, geojson) VALUES(?, ?)");
@@ -380,6 +397,138 @@ void Store::ForgetOverlay(const std::string& overlay_file) {
   Stmt s(db_, "UPDATE observations SET overlay_file='' WHERE overlay_file=?");
   s.Bind(1, overlay_file);
   s.Step();
+}
+
+namespace {
+// Columns 0..19 of reference_keyframes after "station, camera_id, time_ms"; the blobs last.
+constexpr const char* kReferenceColumns =
+    "station, camera_id, time_ms, reported_pan_deg, reported_tilt_deg, reported_zoom, "
+    "azimuth_deg, depression_deg, roll_deg, reported_azimuth_deg, reported_depression_deg, "
+    "reported_roll_deg, fx, fy, cx, cy, absolute_depression_sigma_deg, quality, poor_patrols, "
+    "calibration";
+ReferenceRecord ReadReference(const Stmt& s, bool blobs) {
+  ReferenceRecord r;
+  r.station = s.Text(0);
+  r.camera_id = s.Text(1);
+  r.time = FromUnixMs(s.Int(2));
+  r.reported = {s.Real(3), s.Real(4), s.Real(5)};
+  r.azimuth_deg = s.Real(6);
+  r.depression_deg = s.Real(7);
+  r.roll_deg = s.Real(8);
+  r.reported_azimuth_deg = s.OptReal(9);
+  r.reported_depression_deg = s.OptReal(10);
+  r.reported_roll_deg = s.OptReal(11);
+  r.fx = s.Real(12);
+  r.fy = s.Real(13);
+  r.cx = s.Real(14);
+  r.cy = s.Real(15);
+  r.absolute_depression_sigma_deg = s.Real(16);
+  r.quality = s.Real(17);
+  r.poor_patrols = static_cast<int>(s.Int(18));
+  r.calibration = s.Text(19);
+  if (blobs) {
+    r.image = s.Blob(20);
+    r.land = s.Blob(21);
+  }
+  return r;
+}
+}  // namespace
+
+void Store::PutReference(const ReferenceRecord& r) {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_,
+         "INSERT OR REPLACE INTO reference_keyframes(station, camera_id, time, time_ms, image_png, "
+         "land_png, reported_pan_deg, reported_tilt_deg, reported_zoom, azimuth_deg, "
+         "depression_deg, roll_deg, reported_azimuth_deg, reported_depression_deg, "
+         "reported_roll_deg, fx, fy, cx, cy, absolute_depression_sigma_deg, quality, "
+         "poor_patrols, calibration) "
+         "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+  s.Bind(1, r.station).Bind(2, r.camera_id).Bind(3, FormatIso(r.time)).Bind(4, ToUnixMs(r.time));
+  s.Bind(5, r.image).Bind(6, r.land);
+  s.Bind(7, r.reported.pan_deg).Bind(8, r.reported.tilt_deg).Bind(9, r.reported.zoom);
+  s.Bind(10, r.azimuth_deg).Bind(11, r.depression_deg).Bind(12, r.roll_deg);
+  s.Bind(13, r.reported_azimuth_deg).Bind(14, r.reported_depression_deg);
+  s.Bind(15, r.reported_roll_deg);
+  s.Bind(16, r.fx).Bind(17, r.fy).Bind(18, r.cx).Bind(19, r.cy);
+  s.Bind(20, r.absolute_depression_sigma_deg).Bind(21, r.quality).Bind(22, r.poor_patrols);
+  s.Bind(23, r.calibration);
+  s.Step();
+}
+
+std::optional<ReferenceRecord> Store::Reference(const std::string& station,
+                                                const std::string& camera_id) {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_, (std::string("SELECT ") + kReferenceColumns +
+               ", image_png, land_png FROM reference_keyframes WHERE station=? AND camera_id=?")
+                  .c_str());
+  s.Bind(1, station).Bind(2, camera_id);
+  if (!s.Step()) return std::nullopt;
+  return ReadReference(s, true);
+}
+
+std::vector<ReferenceRecord> Store::ReferenceList() {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_, (std::string("SELECT ") + kReferenceColumns +
+               " FROM reference_keyframes ORDER BY station, camera_id")
+                  .c_str());
+  std::vector<ReferenceRecord> out;
+  while (s.Step()) out.push_back(ReadReference(s, false));
+  return out;
+}
+
+void Store::UpdateReferenceQuality(const std::string& station, const std::string& camera_id,
+                                   double quality, int poor_patrols) {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_,
+         "UPDATE reference_keyframes SET quality=?, poor_patrols=? WHERE station=? AND "
+         "camera_id=?");
+  s.Bind(1, quality).Bind(2, poor_patrols).Bind(3, station).Bind(4, camera_id);
+  s.Step();
+}
+
+void Store::PutLearntRoll(const LearntRollRecord& r) {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_,
+         "INSERT OR REPLACE INTO learnt_rolls(camera_id, roll_correction_deg, variance_deg2, "
+         "patrols, calibration_roll_deg, time) VALUES(?, ?, ?, ?, ?, ?)");
+  s.Bind(1, r.camera_id).Bind(2, r.roll_correction_deg).Bind(3, r.variance_deg2);
+  s.Bind(4, r.patrols).Bind(5, r.calibration_roll_deg).Bind(6, FormatIso(r.time));
+  s.Step();
+}
+
+std::vector<LearntRollRecord> Store::LearntRolls() {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_,
+         "SELECT camera_id, roll_correction_deg, variance_deg2, patrols, calibration_roll_deg, "
+         "time FROM learnt_rolls ORDER BY camera_id");
+  std::vector<LearntRollRecord> out;
+  while (s.Step()) {
+    LearntRollRecord r;
+    r.camera_id = s.Text(0);
+    r.roll_correction_deg = s.Real(1);
+    r.variance_deg2 = s.Real(2);
+    r.patrols = static_cast<int>(s.Int(3));
+    r.calibration_roll_deg = s.Real(4);
+    r.time = ParseIso(s.Text(5)).value_or(Clock::time_point{});
+    out.push_back(r);
+  }
+  return out;
+}
+
+std::pair<int, int> Store::DeleteLearnt() {
+  std::lock_guard lock(mutex_);
+  Exec("BEGIN IMMEDIATE");
+  try {
+    Exec("DELETE FROM reference_keyframes");
+    const int refs = sqlite3_changes(db_);
+    Exec("DELETE FROM learnt_rolls");
+    const int rolls = sqlite3_changes(db_);
+    Exec("COMMIT");
+    return {refs, rolls};
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
 }
 
 std::string Store::IntegrityCheck() {

@@ -8,6 +8,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "daemon/time_util.h"
@@ -27,6 +28,12 @@ struct MeasurementRecord {
   std::optional<double> ice_fraction;
   double reservoir_area_m2 = 0.0;
   double coverage = 0.0;  // share of the reservoir observed, 0..1
+  // area_m2 = observed_ice_m2 + estimated_ice_m2 (the unobserved part's estimate); absent for
+  // rows before schema 3 and for methods that do not map.
+  std::optional<double> observed_ice_m2;
+  std::optional<double> unobserved_area_m2;
+  std::optional<double> estimated_ice_m2;
+  std::optional<double> estimated_ice_sigma_m2;
   std::string method;
   std::string quality;  // "ok", "partial", "failed"
   int stations_ok = 0;
@@ -65,6 +72,37 @@ struct PatrolRunRecord {
   int stations_failed = 0;
   std::optional<double> duration_s;
   std::string detail;
+};
+
+// A station's reference keyframe for one camera (issue 20): the frame that station's later frames
+// are registered to, and the pointing it was given (measure::BuildKeyframe). One per (station,
+// camera); a new one replaces the old.
+struct ReferenceRecord {
+  std::string station;
+  std::string camera_id;
+  Clock::time_point time;               // when its frame was taken
+  std::vector<unsigned char> image;     // the grey frame, PNG
+  std::vector<unsigned char> land;      // its static-land mask (255 = registered on), PNG
+  drivers::PtzPosition reported;        // the head's reported pose of the frame
+  double azimuth_deg = 0.0, depression_deg = 0.0, roll_deg = 0.0;  // its pointing
+  // The pointing the calibration alone gives the reported pose (measure's reported_pointing).
+  std::optional<double> reported_azimuth_deg, reported_depression_deg, reported_roll_deg;
+  double fx = 0.0, fy = 0.0, cx = 0.0, cy = 0.0;  // pinhole intrinsics, pixels
+  double absolute_depression_sigma_deg = 0.0;     // > 0: fitted to the shoreline / markers
+  double quality = 0.0;     // the last registration's quality to it (0..1; 1 when built)
+  int poor_patrols = 0;     // consecutive patrols whose registration quality was poor
+  std::string calibration;  // the camera's calibration (JSON) it was built with
+};
+
+// A camera's roll learnt from the patrols' stereo anchors (daemon/roll_learner.h): a correction
+// relative to the calibration's roll, kept while that roll is unchanged.
+struct LearntRollRecord {
+  std::string camera_id;
+  double roll_correction_deg = 0.0;
+  double variance_deg2 = 0.0;
+  int patrols = 0;
+  double calibration_roll_deg = 0.0;
+  Clock::time_point time;  // last update
 };
 
 class StoreError : public std::runtime_error {
@@ -109,6 +147,21 @@ class Store {
   std::int64_t MeasurementCount();
   // Clears overlay_file for rows whose image retention removed.
   void ForgetOverlay(const std::string& overlay_file);
+
+  // Reference keyframes: one per (station, camera), replaced by a newer one.
+  void PutReference(const ReferenceRecord& r);
+  std::optional<ReferenceRecord> Reference(const std::string& station,
+                                           const std::string& camera_id);
+  // Every reference without its image and land blobs (listing).
+  std::vector<ReferenceRecord> ReferenceList();
+  void UpdateReferenceQuality(const std::string& station, const std::string& camera_id,
+                              double quality, int poor_patrols);
+  // Learnt rolls: one per camera.
+  void PutLearntRoll(const LearntRollRecord& r);
+  std::vector<LearntRollRecord> LearntRolls();
+  // Forgets every reference keyframe and learnt roll (they are rebuilt by the next patrols).
+  // Returns how many of each went.
+  std::pair<int, int> DeleteLearnt();
 
   std::string IntegrityCheck();  // "ok" when healthy
   bool Ping();

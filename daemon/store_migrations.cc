@@ -65,6 +65,44 @@ CREATE TABLE camera_events (
 );
 CREATE INDEX camera_events_by_camera ON camera_events(camera_id, time_ms);
 )sql",
+      // 2: what the pipeline learns and keeps across restarts (issue 20): the reference keyframe
+      // of each station and camera (grey frame and land mask as PNG) and each camera's learnt
+      // roll.
+      R"sql(
+CREATE TABLE reference_keyframes (
+  station TEXT NOT NULL,
+  camera_id TEXT NOT NULL,
+  time TEXT NOT NULL,
+  time_ms INTEGER NOT NULL,
+  image_png BLOB NOT NULL,
+  land_png BLOB NOT NULL,
+  reported_pan_deg REAL NOT NULL, reported_tilt_deg REAL NOT NULL, reported_zoom REAL NOT NULL,
+  azimuth_deg REAL NOT NULL, depression_deg REAL NOT NULL, roll_deg REAL NOT NULL,
+  reported_azimuth_deg REAL, reported_depression_deg REAL, reported_roll_deg REAL,
+  fx REAL NOT NULL, fy REAL NOT NULL, cx REAL NOT NULL, cy REAL NOT NULL,
+  absolute_depression_sigma_deg REAL NOT NULL,
+  quality REAL NOT NULL,
+  poor_patrols INTEGER NOT NULL DEFAULT 0,
+  calibration TEXT NOT NULL DEFAULT '',
+  PRIMARY KEY (station, camera_id)
+);
+CREATE TABLE learnt_rolls (
+  camera_id TEXT PRIMARY KEY,
+  roll_correction_deg REAL NOT NULL,
+  variance_deg2 REAL NOT NULL,
+  patrols INTEGER NOT NULL,
+  calibration_roll_deg REAL NOT NULL,
+  time TEXT NOT NULL
+);
+)sql",
+      // 3: the served area covers the whole reservoir (issue 20): how much of it was seen and
+      // how much estimated.
+      R"sql(
+ALTER TABLE measurements ADD COLUMN observed_ice_m2 REAL;
+ALTER TABLE measurements ADD COLUMN unobserved_area_m2 REAL;
+ALTER TABLE measurements ADD COLUMN estimated_ice_m2 REAL;
+ALTER TABLE measurements ADD COLUMN estimated_ice_sigma_m2 REAL;
+)sql",
   };
   return migrations;
 }

@@ -9,6 +9,9 @@
 #include <set>
 
 #include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include "daemon/store_migrations.h"
 
 namespace icewatch::daemon {
 namespace {
@@ -81,6 +84,96 @@ TEST(DaemonStoreTest, MigratesAndRoundTrips) {
   EXPECT_EQ(store.LastRun("hourly")->status, "ok");
   EXPECT_EQ(store.CameraEvents("cam-west", 10).size(), 1u);
   EXPECT_EQ(*store.Boundary(id), R"({"type":"FeatureCollection","features":[]})");
+  EXPECT_EQ(store.IntegrityCheck(), "ok");
+}
+
+TEST(DaemonStoreTest, ReferencesAndLearntRollsRoundTripAndAreForgotten) {
+  const std::string path = TempDb("references.db");
+  ReferenceRecord r;
+  r.station = "s04";
+  r.camera_id = "cam-east";
+  r.time = FromUnixMs(1'765'000'000'000);
+  r.image = {0x89, 'P', 'N', 'G', 0, 1, 2};
+  r.land = {7, 0, 7};
+  r.reported = {-31.5, 2.25, 0.62};
+  r.azimuth_deg = 148.5;
+  r.depression_deg = 2.375;
+  r.roll_deg = -0.0625;
+  r.reported_azimuth_deg = 148.25;
+  r.fx = 21000;
+  r.fy = 21001;
+  r.cx = 959.5;
+  r.cy = 539.5;
+  r.absolute_depression_sigma_deg = 0.01;
+  r.quality = 1.0;
+  r.calibration = R"({"mount":{}})";
+  {
+    Store store(path);
+    store.PutReference(r);
+    store.PutLearntRoll({"cam-east", 0.15, 2e-4, 4, -0.27, r.time});
+    store.PutLearntRoll({"cam-east", 0.14, 1e-4, 5, -0.27, r.time});  // replaces
+    store.UpdateReferenceQuality("s04", "cam-east", 0.71, 1);
+  }
+  Store store(path);
+  auto back = store.Reference("s04", "cam-east");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(back->image, r.image);
+  EXPECT_EQ(back->land, r.land);
+  EXPECT_DOUBLE_EQ(back->reported.zoom, 0.62);
+  EXPECT_DOUBLE_EQ(back->roll_deg, -0.0625);
+  EXPECT_DOUBLE_EQ(*back->reported_azimuth_deg, 148.25);
+  EXPECT_FALSE(back->reported_roll_deg.has_value());
+  EXPECT_DOUBLE_EQ(back->fy, 21001);
+  EXPECT_DOUBLE_EQ(back->quality, 0.71);
+  EXPECT_EQ(back->poor_patrols, 1);
+  EXPECT_EQ(back->calibration, r.calibration);
+  EXPECT_EQ(back->time, r.time);
+  EXPECT_FALSE(store.Reference("s04", "cam-west").has_value());
+  auto list = store.ReferenceList();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_TRUE(list[0].image.empty()) << "the listing carries no pixels";
+  auto rolls = store.LearntRolls();
+  ASSERT_EQ(rolls.size(), 1u);
+  EXPECT_DOUBLE_EQ(rolls[0].roll_correction_deg, 0.14);
+  EXPECT_EQ(rolls[0].patrols, 5);
+  EXPECT_EQ(store.DeleteLearnt(), std::make_pair(1, 1));
+  EXPECT_TRUE(store.ReferenceList().empty());
+  EXPECT_TRUE(store.LearntRolls().empty());
+}
+
+// A database written by the schema before the references (version 1), with a measurement in
+// it, opens at the current version with its rows kept and the new tables usable.
+TEST(DaemonStoreTest, MigratesAVersionOneFile) {
+  const std::string path = TempDb("v1.db");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db, StoreMigrations().at(0), nullptr, nullptr, nullptr), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(db,
+                           "PRAGMA user_version=1; INSERT INTO measurements(time, time_ms, "
+                           "patrol, area_m2, reservoir_area_m2, coverage, method, quality, "
+                           "stations_ok, stations_total) VALUES('2026-12-05T10:00:00.000Z', "
+                           "1796464800000, 'hourly', 777.5, 60000, 0.99, 'stereo', 'ok', 8, 8)",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Store store(path);
+  EXPECT_EQ(store.user_version(), Store::SchemaVersion());
+  EXPECT_GE(Store::SchemaVersion(), 2);
+  auto m = store.Latest();
+  ASSERT_TRUE(m.has_value());
+  EXPECT_DOUBLE_EQ(*m->area_m2, 777.5);
+  EXPECT_EQ(m->patrol, "hourly");
+  ReferenceRecord r;
+  r.station = "s1";
+  r.camera_id = "cam-west";
+  r.image = {1};
+  r.land = {2};
+  store.PutReference(r);
+  EXPECT_EQ(store.ReferenceList().size(), 1u);
+  store.PutLearntRoll({"cam-west", 0.01, 1e-4, 1, 0.0, Clock::now()});
+  EXPECT_EQ(store.LearntRolls().size(), 1u);
   EXPECT_EQ(store.IntegrityCheck(), "ok");
 }
 
