@@ -8,8 +8,9 @@
 // "camsim" (icewatch-camsim on the shared reservoir-a scenario: ONVIF moves, two 1080p RTSP
 // streams at --fps, config/demo.json with its stereo measurement and PlanPatrol stations).
 // Usage: daemon_bench [--cameras fake|camsim] [--rate 1000] [--seconds 5] [--move-ms 400]
-//                     [--fps 10] [--stations 8] [--timeline]
+//                     [--fps 10] [--stations 8] [--timeline] [--no-shore-pass]
 //   --timeline: the daemon logs at debug level; prints each station's and patrol's timeline.
+//   --no-shore-pass: camsim with config/demo.json's patrol without its shore pass.
 // Season (issue 20): daemon_bench --epochs all|N [--scenario F] [--fps 10] [--json OUT]
 //   icewatchd against icewatch-camsim over ONVIF + RTSP, one patrol per ice epoch of the
 //   scenario (camsim restarted at each epoch's scene time, the daemon restarted on the same
@@ -341,10 +342,15 @@ int Bench(int argc, char** argv) {
   // fps and max_stations as the demo runs them (scripts/demo, config/demo.json).
   int rate = 1000, seconds = 5, move_ms = 400, fps = 10, max_stations = 8;
   std::string cameras = "fake", epochs, json_out;
-  bool timeline = false;
+  bool timeline = false, shore_pass = true;
   for (int i = 1; i < argc; i += 2) {
     if (!std::strcmp(argv[i], "--timeline")) {
       timeline = true;
+      --i;
+      continue;
+    }
+    if (!std::strcmp(argv[i], "--no-shore-pass")) {
+      shore_pass = false;
       --i;
       continue;
     }
@@ -415,7 +421,7 @@ int Bench(int argc, char** argv) {
     patrol = "demo";
     token = "bench-camsim-token-0123456789";
     cfg = icewatch::e2e::DemoSiteConfig(dir, urls, calibration, max_stations, token,
-                                        icewatch::testing::kCamsimPassword);
+                                        icewatch::testing::kCamsimPassword, shore_pass);
     std::printf(
         "cameras: icewatch-camsim, 2 x 1920x1080 RTSP at %d fps, up to %d stations, "
         "stereo measurement\n",

@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <condition_variable>
 #include <future>
+#include <mutex>
 
 #include "daemon/geojson.h"
 #include "daemon/image_store.h"
@@ -11,6 +13,10 @@
 namespace icewatch::daemon {
 
 namespace {
+
+// Stations whose frames may wait for their measurement (the one being measured included) before
+// the cameras move on: 2 keeps the measurement of station k overlapping the move to k+1.
+constexpr int kMaxQueuedStations = 2;
 
 // Runs the station through the patrol's measurement and writes its overlays (measuring thread).
 std::vector<MeasuredCapture> MeasureStation(PatrolMeasurement* measuring,
@@ -77,9 +83,19 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   std::vector<std::vector<MeasuredCapture>> measured(stations.size());
   std::future<void> previous;
   std::vector<StationObservations> observed;  // statuses and frame times, pixels dropped
+  // Stations captured but not yet measured hold their frames (two 1080p BGR frames, 12 MB): when
+  // the measurement falls behind the cameras (a busy box, a long shore pass), the cameras wait
+  // before the next move instead of piling frames up.
+  std::mutex queue_mutex;
+  std::condition_variable queue_cv;
+  int queued = 0;
   for (size_t k = 0; k < stations.size(); ++k) {
     const auto& st = stations[k];
     if (abort && abort->load()) break;
+    {
+      std::unique_lock lock(queue_mutex);
+      queue_cv.wait(lock, [&] { return queued < kMaxQueuedStations || (abort && abort->load()); });
+    }
     // Both cameras move together; the station completes when the slower one has its frame.
     std::vector<std::future<StationCapture>> pending;
     auto obs = std::make_shared<StationObservations>();
@@ -111,11 +127,22 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       if (c.frame) c.frame->image = cv::Mat();
     }
     observed.push_back(std::move(light));
+    {
+      std::lock_guard lock(queue_mutex);
+      ++queued;
+    }
     previous = std::async(std::launch::async, [&, k, obs, prev = std::move(previous)]() mutable {
       if (prev.valid()) prev.get();
       // Stopping: a station still queued is not measured (SIGTERM must exit in seconds).
-      if (abort && abort->load()) return;
-      measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
+      if (!(abort && abort->load())) {
+        measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
+      }
+      obs.reset();  // its frames go now, not when the chain of jobs ends
+      {
+        std::lock_guard lock(queue_mutex);
+        --queued;
+      }
+      queue_cv.notify_all();
     });
   }
   const auto t_captured = std::chrono::steady_clock::now();

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <condition_variable>
+#include <mutex>
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <optional>
@@ -408,6 +410,64 @@ TEST_F(DaemonPatrolTest, StationIsMeasuredWhileTheCamerasMoveOn) {
   EXPECT_EQ(out.status, "ok");
   EXPECT_TRUE(measurer.overlapped) << "station s0 was measured only after the patrol stopped";
   EXPECT_EQ(measurer.order, (std::vector<std::string>{"s0", "s1", "s2"}));
+}
+
+// Station s0's measurement blocks until released.
+class BlockingMeasurer : public StationMeasurer {
+ public:
+  class Patrol : public PatrolMeasurement {
+   public:
+    explicit Patrol(BlockingMeasurer* m) : m_(m) {}
+    std::vector<CameraObservationStats> AddStation(const StationObservations& st) override {
+      if (st.station == "s0") {
+        std::unique_lock lock(m_->mutex);
+        m_->cv.wait(lock, [&] { return m_->released; });
+      }
+      return {};
+    }
+    IceMeasurement Finish() override {
+      IceMeasurement m;
+      m.method = "fixed";
+      m.coverage = 1.0;
+      m.area_m2 = 1.0;
+      return m;
+    }
+
+   private:
+    BlockingMeasurer* m_;
+  };
+  std::unique_ptr<PatrolMeasurement> Begin(const Config&) override {
+    return std::make_unique<Patrol>(this);
+  }
+  void Release() {
+    {
+      std::lock_guard lock(mutex);
+      released = true;
+    }
+    cv.notify_all();
+  }
+  std::mutex mutex;
+  std::condition_variable cv;
+  bool released = false;
+};
+
+// A measurement that falls behind holds the cameras back: with s0 still being measured, s1 is
+// captured (its measurement can overlap the next move) but the cameras do not move on to s2,
+// so no more than two stations' frames wait in memory.
+TEST_F(DaemonPatrolTest, CamerasWaitWhenTheMeasurementFallsBehind) {
+  auto workers = Workers(-1);
+  BlockingMeasurer measurer;
+  PatrolRunner runner(store_.get(), &metrics_, &measurer);
+  PatrolOutcome out;
+  std::thread patrol([&] { out = runner.Run(cfg_, cfg_.patrols[0], workers, "test", nullptr); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // moves take 60 ms
+  const auto at = workers.at("a")->View().position;
+  ASSERT_TRUE(at.has_value());
+  EXPECT_NEAR(at->pan_deg, 10.0, 1e-6) << "camera a should wait at s1 (pan 10), not go on to s2";
+  measurer.Release();
+  patrol.join();
+  EXPECT_EQ(out.status, "ok");
+  EXPECT_EQ(out.stations_ok, 3);
 }
 
 TEST(DaemonStationPlannerTest, OrdersToKeepTravelShort) {

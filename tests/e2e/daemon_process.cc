@@ -76,7 +76,8 @@ nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_ur
 nlohmann::json DemoSiteConfig(const std::string& dir,
                               const std::map<std::string, std::string>& onvif_urls,
                               const std::string& calibration_file, int max_stations,
-                              const std::string& token, const std::string& camera_password) {
+                              const std::string& token, const std::string& camera_password,
+                              bool shore_pass) {
   std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
   nlohmann::json c = nlohmann::json::parse(in);
   { std::ofstream(dir + "/camera.pass") << camera_password << "\n"; }
@@ -92,6 +93,10 @@ nlohmann::json DemoSiteConfig(const std::string& dir,
   }
   nlohmann::json& patrol = c["patrols"][0];
   patrol["generate"]["max_stations"] = max_stations;
+  if (!shore_pass) {
+    patrol["generate"].erase("shore_gsd_m");
+    patrol["generate"].erase("max_shore_stations");
+  }
   patrol["schedule"] = {{"interval_s", 86400}};
   c["storage"]["database"] = dir + "/state/icewatch.db";
   c["storage"]["image_dir"] = dir + "/state/images";

@@ -20,11 +20,14 @@ nlohmann::json FakeSiteConfig(const std::string& dir, const std::string& west_ur
 
 // config/demo.json pointed at running simulated cameras (id -> ONVIF device service URL), with
 // its state, token and password files in dir, the calibration file given, a patrol of
-// max_stations (due at once, then daily or by POST), any free API port, info logging.
+// max_stations (due at once, then daily or by POST), any free API port, info logging. The
+// demo's shore pass (27 one-camera stations on reservoir-a) only with shore_pass: the
+// end-to-end tests keep their short plans.
 nlohmann::json DemoSiteConfig(const std::string& dir,
                               const std::map<std::string, std::string>& onvif_urls,
                               const std::string& calibration_file, int max_stations,
-                              const std::string& token, const std::string& camera_password);
+                              const std::string& token, const std::string& camera_password,
+                              bool shore_pass = false);
 
 class DaemonProcess {
  public:
