@@ -2,7 +2,9 @@
 
 #include <spdlog/spdlog.h>
 
+#include <condition_variable>
 #include <future>
+#include <mutex>
 
 #include "daemon/geojson.h"
 #include "daemon/image_store.h"
@@ -11,6 +13,10 @@
 namespace icewatch::daemon {
 
 namespace {
+
+// Stations whose frames may wait for their measurement (the one being measured included) before
+// the cameras move on: 2 keeps the measurement of station k overlapping the move to k+1.
+constexpr int kMaxQueuedStations = 2;
 
 // Runs the station through the patrol's measurement and writes its overlays (measuring thread).
 std::vector<MeasuredCapture> MeasureStation(PatrolMeasurement* measuring,
@@ -77,9 +83,19 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   std::vector<std::vector<MeasuredCapture>> measured(stations.size());
   std::future<void> previous;
   std::vector<StationObservations> observed;  // statuses and frame times, pixels dropped
+  // Stations captured but not yet measured hold their frames (two 1080p BGR frames, 12 MB): when
+  // the measurement falls behind the cameras (a busy box, a long shore pass), the cameras wait
+  // before the next move instead of piling frames up.
+  std::mutex queue_mutex;
+  std::condition_variable queue_cv;
+  int queued = 0;
   for (size_t k = 0; k < stations.size(); ++k) {
     const auto& st = stations[k];
     if (abort && abort->load()) break;
+    {
+      std::unique_lock lock(queue_mutex);
+      queue_cv.wait(lock, [&] { return queued < kMaxQueuedStations || (abort && abort->load()); });
+    }
     // Both cameras move together; the station completes when the slower one has its frame.
     std::vector<std::future<StationCapture>> pending;
     auto obs = std::make_shared<StationObservations>();
@@ -111,11 +127,22 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
       if (c.frame) c.frame->image = cv::Mat();
     }
     observed.push_back(std::move(light));
+    {
+      std::lock_guard lock(queue_mutex);
+      ++queued;
+    }
     previous = std::async(std::launch::async, [&, k, obs, prev = std::move(previous)]() mutable {
       if (prev.valid()) prev.get();
       // Stopping: a station still queued is not measured (SIGTERM must exit in seconds).
-      if (abort && abort->load()) return;
-      measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
+      if (!(abort && abort->load())) {
+        measured[k] = MeasureStation(measuring.get(), *obs, config.storage.image_dir, out.run_id);
+      }
+      obs.reset();  // its frames go now, not when the chain of jobs ends
+      {
+        std::lock_guard lock(queue_mutex);
+        --queued;
+      }
+      queue_cv.notify_all();
     });
   }
   const auto t_captured = std::chrono::steady_clock::now();
@@ -134,6 +161,10 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   rec.ice_fraction = m.ice_fraction;
   rec.reservoir_area_m2 = config.site.reservoir_area_m2;
   rec.coverage = m.coverage;
+  rec.observed_ice_m2 = m.observed_ice_m2;
+  rec.unobserved_area_m2 = m.unobserved_area_m2;
+  rec.estimated_ice_m2 = m.estimated_ice_m2;
+  rec.estimated_ice_sigma_m2 = m.estimated_ice_sigma_m2;
   rec.method = m.method;
   rec.stations_ok = out.stations_ok;
   rec.stations_total = static_cast<int>(stations.size());
@@ -173,6 +204,12 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
                             {"coverage", m.coverage},
                             {"time", FormatIso(rec.time)}};
     if (m.area_m2) props["area_m2"] = *m.area_m2;
+    if (m.area_sigma_m2) props["area_sigma_m2"] = *m.area_sigma_m2;
+    if (m.observed_ice_m2) props["observed_ice_m2"] = *m.observed_ice_m2;
+    if (m.unobserved_area_m2) props["unobserved_area_m2"] = *m.unobserved_area_m2;
+    if (m.estimated_ice_m2) props["estimated_ice_m2"] = *m.estimated_ice_m2;
+    if (m.estimated_ice_sigma_m2) props["estimated_ice_sigma_m2"] = *m.estimated_ice_sigma_m2;
+    if (!m.uncertainty.empty()) props["uncertainty"] = m.uncertainty;
     std::string geojson = BoundaryFeatureCollection(m.polygons, config.site, props).dump();
     try {
       out.measurement_id = store_->InsertMeasurement(rec, geojson, records);
@@ -214,9 +251,15 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
   metrics_->Add("icewatch_patrol_duration_seconds_count", {{"patrol", patrol.name}});
   metrics_->Set("icewatch_patrol_last_duration_seconds", {{"patrol", patrol.name}}, out.duration_s);
   spdlog::info(
-      "patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.2f}",
+      "patrol {} (run {}): {} in {:.1f} s, {} ok / {} failed stations, area {}, coverage {:.3f}",
       patrol.name, out.run_id, out.status, out.duration_s, out.stations_ok, out.stations_failed,
-      m.area_m2 ? std::to_string(*m.area_m2) + " m2" : "n/a", m.coverage);
+      m.area_m2 ? fmt::format("{:.0f} m2 (sigma {:.0f}; observed {:.0f}, estimated {:.0f} in "
+                              "{:.0f} m2 unobserved)",
+                              *m.area_m2, m.area_sigma_m2.value_or(0.0),
+                              m.observed_ice_m2.value_or(*m.area_m2),
+                              m.estimated_ice_m2.value_or(0.0), m.unobserved_area_m2.value_or(0.0))
+                : "n/a",
+      m.coverage);
   return out;
 }
 
