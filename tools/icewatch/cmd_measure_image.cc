@@ -4,10 +4,12 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <set>
 #include <string>
 
 #include "measure/ice_edge.h"
+#include "measure/seg_model.h"
 #include "measure/segmentation.h"
 #include "tools/common/args.h"
 #include "tools/icewatch/commands.h"
@@ -19,10 +21,12 @@ namespace {
 constexpr const char* kUsage =
     "usage: icewatch measure-image --image F [--roi MASK.png] [--mask-out M.png]\n"
     "                              [--overlay-out O.png|.jpg] [--overlay-width N]\n"
-    "                              [--compare REF.png]\n"
+    "                              [--compare REF.png] [--model FILE.onnx]\n"
     "  Segments ice/water inside the ROI (255 = water surface; default: whole frame).\n"
     "  The mask written has 0 = outside ROI/undecided, 1 = water, 2 = ice. --compare takes a\n"
-    "  mask with the same codes and reports the agreement on pixels both decide.\n";
+    "  mask with the same codes and reports the agreement on pixels both decide.\n"
+    "  --model runs the learned segmentation (e.g. models/ice_seg_small.onnx) instead of the\n"
+    "  classical one; pixels it leaves undecided are 0 in the mask.\n";
 
 cv::Mat ReadImage(const std::string& path, int flags, const char* arg) {
   cv::Mat img = cv::imread(path, flags);
@@ -85,7 +89,7 @@ int RunMeasureImage(const Argv& argv) {
     return 0;
   }
   args.RejectUnknown(
-      {"help", "image", "roi", "mask-out", "overlay-out", "overlay-width", "compare"});
+      {"help", "image", "roi", "mask-out", "overlay-out", "overlay-width", "compare", "model"});
   const std::string image_path = args.Str("image");
   const cv::Mat frame = ReadImage(image_path, cv::IMREAD_COLOR, "image");
   cv::Mat1b roi;
@@ -100,7 +104,10 @@ int RunMeasureImage(const Argv& argv) {
   const long overlay_width = args.Int("overlay-width", 0);
   if (overlay_width < 0) throw tools::UsageError("--overlay-width must be >= 0");
 
-  const measure::SegmentationResult seg = measure::SegmentIce(frame, roi);
+  const std::optional<std::string> model_path = args.OptStr("model");
+  const measure::SegmentationResult seg =
+      model_path ? measure::RunSegModel(measure::LoadSegModel(*model_path), frame, roi)
+                 : measure::SegmentIce(frame, roi);
   cv::Mat gray;
   cv::cvtColor(frame, gray, cv::COLOR_BGR2GRAY);
   const auto edges = measure::ExtractIceEdge(seg.mask, gray);
@@ -116,6 +123,8 @@ int RunMeasureImage(const Argv& argv) {
   j["roi_pixels"] = st.roi_pixels;
   j["undecided_pixels"] = st.undecided_pixels;
   j["two_classes"] = st.split;
+  j["segmentation"] = model_path ? "model" : "classical";
+  if (model_path) j["model"] = *model_path;
   j["decision"] = st.decision;
   j["ice_mean_l"] = st.ice_mean_l;
   j["water_mean_l"] = st.water_mean_l;
