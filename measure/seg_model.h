@@ -25,6 +25,7 @@ struct SegModelOptions {
   // A pixel inside the ROI is ice when the network's ice probability is at least ice_min_prob,
   // water when it is at most water_max_prob, and undecided (kSegOutside in the mask, counted in
   // stats.undecided_pixels) in between. Probabilities, 0 <= water_max_prob <= ice_min_prob <= 1.
+  // 0.65 / 0.35 are not tuned: a band symmetric about 0.5 where the network is unsure.
   double ice_min_prob = 0.65;
   double water_max_prob = 0.35;
 

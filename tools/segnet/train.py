@@ -11,8 +11,8 @@ input height and width must be multiples of 8. measure/seg_model.cc runs the exp
 cv::dnn with the same input convention.
 
 Augmentation (train only): scale 0.6-1.4, random crop, horizontal flip, water recoloured towards a
-random grey / dark / green / brown body colour, ice tinted and darkened (mid-grey overcast snow,
-wet grey ice), global hue rotation, per-channel gains, brightness, contrast and gamma, greyscale,
+random grey / dark / green / brown body colour (--aug strong: 60 % of crops), ice tinted and
+darkened to 0.45-1.05 (50 %: mid-grey overcast snow, wet grey ice), global hue rotation (+-60 deg), per-channel gains, brightness, contrast and gamma, greyscale,
 Gaussian blur, sensor noise, ROI grown or shrunk by a few pixels (land or lake pixels outside the
 label are not scored).
 
@@ -20,7 +20,7 @@ Needs python3-torch, python3-onnx, python3-opencv, python3-numpy (scripts/bootst
 The tests and the daemon only need the committed .onnx file.
 
 usage: /usr/bin/python3 tools/segnet/train.py --data DIR [--data DIR2] [--no-real]
-           [--minutes M] [--seed S] [--out models/ice_seg_small.onnx]
+           [--cpu-minutes M] [--seed S] [--out models/ice_seg_small.onnx]
 """
 
 import argparse
@@ -159,7 +159,14 @@ def random_body_colour(rng):
     return np.array([1.1 * v, 0.95 * v, 0.75 * v])  # bluish
 
 
-def augment(frame, crop, rng, nprng):
+# Augmentation strengths: "strong" trained models/ice_seg_small.onnx; "mild" is a test variant.
+AUG = {
+    "strong": dict(water_p=0.6, ice_p=0.5, ice_gain=0.45, hue_deg=60, contrast=(0.6, 1.3)),
+    "mild": dict(water_p=0.4, ice_p=0.35, ice_gain=0.6, hue_deg=30, contrast=(0.75, 1.25)),
+}
+
+
+def augment(frame, crop, rng, nprng, aug=AUG["strong"]):
     img = frame.image
     lab = frame.label
     # Scale, then crop (padding with "outside" when the frame is smaller than the crop).
@@ -185,22 +192,23 @@ def augment(frame, crop, rng, nprng):
     water, ice = lab == 1, lab == 2
     # Per-class recolouring: water towards another body colour (keeping its texture), ice tinted
     # and darkened (overcast snow at mid-grey, wet or bare grey ice).
-    if water.any() and rng.random() < 0.6:
+    if water.any() and rng.random() < aug["water_p"]:
         lum = img[water].mean(1, keepdims=True)
         target = random_body_colour(rng).astype(np.float32)
         mix = rng.uniform(0.5, 1.0)
         rel = lum / max(1.0, float(lum.mean()))
         img[water] = (1 - mix) * img[water] + mix * target[None] * rel
-    if ice.any() and rng.random() < 0.5:
-        gain = rng.uniform(0.45, 1.05)
+    if ice.any() and rng.random() < aug["ice_p"]:
+        gain = rng.uniform(aug["ice_gain"], 1.05)
         tint = np.array([rng.uniform(0.92, 1.08) for _ in range(3)], np.float32)
         img[ice] = img[ice] * gain * tint[None]
     # Global colour: hue rotation, per-channel gains, brightness / contrast / gamma, greyscale.
     if rng.random() < 0.5:
-        img = img @ hue_rotation(rng.uniform(-60, 60)).T
+        img = img @ hue_rotation(rng.uniform(-aug["hue_deg"], aug["hue_deg"])).T
     img = img * np.array([rng.uniform(0.85, 1.15) for _ in range(3)], np.float32)[None, None]
     mean = img.mean()
-    img = (img - mean) * rng.uniform(0.6, 1.3) + mean * rng.uniform(0.6, 1.3)
+    lo, hi = aug["contrast"]
+    img = (img - mean) * rng.uniform(lo, hi) + mean * rng.uniform(lo, hi)
     img = np.clip(img, 0, 255)
     if rng.random() < 0.3:
         img = 255.0 * (img / 255.0) ** rng.uniform(0.7, 1.4)
@@ -250,13 +258,13 @@ def evaluate(model, frames):
         valid = f.label > 0
         p = predict(model, f.image, valid) >= 0.5
         by.setdefault(f.group, []).append((iou(p, f.label == 2, valid), p[valid].mean()))
-    model.train()
     return {g: (float(np.median([a for a, _ in v])), float(np.mean([b for _, b in v])), len(v))
             for g, v in sorted(by.items())}
 
 
 def real_figures(model, work_width):
     """Ice IoU on the melt label, ice share on open water and on Milwaukee (RIce-Net: not truth)."""
+    model.eval()
     out = {}
     d = os.path.join(SHARED, "ice-images")
     for name, ext, kind in [
@@ -280,7 +288,6 @@ def real_figures(model, work_width):
                              cv2.IMREAD_GRAYSCALE)
             res["ice_iou_vs_ricenet"] = iou(p, lab == 2, (lab > 0) & roi)
         out[name] = res
-    model.train()
     return out
 
 
@@ -317,14 +324,19 @@ def main():
     ap.add_argument("--no-real", action="store_true", help="train on rendered frames only")
     ap.add_argument("--real-share", type=float, default=0.15,
                     help="share of the crops drawn from the real frames")
-    ap.add_argument("--minutes", type=float, default=8.0, help="training time budget (wall)")
+    ap.add_argument("--cpu-minutes", type=float, default=6.0,
+                    help="training budget in CPU minutes of this process (the machine is shared)")
     ap.add_argument("--max-steps", type=int, default=100000)
+    ap.add_argument("--aug", choices=sorted(AUG), default="strong", help="augmentation strength")
+    ap.add_argument("--hard-weight", type=float, default=1.0,
+                    help="sampling weight of two-class and grey / clear ice frames (uniform: 1)")
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--crop", type=int, default=96)
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--channels", default="8,16,24,32")
     ap.add_argument("--val-share", type=float, default=0.1)
     ap.add_argument("--work-width", type=int, default=480, help="real frames' evaluation width")
+    ap.add_argument("--eval-every", type=int, default=300, help="steps between real-frame figures")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "models", "ice_seg_small.onnx"))
@@ -345,6 +357,13 @@ def main():
     n_val = int(round(args.val_share * len(frames)))
     val = [frames[i] for i in order[:n_val]]
     train = [frames[i] for i in order[n_val:]]
+    # Frames showing both classes, and grey or clear ice (which looks like calm water), are drawn
+    # --hard-weight times as often as uniform frames (most rendered views are open water or snow).
+    weights = []
+    for f in train:
+        two_class = (f.label == 1).any() and (f.label == 2).any()
+        dark_ice = f.group in ("grey", "clear") and (f.label == 2).any()
+        weights.append(1.0 + (args.hard_weight - 1.0) * (two_class or dark_ice))
     real = [] if args.no_real else [load_real(s) for s in (args.real or [MELT])]
     print("train.py: %d rendered frames for training, %d held out; real frames: %s"
           % (len(train), len(val), ", ".join(f.name for f in real) or "none"), flush=True)
@@ -353,11 +372,12 @@ def main():
     model = SmallUNet(channels)
     n_params = sum(p.numel() for p in model.parameters())
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
-    budget_s = 60.0 * args.minutes
+    budget_s = 60.0 * args.cpu_minutes
+    cpu_start = time.process_time()
     step = 0
     loss_avg = None
     while step < args.max_steps:
-        elapsed = time.time() - t_start
+        elapsed = time.process_time() - cpu_start
         if elapsed > budget_s:
             break
         # Cosine learning rate over the time budget.
@@ -366,7 +386,8 @@ def main():
         xs, ts, vs = [], [], []
         for _ in range(args.batch):
             src = real if real and rng.random() < args.real_share else train
-            x, t, v = augment(src[rng.randrange(len(src))], args.crop, rng, nprng)
+            f = src[rng.randrange(len(src))] if src is real else rng.choices(train, weights)[0]
+            x, t, v = augment(f, args.crop, rng, nprng, AUG[args.aug])
             xs.append(x), ts.append(t), vs.append(v)
         x = torch.from_numpy(np.stack(xs))
         t = torch.from_numpy(np.stack(ts))[:, None]
@@ -383,13 +404,20 @@ def main():
         loss_avg = loss.item() if loss_avg is None else 0.95 * loss_avg + 0.05 * loss.item()
         step += 1
         if step % 100 == 0:
-            print("step %d  %.0f s  loss %.4f" % (step, time.time() - t_start, loss_avg), flush=True)
+            print("step %d  %.0f s wall  %.0f s CPU  loss %.4f" % (
+                step, time.time() - t_start, time.process_time() - cpu_start, loss_avg), flush=True)
+        if args.eval_every and step % args.eval_every == 0:
+            r = real_figures(model, args.work_width)
+            print("  real: " + "  ".join("%s %s" % (k.split("-")[-1], " ".join(
+                "%s=%.3f" % (a, b) for a, b in v.items())) for k, v in r.items()), flush=True)
+            model.train()
 
     train_s = time.time() - t_start
     model.eval()
     figures = {
         "steps": step,
-        "train_seconds": round(train_s),
+        "train_wall_seconds": round(train_s),
+        "train_cpu_seconds": round(time.process_time() - cpu_start),
         "parameters": n_params,
         "rendered_held_out": evaluate(model, val),
         "real": real_figures(model, args.work_width),
@@ -415,6 +443,7 @@ def main():
             sys.exit("train.py: cv::dnn output differs from torch at %dx%d (max %.3g)"
                      % (w, h, np.abs(out - ref).max()))
     figures["onnx_bytes"] = os.path.getsize(args.out)
+    torch.save(model.state_dict(), os.path.splitext(args.out)[0] + ".pt")
     with open(os.path.splitext(args.out)[0] + ".json", "w") as f:
         json.dump({"args": vars(args), "figures": figures}, f, indent=1)
     print("train.py: wrote %s (%d bytes), cv::dnn matches torch" % (args.out, figures["onnx_bytes"]))
