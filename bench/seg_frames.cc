@@ -7,6 +7,8 @@
 #include <random>
 #include <vector>
 
+#include "sim/appearance_random.h"
+
 namespace icewatch::bench {
 
 namespace {
@@ -21,20 +23,6 @@ const char* SurfaceName(sim::IceSurface s) {
       return "snow";
   }
   return "?";
-}
-
-// A random appearance from the fields sim::Appearance has today (sun, fog, sensor noise, JPEG,
-// glare). Ranges: what a PTZ camera over a reservoir sees in a winter day, from low sun to fog.
-sim::Appearance RandomAppearance(std::mt19937& rng) {
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  sim::Appearance a;
-  a.sun_azimuth_deg = 360.0 * u(rng);
-  a.sun_elevation_deg = 3.0 + 42.0 * u(rng);
-  a.fog_visibility_m = u(rng) < 0.3 ? 400.0 + 2600.0 * u(rng) : 3000.0 + 17000.0 * u(rng);
-  a.noise_sigma = 0.5 + 3.5 * u(rng);
-  a.jpeg_quality = 60 + static_cast<int>(35.0 * u(rng));
-  a.glare = u(rng) < 0.25;
-  return a;
 }
 
 // A uniformly random point inside the reservoir ring (rejection sampling in its bounding box).
@@ -59,13 +47,11 @@ Eigen::Vector2d RandomReservoirPoint(const sim::Scenario& s, std::mt19937& rng) 
 }  // namespace
 
 std::string SegFrameClass(const sim::IceEpoch& e) {
-  if (e.polygons.empty()) return "open water";
-  std::string s = SurfaceName(e.surface);
-  const auto& a = e.appearance;
-  if (a.fog_visibility_m < 2000) s += " fog";
-  if (a.glare) s += " glare";
-  if (a.sun_elevation_deg < 12) s += " low-sun";
-  return s;
+  const std::string a = sim::AppearanceClass(e.appearance, e.surface);
+  if (!e.polygons.empty()) return a;
+  // No ice on the water: the class is the water's part of the appearance class.
+  const size_t w = a.find("water ");
+  return "open water" + (w == std::string::npos ? std::string() : ", " + a.substr(w));
 }
 
 int ForEachSegFrame(const std::string& scenario_path, const SegFrameOptions& options,
@@ -86,11 +72,11 @@ int ForEachSegFrame(const std::string& scenario_path, const SegFrameOptions& opt
     sim::IceEpoch& epoch = scenario.ice[ei];
     const sim::IceSurface scenario_surface = epoch.surface;
     for (int k = 0; k < options.frames_per_epoch; ++k) {
-      epoch.appearance = RandomAppearance(rng);
       epoch.surface = scenario_surface;
       if (!epoch.polygons.empty() && u(rng) < options.surface_swap) {
         epoch.surface = static_cast<sim::IceSurface>(static_cast<int>(3.0 * u(rng)) % 3);
       }
+      epoch.appearance = sim::RandomAppearance(static_cast<unsigned>(rng()), epoch.surface);
       const auto& cam =
           scenario.cameras[static_cast<size_t>(u(rng) * 1e6) % scenario.cameras.size()];
       const Eigen::Vector2d aim = RandomReservoirPoint(scenario, rng);
@@ -133,7 +119,14 @@ int ForEachSegFrame(const std::string& scenario_path, const SegFrameOptions& opt
                    {"fog_visibility_m", a.fog_visibility_m},
                    {"noise_sigma", a.noise_sigma},
                    {"jpeg_quality", a.jpeg_quality},
-                   {"glare", a.glare}}}};
+                   {"glare", a.glare},
+                   {"overcast", a.sky == sim::SkyKind::kOvercast},
+                   {"light", a.light},
+                   {"water_bgr", {a.water_bgr.x(), a.water_bgr.y(), a.water_bgr.z()}},
+                   {"reflection", a.reflection},
+                   {"ripple", a.ripple},
+                   {"wet", a.wet},
+                   {"treeline_m", a.treeline_m}}}};
       visit(sf);
     }
     epoch.surface = scenario_surface;

@@ -1,6 +1,7 @@
 // Random rendered frames for the learned segmentation's data and its benchmark (issue 18): views
 // of a scenario at random pointings and zooms over its ice epochs, each with a random appearance
-// and, optionally, another ice surface on the same geometry. Used by bench/seg_dataset.cc (the
+// (sim::RandomAppearance for the frame's surface) and, optionally, another ice surface on the
+// same geometry. Used by bench/seg_dataset.cc (the
 // training data) and bench/seg_model_quality.cc (model vs classical on held-out seeds).
 #pragma once
 
@@ -30,9 +31,8 @@ struct SegFrame {
   nlohmann::json meta;   // epoch, surface, camera, pointing, appearance, truth ice share
 };
 
-// A short class name for reports: "open water" for an epoch without ice, else the surface
-// ("snow", "grey", "clear") followed by " fog" (visibility under 2 km), " glare", " low-sun"
-// (elevation under 12 deg) where they apply.
+// A short class name for reports: sim::AppearanceClass (e.g. "snow dull, overcast, water dark
+// mirror, haze"); for an epoch without ice "open water, water <tint>[ mirror][, fog|haze]".
 std::string SegFrameClass(const sim::IceEpoch& epoch);
 
 // Renders the frames of one scenario file and calls visit for each kept frame. Returns the
