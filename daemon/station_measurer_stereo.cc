@@ -95,6 +95,9 @@ class PipelinePatrol : public PatrolMeasurement {
       return out;
     }
     UpdateKeyframes(st, frames, results_.back(), used);
+    // The ROI is not read after the station (the merge and the roll fit take the masks): a 1080p
+    // frame's worth per view less to hold through a 36-station patrol.
+    for (auto& c : results_.back().cameras) c.roi.release();
     for (const auto& r : results_.back().cameras) {
       CameraObservationStats s;
       s.camera_id = cameras_[r.camera].id;
