@@ -1,6 +1,7 @@
 // The learned segmentation: the committed model loads through cv::dnn and, on frames of the
 // simulator (the oracle), finds snow cover, open water and a two-class edge; bad inputs and bad
-// files give errors naming them. Thresholds sit below what bench figures measured (brackets).
+// files give errors naming them. Thresholds sit below what the committed model measured on these
+// views (brackets; printed by the tests).
 #include "measure/seg_model.h"
 
 #include <gtest/gtest.h>
@@ -142,7 +143,7 @@ TEST(SegModel, RejectsMismatchedInputs) {
 }
 
 TEST_F(SegModelSim, SnowCoverIsIce) {
-  const Run r = RunView({3, 0, -20, 20, 0.0});  // epoch 3: snow over 96 % of the reservoir, fog
+  const Run r = RunView({3, 0, -20, 20, 0.0});  // epoch 3: snow over 96 %, fog [ice 0.987]
   EXPECT_GT(r.truth_ice_fraction, 0.9);
   EXPECT_GE(r.seg.stats.ice_fraction, 0.90);
   EXPECT_EQ(r.seg.stats.decision, "model");
@@ -150,7 +151,7 @@ TEST_F(SegModelSim, SnowCoverIsIce) {
 
 TEST_F(SegModelSim, OpenWaterHasNoIce) {
   for (int camera : {0, 1}) {
-    const Run r = RunView({0, camera, 0.38, 4.15, 0.0});  // epoch 0: no ice yet
+    const Run r = RunView({0, camera, 0.38, 4.15, 0.0});  // epoch 0: no ice yet [0.000]
     EXPECT_EQ(r.truth_ice_fraction, 0.0);
     EXPECT_LE(r.seg.stats.ice_fraction, 0.02);
     EXPECT_GT(r.seg.stats.water_pixels, r.seg.stats.roi_pixels / 2);
@@ -158,7 +159,7 @@ TEST_F(SegModelSim, OpenWaterHasNoIce) {
 }
 
 TEST_F(SegModelSim, SnowSheetBesideWater) {
-  const Run r = RunView({2, 0, -39.47, 72.69, 0.25});  // epoch 2: a snow sheet and open water
+  const Run r = RunView({2, 0, -39.47, 72.69, 0.25});  // epoch 2: snow and water [IoU 0.945]
   EXPECT_GT(r.truth_ice_fraction, 0.3);
   EXPECT_LT(r.truth_ice_fraction, 0.95);
   EXPECT_GT(r.iou, 0.90);
