@@ -80,8 +80,9 @@ int main(int argc, char** argv) {
   }
   if (out_dir.empty()) return Usage();
   if (fo.frames_per_epoch < 1 || work_width < 32 || fo.surface_swap < 0 || fo.surface_swap > 1) {
-    std::fprintf(stderr, "seg_dataset: needs --frames-per-epoch >= 1, --work-width >= 32, "
-                         "--surface-swap in [0, 1]\n");
+    std::fprintf(stderr,
+                 "seg_dataset: needs --frames-per-epoch >= 1, --work-width >= 32, "
+                 "--surface-swap in [0, 1]\n");
     return 2;
   }
   if (scenarios.empty()) {
@@ -101,8 +102,8 @@ int main(int argc, char** argv) {
     skipped += icewatch::bench::ForEachSegFrame(path, fo, [&](const icewatch::bench::SegFrame& sf) {
       if (write_failed) return;
       const cv::Mat& img = sf.frame->image;
-      const cv::Size size(work_width, static_cast<int>(std::lround(
-                                          static_cast<double>(work_width) * img.rows / img.cols)));
+      const cv::Size size(work_width, static_cast<int>(std::lround(static_cast<double>(work_width) *
+                                                                   img.rows / img.cols)));
       cv::Mat small;
       cv::resize(img, small, size, 0, 0, cv::INTER_AREA);
       const cv::Mat1b label = DownscaleLabel(sf.frame->truth_mask, size);
@@ -111,7 +112,8 @@ int main(int argc, char** argv) {
       const std::string base = sf.scenario + num;
       if (!cv::imwrite(out_dir + "/" + base + ".png", small) ||
           !cv::imwrite(out_dir + "/" + base + "_label.png", label)) {
-        std::fprintf(stderr, "seg_dataset: cannot write %s/%s.png\n", out_dir.c_str(), base.c_str());
+        std::fprintf(stderr, "seg_dataset: cannot write %s/%s.png\n", out_dir.c_str(),
+                     base.c_str());
         write_failed = true;
         return;
       }
@@ -123,9 +125,10 @@ int main(int argc, char** argv) {
     });
     if (write_failed) return 1;
   }
-  std::printf("seg_dataset: %d frames written to %s (%d skipped: reservoir under %.0f %% of the "
-              "frame), %.1f s CPU\n",
-              written, out_dir.c_str(), skipped, 100.0 * fo.min_roi_share,
-              (icewatch::bench::ThreadCpuMs() - c0) * 1e-3);
+  std::printf(
+      "seg_dataset: %d frames written to %s (%d skipped: reservoir under %.0f %% of the "
+      "frame), %.1f s CPU\n",
+      written, out_dir.c_str(), skipped, 100.0 * fo.min_roi_share,
+      (icewatch::bench::ThreadCpuMs() - c0) * 1e-3);
   return index ? 0 : 1;
 }

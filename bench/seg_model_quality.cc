@@ -67,8 +67,9 @@ int main(int argc, char** argv) {
     }
   }
   if (model_path.empty()) {
-    std::fprintf(stderr, "usage: seg_model_quality --model F.onnx [--frames-per-epoch N] "
-                         "[--seed S] [--json OUT] [scenario.json ...]\n");
+    std::fprintf(stderr,
+                 "usage: seg_model_quality --model F.onnx [--frames-per-epoch N] "
+                 "[--seed S] [--json OUT] [scenario.json ...]\n");
     return 2;
   }
   if (scenarios.empty()) {
@@ -91,8 +92,7 @@ int main(int argc, char** argv) {
             which == 0 ? measure::RunSegModel(net, sf.frame->image, roi)
                        : measure::SegmentIce(sf.frame->image, roi);
         const double ms = ThreadCpuMs() - c0;
-        const double iou =
-            measure::LabelIoU(seg.mask, truth, measure::kSegIce, sim::kMaskIce, roi);
+        const double iou = measure::LabelIoU(seg.mask, truth, measure::kSegIce, sim::kMaskIce, roi);
         Scores& s = (which == 0 ? model : classical)[cls];
         s.iou.push_back(iou);
         s.ice_share.push_back(seg.stats.ice_fraction);
@@ -112,9 +112,10 @@ int main(int argc, char** argv) {
       frames.push_back(j);
     });
   }
-  std::printf("seg_model_quality: %s vs SegmentIce, seed %u, %d frames per epoch drawn, ROI = "
-              "truth reservoir surface, 1 thread\n",
-              model_path.c_str(), fo.seed, fo.frames_per_epoch);
+  std::printf(
+      "seg_model_quality: %s vs SegmentIce, seed %u, %d frames per epoch drawn, ROI = "
+      "truth reservoir surface, 1 thread\n",
+      model_path.c_str(), fo.seed, fo.frames_per_epoch);
   std::printf("%-22s %6s | %-26s | %-26s | %9s | %8s %8s\n", "class", "frames",
               "model IoU median / min", "classical IoU median / min", "undecided", "model ms",
               "class ms");
@@ -144,7 +145,9 @@ int main(int argc, char** argv) {
   }
   if (!json_out.empty()) {
     std::ofstream out(json_out);
-    out << nlohmann::json{{"model", model_path}, {"seed", fo.seed}, {"classes", summary},
+    out << nlohmann::json{{"model", model_path},
+                          {"seed", fo.seed},
+                          {"classes", summary},
                           {"frames", frames}}
                .dump(1)
         << "\n";

@@ -52,8 +52,8 @@ cv::Mat1f Forward(cv::dnn::Net& net, const cv::Mat& blob, const char* who) {
   if (out.dims != 4 || out.size[0] != 1 || out.size[1] != 1 || out.size[2] != h ||
       out.size[3] != w || out.type() != CV_32F) {
     std::ostringstream s;
-    s << who << ": the network's output is not 1x1x" << h << "x" << w << " float (dims "
-      << out.dims << ")";
+    s << who << ": the network's output is not 1x1x" << h << "x" << w << " float (dims " << out.dims
+      << ")";
     throw std::runtime_error(s.str());
   }
   return cv::Mat1f(h, w, const_cast<float*>(out.ptr<float>())).clone();
@@ -84,8 +84,7 @@ SegmentationResult RunSegModel(const cv::dnn::Net& net_in, const cv::Mat& frame_
       throw std::invalid_argument("RunSegModel: ROI mask must be CV_8U of the frame's size (" +
                                   std::to_string(frame_bgr.cols) + "x" +
                                   std::to_string(frame_bgr.rows) + "), got " +
-                                  std::to_string(roi_in.cols) + "x" +
-                                  std::to_string(roi_in.rows));
+                                  std::to_string(roi_in.cols) + "x" + std::to_string(roi_in.rows));
     }
     roi_full = roi_in != 0;
   }
@@ -104,8 +103,8 @@ SegmentationResult RunSegModel(const cv::dnn::Net& net_in, const cv::Mat& frame_
     roi_work = roi_f > 0.5f;
   }
   cv::dnn::Net net = net_in;  // a handle on the same network
-  cv::Mat1f logit = Forward(net, MakeInput(work, roi_work), "RunSegModel")(
-      cv::Rect(0, 0, work.cols, work.rows));
+  cv::Mat1f logit =
+      Forward(net, MakeInput(work, roi_work), "RunSegModel")(cv::Rect(0, 0, work.cols, work.rows));
   if (work.size() != frame_bgr.size()) {
     cv::resize(logit, logit, frame_bgr.size(), 0, 0, cv::INTER_LINEAR);
   }
@@ -156,8 +155,8 @@ SegmentationResult RunSegModel(const cv::dnn::Net& net_in, const cv::Mat& frame_
   if (st.split) {
     const auto n_i = static_cast<double>(st.ice_pixels), n_w = static_cast<double>(st.water_pixels);
     const double m_i = sum_z[kSegIce] / n_i, m_w = sum_z[kSegWater] / n_w;
-    const double var = (sum_zz[kSegIce] - n_i * m_i * m_i + sum_zz[kSegWater] - n_w * m_w * m_w) /
-                       (n_i + n_w);
+    const double var =
+        (sum_zz[kSegIce] - n_i * m_i * m_i + sum_zz[kSegWater] - n_w * m_w * m_w) / (n_i + n_w);
     st.fisher = (m_i - m_w) / std::sqrt(std::max(var, 1e-12));
   }
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

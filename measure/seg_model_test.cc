@@ -66,11 +66,11 @@ class SegModelSim : public ::testing::Test {
     r.truth_ice_fraction =
         static_cast<double>(cv::countNonZero(truth == sim::kMaskIce)) / cv::countNonZero(roi);
     r.iou = LabelIoU(r.seg.mask, truth, kSegIce, sim::kMaskIce, roi);
-    std::printf("epoch %d camera %d aim (%g, %g) zoom %g: ice %.4f (truth %.4f), IoU %.3f, "
-                "undecided %ld of %ld\n",
-                v.epoch, v.camera, v.east, v.north, v.zoom, r.seg.stats.ice_fraction,
-                r.truth_ice_fraction, r.iou, r.seg.stats.undecided_pixels,
-                r.seg.stats.roi_pixels);
+    std::printf(
+        "epoch %d camera %d aim (%g, %g) zoom %g: ice %.4f (truth %.4f), IoU %.3f, "
+        "undecided %ld of %ld\n",
+        v.epoch, v.camera, v.east, v.north, v.zoom, r.seg.stats.ice_fraction, r.truth_ice_fraction,
+        r.iou, r.seg.stats.undecided_pixels, r.seg.stats.roi_pixels);
     return r;
   }
 
