@@ -319,7 +319,7 @@ TEST(Segmentation, RealOpenWaterHasNoIce) {
 
 // The melt-season crop: snow-covered and bare ice beside dark, neutral open water. The split
 // rests on brightness (three levels: water, bare ice, snow). This frame was looked at while the
-// brightness split was built (bench/ACCURACY_NOTES.md finding 27), so it is a regression check,
+// brightness split was built (bench/ACCURACY_NOTES.md finding 28), so it is a regression check,
 // not evidence of generality.
 TEST(Segmentation, RealMeltIceBesideDarkWater) {
   const std::string base = kImages + "stmoritz-ptz-2019-05-07-melt";
