@@ -146,9 +146,11 @@ RealImagesReport RunRealImages(const std::vector<RealFrame>& frames, const Segme
       ++labelled;
     }
     if (!f.reference_path.empty()) {
-      const cv::Mat1b ref = ReadOrThrow(f.reference_path, cv::IMREAD_GRAYSCALE, f.name + ": reference");
+      const cv::Mat1b ref =
+          ReadOrThrow(f.reference_path, cv::IMREAD_GRAYSCALE, f.name + ": reference");
       if (ref.size() != image.size()) {
-        throw ManifestError(f.name + ": reference " + f.reference_path + " is not the image's size");
+        throw ManifestError(f.name + ": reference " + f.reference_path +
+                            " is not the image's size");
       }
       r.reference_agreement = measure::MaskAgreement(seg.mask, ref);
     }
@@ -197,7 +199,8 @@ nlohmann::json RealImagesJson(const RealImagesReport& report) {
     j["ice_share"] = r.ice_share;
     j["undecided_share"] = r.undecided_share;
     j["ice_iou"] = r.ice_iou ? nlohmann::json(*r.ice_iou) : nlohmann::json();
-    j["label_ice_share"] = r.label_ice_share ? nlohmann::json(*r.label_ice_share) : nlohmann::json();
+    j["label_ice_share"] =
+        r.label_ice_share ? nlohmann::json(*r.label_ice_share) : nlohmann::json();
     j["reference_agreement"] =
         r.reference_agreement ? nlohmann::json(*r.reference_agreement) : nlohmann::json();
     j["pass"] = r.judged ? nlohmann::json(r.pass) : nlohmann::json();

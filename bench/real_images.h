@@ -61,13 +61,13 @@ struct RealFrameResult {
   std::string name, expect, decision, note;
   bool labelled = false;
   long roi_pixels = 0;
-  double ice_share = 0.0;        // ice pixels / ROI pixels
-  double undecided_share = 0.0;  // undecided / ROI
-  std::optional<double> ice_iou;             // against the label, over label != 0
-  std::optional<double> label_ice_share;     // the label's ice / its decided pixels
+  double ice_share = 0.0;                     // ice pixels / ROI pixels
+  double undecided_share = 0.0;               // undecided / ROI
+  std::optional<double> ice_iou;              // against the label, over label != 0
+  std::optional<double> label_ice_share;      // the label's ice / its decided pixels
   std::optional<double> reference_agreement;  // share of pixels both decide where they agree
-  bool judged = false;  // it has a label or an expectation
-  bool pass = false;    // judged and the target (expectation and/or IoU) is met
+  bool judged = false;                        // it has a label or an expectation
+  bool pass = false;  // judged and the target (expectation and/or IoU) is met
   cv::Mat1b mask;     // the segmentation's mask (kSeg codes), for overlays
   cv::Mat1b roi;
 };

@@ -15,9 +15,10 @@ namespace fs = std::filesystem;
 class RealImagesTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("real_images_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
-            "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    dir_ =
+        fs::temp_directory_path() /
+        ("real_images_test_" + std::to_string(::testing::UnitTest::GetInstance()->random_seed()) +
+         "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(dir_);
     fs::create_directories(dir_ / "img");
     // A 40x20 frame: left half bright, right half dark; the ROI is all but the top 4 rows.
@@ -121,9 +122,10 @@ TEST_F(RealImagesTest, ManifestErrorsNameTheFrameAndField) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(error_of(R"([{"name": "a", "image": "missing.png", "roi": "f_roi.png", "expect": "ice"}])")
-                .find("frames[0].image: file"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(R"([{"name": "a", "image": "missing.png", "roi": "f_roi.png", "expect": "ice"}])")
+          .find("frames[0].image: file"),
+      std::string::npos);
   EXPECT_NE(error_of(R"([{"name": "a", "image": "f.png", "roi": "f_roi.png", "expect": "snow"}])")
                 .find("frames[0].expect"),
             std::string::npos);
@@ -138,8 +140,8 @@ TEST_F(RealImagesTest, ManifestErrorsNameTheFrameAndField) {
 }
 
 TEST(RealImagesManifest, TheProjectsManifestListsTheSharedFrames) {
-  const auto frames =
-      LoadRealImageManifest(std::string(ICEWATCH_SOURCE_DIR) + "/bench/real_images/ice-images.json");
+  const auto frames = LoadRealImageManifest(std::string(ICEWATCH_SOURCE_DIR) +
+                                            "/bench/real_images/ice-images.json");
   EXPECT_EQ(frames.size(), 3u);
 }
 

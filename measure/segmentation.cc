@@ -86,8 +86,7 @@ void MaskedLocalStd(const cv::Size& size, int radius, Scratch& sc, cv::Mat1f& st
   }
 }
 
-const Features& ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius,
-                                Scratch& sc) {
+const Features& ComputeFeatures(const cv::Mat& bgr, const cv::Mat1b& roi, int radius, Scratch& sc) {
   // 8-bit Lab is several times faster than float; L is rescaled to 0..100, a/b centred on 0.
   cv::cvtColor(bgr, sc.lab, cv::COLOR_BGR2Lab);
   // One pass from Lab to the float planes and the texture products (split, four convertTo and
@@ -630,8 +629,8 @@ namespace {
 // The frame at the segmentation's work resolution, with its ROI and the window that holds it.
 struct WorkFrame {
   double scale = 1.0;
-  cv::Mat image;     // work image (the frame itself at scale 1)
-  cv::Mat1b roi;     // work-size ROI, 255 inside (sc.roi)
+  cv::Mat image;       // work image (the frame itself at scale 1)
+  cv::Mat1b roi;       // work-size ROI, 255 inside (sc.roi)
   cv::Mat1b roi_full;  // the caller's ROI (shared, read only), or all-255
   cv::Rect win;
 };

@@ -97,12 +97,12 @@ struct SegmentationStats {
   std::string decision;       // short reason for the decision, for logs and JSON
   double ice_mean_l = 0.0;    // mean Lab L (0..100) of each class; 0 if absent
   double water_mean_l = 0.0;
-  double fisher = 0.0;   // separation of the two clusters before the decision
+  double fisher = 0.0;         // separation of the two clusters before the decision
   bool by_brightness = false;  // the split rests on brightness (no colour contrast)
   SurfaceStats surface;        // the whole ROI
   SurfaceStats water;          // the pixels labelled water (pixels 0 when none)
   ShoreContext context;        // the snow around the ROI, if any
-  double seconds = 0.0;  // wall time of the call
+  double seconds = 0.0;        // wall time of the call
 };
 
 struct SegmentationResult {

@@ -28,10 +28,9 @@ std::string Fixed(double v, int digits = 1) {
 void SegmentationCueOptions::Check() const {
   Require(water_min_chroma > 0, "water_min_chroma", water_min_chroma, "must be > 0");
   Require(neutral_max_chroma > 0, "neutral_max_chroma", neutral_max_chroma, "must be > 0");
-  Require(context_band > 0 && context_band <= 1, "context_band", context_band,
-          "must be in (0, 1]");
-  Require(context_bright_quantile > 0.5 && context_bright_quantile < 1,
-          "context_bright_quantile", context_bright_quantile, "must be in (0.5, 1)");
+  Require(context_band > 0 && context_band <= 1, "context_band", context_band, "must be in (0, 1]");
+  Require(context_bright_quantile > 0.5 && context_bright_quantile < 1, "context_bright_quantile",
+          context_bright_quantile, "must be in (0.5, 1)");
   Require(context_min_neutral_share > 0 && context_min_neutral_share <= 1,
           "context_min_neutral_share", context_min_neutral_share, "must be in (0, 1]");
   Require(context_snowy_share > 0 && context_snowy_share <= 1, "context_snowy_share",
@@ -149,8 +148,8 @@ ShoreContext MeasureShoreContext(const cv::Mat& bgr, const cv::Mat1b& roi, doubl
   }
   c.neutral_pixels = static_cast<long>(neutral_l.size() * step);
   if (neutral_l.empty()) return c;
-  auto bright = neutral_l.begin() +
-                static_cast<long>(o.context_bright_quantile * static_cast<double>(neutral_l.size() - 1));
+  auto bright = neutral_l.begin() + static_cast<long>(o.context_bright_quantile *
+                                                      static_cast<double>(neutral_l.size() - 1));
   std::nth_element(neutral_l.begin(), bright, neutral_l.end());
   c.bright_l = *bright;
   auto p50 = neutral_l.begin() + static_cast<long>(0.5 * static_cast<double>(neutral_l.size() - 1));

@@ -7,11 +7,10 @@
 #pragma once
 
 #include <map>
+#include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <utility>
-
-#include <opencv2/core.hpp>
 
 namespace icewatch::measure {
 
@@ -19,10 +18,10 @@ namespace icewatch::measure {
 // deviation of L*, in L* units).
 struct SurfaceStats {
   long pixels = 0;
-  double l = 0.0;        // median L*
-  double l_spread = 0.0;  // (p90 - p10) / 2.56 of L*: a robust standard deviation
+  double l = 0.0;           // median L*
+  double l_spread = 0.0;    // (p90 - p10) / 2.56 of L*: a robust standard deviation
   double a = 0.0, b = 0.0;  // median a*, b*
-  double texture = 0.0;  // median local std of L*
+  double texture = 0.0;     // median local std of L*
 };
 
 // The brightest neutral surfaces next to the water surface in the same frame: snow on the shore,
@@ -33,7 +32,8 @@ struct ShoreContext {
   long neutral_pixels = 0;  // of those, neutral (chroma <= neutral_max_chroma)
   double bright_l = 0.0;    // context_bright_quantile of L* over the neutral band pixels
   double median_l = 0.0;    // median L* of the neutral band pixels
-  double near_bright_share = 0.0;  // share of neutral pixels within context_ice_margin_l of bright_l
+  double near_bright_share =
+      0.0;  // share of neutral pixels within context_ice_margin_l of bright_l
   bool has_bright_neutral = false;  // enough neutral pixels, and their bright_l above the ROI's
   // Much of the band is as bright as its bright level: the shore is snow, not a strip of gravel
   // or a patch of snow among trees (whose bright level says nothing of the surface).
@@ -70,8 +70,8 @@ struct SegmentationCueOptions {
   // neutral pixels is within context_ice_margin_l of their bright level. Range (0, 1].
   double context_snowy_share = 0.3;
   // A one-class surface at most this many L* below a snow-covered shore's bright neutral level is
-  // snow-like: ice. Snow is Lambertian and lit by the same sky as the shore snow; a flat sheet sees a
-  // little less sky than a bank facing the camera. L* units, > 0.
+  // snow-like: ice. Snow is Lambertian and lit by the same sky as the shore snow; a flat sheet sees
+  // a little less sky than a bank facing the camera. L* units, > 0.
   double context_ice_margin_l = 12.0;
   // A one-class surface at least this many L* below a snow-covered shore's bright level is not
   // snow: open water (or bare dark ice, which without a station reference cannot be told from

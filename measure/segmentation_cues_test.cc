@@ -72,8 +72,7 @@ Scene MakeScene(const cv::Scalar& shore, const cv::Scalar& surface) {
 }
 
 double IceShare(const SegmentationResult& r, const cv::Mat1b& roi) {
-  return static_cast<double>(cv::countNonZero((r.mask == kSegIce) & roi)) /
-         cv::countNonZero(roi);
+  return static_cast<double>(cv::countNonZero((r.mask == kSegIce) & roi)) / cv::countNonZero(roi);
 }
 
 TEST(SegmentationCues, TheStationsOpenWaterReferenceDecidesFirst) {
