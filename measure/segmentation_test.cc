@@ -306,6 +306,19 @@ TEST(Segmentation, AFloesThinTipSurvivesTheMorphology) {
   EXPECT_EQ(cv::countNonZero(thin_part == kSegIce), 0) << "the opening alone keeps the tip";
 }
 
+// A real frame of ../shared/ice-images with its ROI and a mask (label or reference) beside it.
+struct RealFrame {
+  cv::Mat image;
+  cv::Mat1b roi, mask;
+};
+
+RealFrame ReadRealFrame(const std::string& name, const std::string& ext,
+                        const std::string& mask_suffix) {
+  const std::string base = kImages + name;
+  return {cv::imread(base + ext), cv::imread(base + "_roi.png", 0),
+          cv::imread(base + mask_suffix, 0)};
+}
+
 TEST(Segmentation, RealOpenWaterHasNoIce) {
   const cv::Mat img = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water.jpg");
   const cv::Mat roi = cv::imread(kImages + "stmoritz-ptz-2018-11-30-open-water_roi.png", 0);
@@ -322,31 +335,26 @@ TEST(Segmentation, RealOpenWaterHasNoIce) {
 // brightness split was built (bench/ACCURACY_NOTES.md finding 28), so it is a regression check,
 // not evidence of generality.
 TEST(Segmentation, RealMeltIceBesideDarkWater) {
-  const std::string base = kImages + "stmoritz-ptz-2019-05-07-melt";
-  const cv::Mat img = cv::imread(base + ".png");
-  const cv::Mat1b roi = cv::imread(base + "_roi.png", 0);
-  const cv::Mat1b label = cv::imread(base + "_label.png", 0);
-  ASSERT_FALSE(img.empty());
-  ASSERT_FALSE(label.empty());
-  const auto res = SegmentIce(img, roi);
+  const RealFrame f = ReadRealFrame("stmoritz-ptz-2019-05-07-melt", ".png", "_label.png");
+  ASSERT_FALSE(f.image.empty());
+  ASSERT_FALSE(f.mask.empty());
+  const auto res = SegmentIce(f.image, f.roi);
   EXPECT_TRUE(res.stats.by_brightness) << res.stats.decision;
-  EXPECT_GT(LabelIoU(res.mask, label, kSegIce, 2, label != 0), 0.85) << res.stats.decision;
+  EXPECT_GT(LabelIoU(res.mask, f.mask, kSegIce, 2, f.mask != 0), 0.85) << res.stats.decision;
 }
 
 // The RIce-Net output is not ground truth (a model's blocky prediction): the checks are loose.
 // Measured: ice fraction 0.627 (RIce-Net 0.665), agreement 0.94. The bands leave room for tuning
 // but catch a flipped or collapsed classification (agreement would drop below ~0.4).
 TEST(Segmentation, RealMilwaukeeShoreIce) {
-  const std::string base = kImages + "usgs-milwaukee-river-2024-01-13";
-  const cv::Mat img = cv::imread(base + ".jpg");
-  const cv::Mat roi = cv::imread(base + "_roi.png", 0);
-  const cv::Mat1b ref = cv::imread(base + "_ricenet-prediction_idx.png", 0);
-  ASSERT_FALSE(img.empty());
-  ASSERT_FALSE(ref.empty());
-  const auto res = SegmentIce(img, roi);
+  const RealFrame f =
+      ReadRealFrame("usgs-milwaukee-river-2024-01-13", ".jpg", "_ricenet-prediction_idx.png");
+  ASSERT_FALSE(f.image.empty());
+  ASSERT_FALSE(f.mask.empty());
+  const auto res = SegmentIce(f.image, f.roi);
   EXPECT_GT(res.stats.ice_fraction, 0.50);
   EXPECT_LT(res.stats.ice_fraction, 0.80);
-  EXPECT_GT(MaskAgreement(res.mask, ref), 0.85);
+  EXPECT_GT(MaskAgreement(res.mask, f.mask), 0.85);
 }
 
 TEST(Segmentation, IoUAndAgreementHelpers) {
