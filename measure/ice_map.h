@@ -20,8 +20,7 @@ struct IceMapOptions {
   int shoreline_supersample = 4;     // per cell side, for partial shoreline cells
   // Smoothing of each mask before its bilinear sampling. Small: the masks' edges are already
   // refined to a fraction of a pixel, and a wider blur rounds a far view's corners and thin
-  // bands by a pixel, half a metre there (reservoir-a, 3 seeds, median edge RMSE 0.262 / 0.305 /
-  // 0.343 m with 1.0, 0.248 / 0.286 / 0.320 with 0.4; bench/ACCURACY_NOTES.md finding 21).
+  // bands by a pixel, half a metre at 300 m. Pixels, > 0 (bench/ACCURACY_NOTES.md finding 21).
   double mask_sigma_px = 0.4;
   double min_valid = 0.3;            // smoothed validity needed for a pixel to vote
   // A view votes with the inverse variance of where it puts the ground (its pose and rows) plus
@@ -29,18 +28,13 @@ struct IceMapOptions {
   // resolution, morphology), so near an edge a zoomed view's label outweighs a wide one's. Why:
   // with the pose terms alone, which are the same for every view of a camera at one range, three
   // wide views that see a 3 m shore lead as one mixed pixel outvoted the zoomed view that shows
-  // it as 16. reservoir-a seeds 1-3, median edge RMSE with 0 / 1.5 / 3: 0.194 / 0.165 / 0.189,
-  // 0.188 / 0.142 / 0.190, 0.186 / 0.140 / 0.284 m (at 3 single zoomed views decide a cell, and
-  // one that takes a fogged lead for ice costs 1.1 m; bench/ACCURACY_NOTES.md finding 24).
-  // 0: pose and row terms only.
+  // it as 16. Pixels, >= 0; 0: pose and row terms only (bench/ACCURACY_NOTES.md finding 24).
   double vote_resolution_px = 1.5;
   // The vote of a mask that is one class (its segmentation found no split: SegmentationStats.split
   // false) is scaled by this. Such a frame decides its whole ROI from its median, so it cannot
   // show a minority of the other class: in fog, zoomed shore frames with a fogged lead along
   // their bottom rows came out all ice and, zoomed, outweighed the split views that saw the lead.
-  // reservoir-a seed 1, 2027-01-10 edge RMSE / p95 with 1 / 0.25 / 0.1: 0.252 / 0.617,
-  // 0.192 / 0.385, 0.190 / 0.385 m; seeds 2-3 and the other epochs within 0.005 m
-  // (bench/ACCURACY_NOTES.md finding 25). In (0, 1].
+  // In (0, 1] (bench/ACCURACY_NOTES.md finding 25).
   double single_class_vote_weight = 0.25;
   double simplify_m = 0.15;          // Douglas-Peucker tolerance of the output polygons
   double min_polygon_area_m2 = 2.0;  // smaller ice specks / holes are not output as polygons

@@ -25,10 +25,7 @@ struct MaskEdgeRefineOptions {
   double min_contrast = 6.0;
   // The local class means from the pixels outside the band only: the band's labels are the
   // clustering's (about a pixel off), and its mislabelled, mixed pixels pull the two means
-  // towards each other. reservoir-a seed 1, dumped frames, signed offset of the ice edge against
-  // the truth (px, + = ice short; grey / snow / fog / glare epochs): with the band in the means
-  // -0.31 / +0.06 / +0.28 / -0.15, without -0.14 / -0.06 / 0.00 / -0.02 (re-deciding the band
-  // in 3 passes instead: -0.10 / 0.00 / 0.00 / 0.00 at 3x the time).
+  // towards each other (the measured edge offsets: bench/ACCURACY_NOTES.md finding 19).
   bool means_outside_band = true;
   void Check() const;  // throws std::invalid_argument naming the field and value
 };

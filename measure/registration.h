@@ -34,15 +34,15 @@ struct RegistrationOptions {
   double max_correction_deg = 1.5;  // larger pan/tilt/roll corrections are implausible
   // A pan/tilt head does not turn about its optical axis between moves: the content of a frame
   // re-taken at a station rotates by about dpan sin(depression), hundredths of a degree. More is a
-  // false match (reservoir-a fog, seed 2: locally normalised fits at -0.13 / -0.14 deg that moved
-  // the bearing 0.2 deg the wrong way; the direct fits of every epoch stay within +-0.05).
+  // false match (in fog, locally normalised fits turn the image by a tenth of a degree and move
+  // the bearing the wrong way; bench/ACCURACY_NOTES.md finding 13). Degrees, > 0.
   double max_image_rotation_deg = 0.06;
   double min_mask_fraction = 0.01;  // land mask must cover at least this share of the frame
   // When the direct alignment fails, retry it on locally contrast-normalised images (each pixel
   // minus its Gaussian local mean, over the local standard deviation): fog blends the land with
   // the air light by distance, a gain and bias that vary across the frame, which the global
-  // gain/bias invariance of the correlation does not absorb (reservoir-a 2027-01-10: ECC
-  // correlation 0.3-0.7 or negative against the clear-weather keyframes).
+  // gain/bias invariance of the correlation does not absorb (fogged frames correlate at 0.3-0.7
+  // or negatively with clear-weather keyframes; bench/ACCURACY_NOTES.md finding 13).
   bool contrast_normalized_retry = true;
   // Gaussian sigma of the local mean and deviation. 2027-01-10, frames refined of 34 (fog RMSE):
   // 6 without the retry (0.687 m), sigma 4: 8, 12: 10 (0.660), 30: 13 (0.594), 60: 16 (0.643).

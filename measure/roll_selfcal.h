@@ -1,7 +1,7 @@
 // Patrol-wide self-calibration of each camera's roll from the stereo edge anchors.
 // Why: the GCP calibration solves roll from GCPs put off-centre in narrow zoomed frames, where
-// one frame's pointing noise (~0.05 deg) is worth ~1 deg of roll; the residual roll error (0.04
-// and 0.17 deg on reservoir-a, bench/ACCURACY_NOTES.md finding 11) tilts every view's depression
+// one frame's pointing noise (~0.05 deg) is worth ~1 deg of roll; the residual roll error (a
+// tenth of a degree, bench/ACCURACY_NOTES.md finding 11) tilts every view's depression
 // error across the frame (d_dep = d_roll * x), which one depression correction per view cannot
 // remove. The anchors of all stations of a patrol share the camera's roll: their implied
 // depression corrections, regressed on the normalised image column with one intercept per view,
@@ -24,14 +24,14 @@ struct RollSelfCalOptions {
   double trim_sigmas = 3.0;         // anchors further from the fit (robust sigmas) are dropped
   // Fit, correct by step x the fit, re-run the stereo stage; repeated. Why damped: camera A's
   // anchors depend on B's roll too (it tilts A's ray in B's image against B's nearly
-  // horizontal edge), so with both cameras corrected at once full steps overshoot (reservoir-a
-  // 2026-12-05: -0.175 then +0.133 deg); 0.6 x 6 rounds settles within ~0.01 deg.
+  // horizontal edge), so with both cameras corrected at once full steps overshoot; 0.6 x 6
+  // rounds settles within ~0.01 deg (bench/ACCURACY_NOTES.md finding 12). step in (0, 1].
   int rounds = 6;
   double step = 0.6;
   // Also a focal length factor per camera from the slope along rows (the GCP calibration's
-  // focal scale suffers the same pointing noise); applied only with the roll. Off: on
-  // reservoir-a the row slope came out 1.5-2 % the wrong way (the anchors' range errors grow
-  // with range, i.e. with the row), and 2027-02-25 got worse (ACCURACY_NOTES finding 11).
+  // focal scale suffers the same pointing noise); applied only with the roll. Off: the
+  // anchors' range errors grow with range, i.e. with the row, and bias the slope
+  // (ACCURACY_NOTES finding 11).
   bool solve_focal = false;
   double max_focal_correction = 0.02;
   double max_focal_std_error = 0.002;

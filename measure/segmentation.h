@@ -63,21 +63,18 @@ struct SegmentationOptions {
   // because it is thin against the shore is put back where it touches ice the opening kept and
   // is at most this many work pixels (the corner where an ice edge meets the shore, seen from
   // afar as a sliver of a few rows), not a long line along the shore (mixed shore pixels, a
-  // water strip at the resolution limit). 0 disables it. reservoir-a, seeds 1-3: 100 / 200 /
-  // unlimited gave 2026-12-20 seed 1 RMSE 0.19 / 0.10 / 0.10 m and a worst 2026-12-05 area error
-  // of 0.26 / 0.26 / 0.35 % (bench/ACCURACY_NOTES.md finding 18).
+  // water strip at the resolution limit). Work pixels, >= 0; 0 disables it (how the value was
+  // chosen: bench/ACCURACY_NOTES.md finding 18).
   int max_shore_rescue_px = 200;
   // Ice the opening removed that touches ice it kept and is at most this many work pixels is put
   // back: the thin tip of a floe or a lead's narrow end, a few rows tall in a far view, is ice
   // (0 disables it).
   int max_tip_rescue_px = 200;
   // A water component under min_component_fraction that touches the ROI's border (the shore)
-  // and is blue (mean Lab b at most this) is kept: a water strip between shore ice and the shore
-  // (reservoir-a 2026-12-05: 1-1.5 m, 4-7 rows of a shore frame, 2-3 work rows) breaks into
-  // pieces under the minimum and was filled as ice. Land that leaks into the ROI is yellow
-  // (b +2..+3) and is still absorbed; water in reservoir-a's splits is at b <= -5. Seeds 1-3,
-  // 2026-12-05 edge RMSE 0.294 / 0.215 / 0.391 -> 0.195 / 0.179 / 0.348 m
-  // (bench/ACCURACY_NOTES.md finding 25). Below -128 (Lab b's range) it keeps nothing.
+  // and is blue (mean Lab b* at most this) is kept: a narrow water strip between shore ice and
+  // the shore breaks into pieces under the minimum and would be filled as ice. Land that leaks
+  // into the ROI is yellowish (b* > 0) and is still absorbed. Lab b* units; below -128 (b*'s
+  // range) it keeps nothing (bench/ACCURACY_NOTES.md finding 25).
   double shore_water_max_b = -3.0;
   // Deterministic clustering.
   int kmeans_attempts = 3;

@@ -35,9 +35,9 @@ struct ShorelineFitOptions {
   double min_step = 24.0;  // RGB distance from the surface's colour that counts as a step
   int min_samples = 30;    // fewer valid samples: not accepted
   // Prior sigma of each angle's correction. Azimuth is weak on a nearly straight shore and
-  // trades with roll and depression there: tight (keyframes, reservoir-a: rms depression error
-  // 0.0085 deg with 0.05, 0.0079 with 0.01). Roll is loose: the GCP calibration's roll was
-  // 0.12 / 0.19 deg off on reservoir-a, and every keyframe's fit found that (the data decide it).
+  // trades with roll and depression there: tight. Roll is loose: the GCP calibration's roll can
+  // be a tenth of a degree off, and the fit must be free to find it (the data decide it).
+  // Degrees, > 0 (bench/ACCURACY_NOTES.md finding 17).
   double azimuth_prior_deg = 0.01;
   double depression_prior_deg = 0.05;
   double roll_prior_deg = 0.2;

@@ -80,13 +80,9 @@ struct StationPipelineOptions {
   double land_margin_m = 3.0;   // land for registration: this far outside the shoreline
   // ... and at least this angle (pixels: the angle times fy) from the shoreline as the keyframe's
   // reported pose projects it: that pose is off by the head's pointing (0.05 deg per move), and a
-  // zoomed shore view's 3 m are a few pixels. Why: reservoir-a seed 5, s12 cam-east (fy 21,770,
-  // 240 m; 3 m is 12 px, its keyframe 16 px off): the land mask took in the shore's first rows
-  // of the surface, which changed from water to an ice strip, and the registration found a
-  // rotation of -0.09 deg (correlation 0.85) and was rejected; the same frames registered on the
-  // land alone gave 0.002 deg (0.98) and the true motion. Seeds 1-5, median edge RMSE 0.158 /
-  // 0.142 / 0.177 / 0.162 / 0.176 -> 0.130 / 0.110 / 0.159 / 0.123 / 0.126 m, worst p95 0.727 ->
-  // 0.504 m (bench/ACCURACY_NOTES.md finding 26). 0: land_margin_m only.
+  // zoomed shore view's 3 m are a few pixels, so the land mask would take in the surface's first
+  // rows, which change with the ice, and turn the registration. Degrees, >= 0; twice the heads'
+  // pointing noise; 0: land_margin_m only (bench/ACCURACY_NOTES.md finding 26).
   double keyframe_land_margin_deg = 0.1;
   double max_depression_correction_deg = 0.25;  // larger stereo corrections are not trusted
   int min_correction_samples = 15;
@@ -94,10 +90,9 @@ struct StationPipelineOptions {
   // BuildKeyframe: the keyframe's pose fitted to the surveyed shoreline in its image (absolute,
   // sub-pixel) after the mean of its captures (relative to the reported pose, 0.05 deg / sqrt(K)).
   bool keyframe_shoreline_fit = true;
-  // A keyframe's fit whose residual rms exceeds this (px) is not used (0: no limit). reservoir-a
-  // seed 3: 52 of 54 keyframe fits have 0.27-0.30 px over 150+ samples; s04 cam-east's (31
-  // samples, 1.18 px) moved the depression from -0.017 to -0.063 deg off, 2.5 m of edge at 250 m.
-  // At 0.8 px seed 1 lost a good fit (179 samples, 0.84 px; bench/ACCURACY_NOTES.md finding 24).
+  // A keyframe's fit whose residual rms exceeds this (px) is not used (0: no limit): good fits
+  // sit at about 0.3 px, and a fit over 1 px had moved a keyframe's depression by several
+  // hundredths of a degree (bench/ACCURACY_NOTES.md finding 24). Pixels, >= 0.
   double keyframe_fit_max_rms_px = 1.0;
   ShorelineFitOptions shoreline_fit;
   // A frame registered to such a keyframe has an absolute depression good to about this (the fit's
@@ -107,9 +102,7 @@ struct StationPipelineOptions {
   // A frame without an accepted refinement (no keyframe, or registration failed, e.g. in fog) is
   // fitted to the shoreline itself; its surface at the shore may be ice or slush, not open water
   // (-0.005 / -0.007 deg on snow, clear or in fog, in shoreline_fit_sim_test: still ~10x better
-  // than the head's pointing). reservoir-a seeds 1-3, 2027-01-10 (fog) RMSE with 0.015 / 0.008 /
-  // 0.004 deg: 0.323 / 0.321 / 0.331, 0.426 / 0.380 / 0.376, 0.426 / 0.416 / 0.414 m; the
-  // other epochs unchanged.
+  // than the head's pointing). Degrees, > 0 (bench/ACCURACY_NOTES.md finding 20).
   bool frame_shoreline_fit = true;
   double frame_absolute_depression_sigma_deg = 0.008;
   // Its azimuth prior: the head's per-move repeatability (a keyframe's mean pose is better).
