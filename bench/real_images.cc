@@ -120,6 +120,7 @@ RealImagesReport RunRealImages(const std::vector<RealFrame>& frames, const Segme
     r.note = f.note;
     const measure::SegmentationResult seg = segment(image, roi);
     r.decision = seg.stats.decision;
+    r.image = image;
     r.mask = seg.mask;
     r.roi = roi;
     r.roi_pixels = cv::countNonZero(roi);
@@ -214,7 +215,8 @@ nlohmann::json RealImagesJson(const RealImagesReport& report) {
           {"mean_labelled_ice_iou", report.mean_labelled_iou}};
 }
 
-cv::Mat RealFrameOverlay(const cv::Mat& frame_bgr, const RealFrameResult& result, int max_width) {
+cv::Mat RealFrameOverlay(const RealFrameResult& result, int max_width) {
+  const cv::Mat& frame_bgr = result.image;
   cv::Mat out = frame_bgr.clone();
   cv::Mat blended;
   cv::addWeighted(frame_bgr, 0.55, cv::Mat(frame_bgr.size(), CV_8UC3, cv::Scalar(255, 0, 255)),

@@ -68,6 +68,7 @@ struct RealFrameResult {
   std::optional<double> reference_agreement;  // share of pixels both decide where they agree
   bool judged = false;                        // it has a label or an expectation
   bool pass = false;  // judged and the target (expectation and/or IoU) is met
+  cv::Mat image;      // the frame as read, for overlays
   cv::Mat1b mask;     // the segmentation's mask (kSeg codes), for overlays
   cv::Mat1b roi;
 };
@@ -87,6 +88,6 @@ nlohmann::json RealImagesJson(const RealImagesReport& report);
 
 // The frame with ice tinted magenta, water tinted blue, undecided left as is, and the ROI's
 // outline in yellow; scaled to at most max_width (0: full size).
-cv::Mat RealFrameOverlay(const cv::Mat& frame_bgr, const RealFrameResult& result, int max_width);
+cv::Mat RealFrameOverlay(const RealFrameResult& result, int max_width);
 
 }  // namespace icewatch::bench

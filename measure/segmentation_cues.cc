@@ -152,9 +152,6 @@ ShoreContext MeasureShoreContext(const cv::Mat& bgr, const cv::Mat1b& roi, doubl
                                                       static_cast<double>(neutral_l.size() - 1));
   std::nth_element(neutral_l.begin(), bright, neutral_l.end());
   c.bright_l = *bright;
-  auto p50 = neutral_l.begin() + static_cast<long>(0.5 * static_cast<double>(neutral_l.size() - 1));
-  std::nth_element(neutral_l.begin(), p50, bright);
-  c.median_l = *p50;
   const auto near = std::count_if(neutral_l.begin(), neutral_l.end(), [&](float l) {
     return l >= c.bright_l - o.context_ice_margin_l;
   });
@@ -188,11 +185,6 @@ void AppearanceStore::AddOpenWater(const std::string& station, const std::string
                                    const SurfaceStats& open_water) {
   if (open_water.pixels <= 0) return;
   AddToReference(open_water, &refs_[{station, camera}]);
-}
-
-void AppearanceStore::Set(const std::string& station, const std::string& camera,
-                          AppearanceReference reference) {
-  refs_[{station, camera}] = std::move(reference);
 }
 
 }  // namespace icewatch::measure

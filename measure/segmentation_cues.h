@@ -31,7 +31,6 @@ struct ShoreContext {
   long band_pixels = 0;     // pixels in the band around the ROI (outside it)
   long neutral_pixels = 0;  // of those, neutral (chroma <= neutral_max_chroma)
   double bright_l = 0.0;    // context_bright_quantile of L* over the neutral band pixels
-  double median_l = 0.0;    // median L* of the neutral band pixels
   double near_bright_share =
       0.0;  // share of neutral pixels within context_ice_margin_l of bright_l
   bool has_bright_neutral = false;  // enough neutral pixels, and their bright_l above the ROI's
@@ -102,11 +101,7 @@ class AppearanceStore {
   // Folds a frame's open-water surface into (station, camera)'s reference.
   void AddOpenWater(const std::string& station, const std::string& camera,
                     const SurfaceStats& open_water);
-  void Set(const std::string& station, const std::string& camera, AppearanceReference reference);
   std::size_t size() const { return refs_.size(); }
-  const std::map<std::pair<std::string, std::string>, AppearanceReference>& all() const {
-    return refs_;
-  }
 
  private:
   std::map<std::pair<std::string, std::string>, AppearanceReference> refs_;

@@ -25,7 +25,6 @@ ShoreContext Snowy(double bright_l) {
   c.band_pixels = 1000;
   c.neutral_pixels = 900;
   c.bright_l = bright_l;
-  c.median_l = bright_l - 3.0;
   c.has_bright_neutral = true;
   c.snowy = true;
   return c;

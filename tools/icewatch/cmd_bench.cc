@@ -94,11 +94,26 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
 }
 
 int RunAccuracyCmd(const tools::Args& args) {
-  args.RejectUnknown({"help", "scenario", "method", "seed", "seeds", "json", "gsd", "epochs",
-                      "keyframes", "cell", "quiet", "diagnostics", "no-roll-selfcal",
-                      "no-shoreline-fit", "no-appearance-references", "dump-frames", "jobs",
+  args.RejectUnknown({"help",
+                      "scenario",
+                      "method",
+                      "seed",
+                      "seeds",
+                      "json",
+                      "gsd",
+                      "epochs",
+                      "keyframes",
+                      "cell",
+                      "quiet",
+                      "diagnostics",
+                      "no-roll-selfcal",
+                      "no-shoreline-fit",
+                      "no-appearance-references",
+                      "dump-frames",
+                      "jobs",
                       "oracle-poses",
-                      "oracle-calibration", "shore-gsd"});
+                      "oracle-calibration",
+                      "shore-gsd"});
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -230,16 +245,14 @@ int RunRealImagesCmd(const tools::Args& args) {
   const auto overlays = args.OptStr("overlays");
   if (overlays) std::filesystem::create_directories(*overlays);
   cv::setNumThreads(1);
-  const bench::RealImagesReport report =
-      bench::RunRealImages(frames, [](const cv::Mat& frame, const cv::Mat1b& roi) {
-        return measure::SegmentIce(frame, roi);
-      });
+  const bench::RealImagesReport report = bench::RunRealImages(
+      frames,
+      [](const cv::Mat& frame, const cv::Mat1b& roi) { return measure::SegmentIce(frame, roi); });
   std::fputs(bench::RealImagesTable(report).c_str(), stdout);
   if (overlays) {
-    for (size_t i = 0; i < frames.size(); ++i) {
-      const cv::Mat image = cv::imread(frames[i].image_path, cv::IMREAD_COLOR);
-      const std::string out = *overlays + "/" + frames[i].name + "-overlay.jpg";
-      if (!cv::imwrite(out, bench::RealFrameOverlay(image, report.frames[i], static_cast<int>(width)),
+    for (const bench::RealFrameResult& r : report.frames) {
+      const std::string out = *overlays + "/" + r.name + "-overlay.jpg";
+      if (!cv::imwrite(out, bench::RealFrameOverlay(r, static_cast<int>(width)),
                        {cv::IMWRITE_JPEG_QUALITY, 85})) {
         throw std::runtime_error("--overlays: cannot write " + out);
       }
@@ -267,7 +280,8 @@ int RunBench(const Argv& argv) {
   if (sub == "accuracy") return RunAccuracyCmd(args);
   if (sub == "speed") return RunSpeedCmd(args);
   if (sub == "real-images") return RunRealImagesCmd(args);
-  throw tools::UsageError("bench: unknown benchmark '" + sub + "' (accuracy, speed or real-images)");
+  throw tools::UsageError("bench: unknown benchmark '" + sub +
+                          "' (accuracy, speed or real-images)");
 }
 
 }  // namespace icewatch::cli
