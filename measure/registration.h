@@ -115,9 +115,10 @@ class KeyframeStore {
     // > 0: the pointing is absolute (fitted to the surveyed shoreline), with this depression
     // sigma; 0: relative to the reported captures only.
     double absolute_depression_sigma_deg = 0.0;
-    // The pointing the calibration alone gives for the keyframe's reported pose, if known: a frame
-    // of the station that does not register starts from its reported pose shifted by
-    // (pointing - reported_pointing), so only the head's per-move error is left to fit.
+    // The pointing the calibration alone gives for the keyframe's reported pose (the mean over its
+    // captures), if known: a frame of the station that does not register starts from its reported
+    // pose shifted by (pointing - reported_pointing), the calibration's error at this pose as the
+    // keyframe's absolute fit measured it, so only the head's per-move error is left to fit.
     std::optional<Pointing> reported_pointing;
   };
   void Set(const std::string& station, const std::string& camera, Keyframe keyframe);

@@ -459,7 +459,6 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   key.land_mask = land;
   key.intrinsics = PinholeOf(v0.intrinsics);
   const Pointing p0 = PointingOf(v0.angles);
-  key.reported_pointing = p0;
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();  // (refined - reported) per frame, degrees
   int n = 1;                                      // frame 0: zero by construction
   for (std::size_t k = 1; k < frames.size(); ++k) {
@@ -479,6 +478,9 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
   }
   const Eigen::Vector3d mean = sum / n;
   key.pointing = {p0.azimuth_deg - mean.x(), p0.depression_deg - mean.y(), p0.roll_deg - mean.z()};
+  // The captures' mean reported pose: a later fit's correction from it is the calibration's error
+  // at this pose (with the captures' noise averaged), not capture 0's own per-move noise.
+  key.reported_pointing = key.pointing;
   if (options.keyframe_shoreline_fit) {
     CameraView v = v0;
     v.angles = AnglesOf(key.pointing);

@@ -242,6 +242,30 @@ TEST(StationPipelineSim, AFrameThatDoesNotRegisterStartsFromItsKeyframesOffset) 
   }
 }
 
+// A keyframe from several captures of one pose whose reported pans differ (the head's per-move
+// noise) and with no absolute fit: its pointing is the captures' mean, and so is its reported
+// pointing, so a frame that does not register later is not shifted by capture 0's own noise.
+TEST(StationPipelineSim, AnUnfittedKeyframeFromSeveralCapturesShiftsNothing) {
+  const Station a = RenderStation({0.0, -20.0}, 0.0, 0.0);
+  const Station b = RenderStation({0.0, -20.0}, 0.06, 0.0);  // same true view, pan read 0.06 high
+  StationPipelineOptions options;
+  options.keyframe_shoreline_fit = false;
+  options.marker_anchor = false;
+  const auto key =
+      BuildKeyframe({a.frames[0], b.frames[0]}, a.cameras[0], a.shoreline, a.surface_up_m, options);
+  ASSERT_TRUE(key);
+  ASSERT_TRUE(key->reported_pointing);
+  const CameraView v0 = ViewFromCalibration(a.cameras[0].center_in_enu, a.cameras[0].lens,
+                                            a.cameras[0].calibration, a.frames[0].pan_deg,
+                                            a.frames[0].tilt_deg, a.frames[0].zoom);
+  // Both captures registered: the pointing sits between the two reported pans.
+  EXPECT_NEAR(std::remainder(key->pointing.azimuth_deg - RadToDeg(v0.angles.azimuth_rad), 360.0),
+              0.03, 0.005);
+  EXPECT_NEAR(key->pointing.azimuth_deg, key->reported_pointing->azimuth_deg, 1e-12);
+  EXPECT_NEAR(key->pointing.depression_deg, key->reported_pointing->depression_deg, 1e-12);
+  EXPECT_NEAR(key->pointing.roll_deg, key->reported_pointing->roll_deg, 1e-12);
+}
+
 // A keyframe's shoreline fit is kept only when its residual is small: with a limit below every
 // real fit's residual, the fit is reported as not used and the keyframe keeps its captures' pose.
 TEST(StationPipelineSim, AKeyframeFitWithALargeResidualIsNotUsed) {
