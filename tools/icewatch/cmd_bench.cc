@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "bench/accuracy.h"
+#include "bench/accuracy_sites.h"
 #include "bench/accuracy_seeds.h"
 #include "bench/real_images.h"
 #include "bench/speed.h"
@@ -27,8 +28,9 @@ namespace icewatch::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: icewatch bench accuracy --scenario FILE [--method mono|stereo|stereo-refined]\n"
-    "                               [--seed N | --seeds N,M,... [--jobs J]] [--json OUT]\n"
+    "usage: icewatch bench accuracy (--scenario FILE [--seed N | --seeds N,M,... [--jobs J]]\n"
+    "                                | --sites N --first-seed S [--seed N] [--jobs J])\n"
+    "                               [--method mono|stereo|stereo-refined] [--json OUT]\n"
     "                               [--gsd M] [--shore-gsd M] [--epochs N]\n"
     "                               [--keyframes K] [--cell M] [--quiet]\n"
     "                               [--diagnostics PREFIX]  (per-epoch edge samples + raster)\n"
@@ -43,6 +45,11 @@ constexpr const char* kUsage =
     "    --shore-gsd: the patrol's shore pass, pixel footprint along the line of sight at the\n"
     "    shore (default 0.3 m; 0: none)\n"
     "    --jobs: that many seeds at once, one thread each (needs --quiet; the same figures)\n"
+    "    --sites N --first-seed S: N generated sites (seeds S..S+N-1, docs/site-generator.md),\n"
+    "    each commissioned by the GCP sweep and measured end to end with simulation seed\n"
+    "    --seed (default 1); per site the commissioning against the truth, the area errors and\n"
+    "    the median edge RMSE against the PTZ limit, then a summary; a failed site is reported\n"
+    "    and the run goes on. --jobs: sites at once. --quiet: no progress on stderr.\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "       icewatch bench real-images --manifest FILE [--json OUT] [--overlays DIR]\n"
     "                               [--overlay-width N]\n"
@@ -93,27 +100,8 @@ std::vector<unsigned> ParseSeeds(const tools::Args& args) {
   return seeds;
 }
 
-int RunAccuracyCmd(const tools::Args& args) {
-  args.RejectUnknown({"help",
-                      "scenario",
-                      "method",
-                      "seed",
-                      "seeds",
-                      "json",
-                      "gsd",
-                      "epochs",
-                      "keyframes",
-                      "cell",
-                      "quiet",
-                      "diagnostics",
-                      "no-roll-selfcal",
-                      "no-shoreline-fit",
-                      "no-appearance-references",
-                      "dump-frames",
-                      "jobs",
-                      "oracle-poses",
-                      "oracle-calibration",
-                      "shore-gsd"});
+// The options every accuracy run shares (one scenario, several seeds, generated sites).
+bench::AccuracyOptions AccuracyOptionsFromArgs(const tools::Args& args) {
   bench::AccuracyOptions options;
   const std::string method = args.Str("method", "stereo-refined");
   const auto m = measure::ParsePipelineMethod(method);
@@ -147,6 +135,91 @@ int RunAccuracyCmd(const tools::Args& args) {
   if (options.dump_frames && options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--dump-frames needs --diagnostics PREFIX");
   }
+  return options;
+}
+
+const std::set<std::string> kAccuracyOptions = {"help",
+                                                "scenario",
+                                                "method",
+                                                "seed",
+                                                "seeds",
+                                                "sites",
+                                                "first-seed",
+                                                "json",
+                                                "gsd",
+                                                "epochs",
+                                                "keyframes",
+                                                "cell",
+                                                "quiet",
+                                                "diagnostics",
+                                                "no-roll-selfcal",
+                                                "no-shoreline-fit",
+                                                "no-appearance-references",
+                                                "dump-frames",
+                                                "jobs",
+                                                "oracle-poses",
+                                                "oracle-calibration",
+                                                "shore-gsd"};
+
+// --sites N --first-seed S: generated sites (bench/accuracy_sites.h).
+int RunSitesCmd(const tools::Args& args) {
+  for (const char* other : {"scenario", "seeds", "diagnostics", "dump-frames"}) {
+    if (args.Has(other)) {
+      throw tools::UsageError(std::string("--sites and --") + other +
+                              ": --sites generates its own scenarios, one run each (use "
+                              "--scenario for one site's --seeds or --diagnostics)");
+    }
+  }
+  bench::SitesOptions options;
+  const long sites = args.Int("sites", 0);
+  if (sites < 1 || sites > 1000) {
+    throw tools::UsageError("--sites must be in 1..1000, got " + args.Str("sites"));
+  }
+  options.sites = static_cast<int>(sites);
+  if (!args.Has("first-seed")) throw tools::UsageError("--sites needs --first-seed S");
+  const long first = args.Int("first-seed", 0);
+  if (first < 0 || first > 4294967295L - (sites - 1)) {
+    throw tools::UsageError("--first-seed must be in 0..4294967295 - (sites - 1), got " +
+                            args.Str("first-seed"));
+  }
+  options.first_seed = static_cast<unsigned>(first);
+  const long jobs = args.Int("jobs", 1);
+  if (jobs < 1 || jobs > 64) {
+    throw tools::UsageError("--jobs must be in 1..64, got " + std::to_string(jobs));
+  }
+  options.jobs = static_cast<int>(jobs);
+  options.accuracy = AccuracyOptionsFromArgs(args);
+  const bool progress = options.accuracy.verbose;
+  options.accuracy.verbose = false;  // per-site diagnostics: --scenario with one site
+  options.Check();
+  const auto json_path = args.OptStr("json");
+  if (json_path) WriteJson(*json_path, bench::SitesJson({}, options));  // fails early
+  cv::setNumThreads(1);
+  if (progress) {
+    std::fprintf(stderr, "[bench] sites %u..%u, simulation seed %u, %d at once\n",
+                 options.first_seed, options.first_seed + options.sites - 1,
+                 options.accuracy.seed, options.jobs);
+  }
+  // Each finished site is printed at once and the JSON rewritten with the sites so far, so
+  // an interrupted run keeps what it measured.
+  std::vector<bench::SiteResult> done;
+  const std::vector<bench::SiteResult> results =
+      bench::RunSites(options, {}, [&](const bench::SiteResult& r) {
+        std::fputs(bench::SiteTable(r, options).c_str(), stdout);
+        std::fflush(stdout);
+        done.push_back(r);
+        if (json_path) WriteJson(*json_path, bench::SitesJson(done, options));
+      });
+  std::fputs(bench::SitesSummaryTable(results, options).c_str(), stdout);
+  if (json_path) WriteJson(*json_path, bench::SitesJson(results, options));
+  return 0;
+}
+
+int RunAccuracyCmd(const tools::Args& args) {
+  args.RejectUnknown(kAccuracyOptions);
+  if (args.Has("sites")) return RunSitesCmd(args);
+  if (args.Has("first-seed")) throw tools::UsageError("--first-seed needs --sites N");
+  bench::AccuracyOptions options = AccuracyOptionsFromArgs(args);
   const std::vector<unsigned> seeds = ParseSeeds(args);
   if (!seeds.empty() && !options.diagnostics_prefix.empty()) {
     throw tools::UsageError("--diagnostics takes one run: use --seed, not --seeds");
