@@ -283,6 +283,7 @@ TEST(AccuracySitesRunTest, FailedSitesAreReportedAndTheRunGoesOn) {
   options.accuracy.gsd_m = 0.08;
   options.accuracy.shore_radial_gsd_m = 0.0;
   options.accuracy.calibration.frame_offsets = {{0, 0}, {0.6, 0.5}, {-0.6, -0.5}};
+  options.accuracy.calibration.pair_frames = 0;
   const SiteSource source = [&](unsigned seed) {
     if (seed == 11) throw std::runtime_error("no site for seed 11");
     nlohmann::json site = sim::GenerateSite(seed, options.generator);
