@@ -31,16 +31,15 @@ double PointingNoiseDeg(const sim::ScenarioCamera& c) {
                    0.5 * c.wind.jitter_deg * c.wind.jitter_deg);
 }
 
-ParameterCheck Check(const std::string& name, double solved, double truth, double se,
-                     double max_z, bool angle) {
+ParameterCheck Check(const std::string& name, double solved, double truth, double se, double max_z,
+                     bool angle) {
   ParameterCheck p;
   p.name = name;
   p.solved = solved;
   p.truth = truth;
   p.std_error = se;
   const double d = angle ? std::remainder(solved - truth, 360.0) : solved - truth;
-  p.z = se > 0.0 ? std::abs(d) / se
-                 : (d == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
+  p.z = se > 0.0 ? std::abs(d) / se : (d == 0.0 ? 0.0 : std::numeric_limits<double>::infinity());
   p.ok = std::isfinite(se) && p.z <= max_z;
   return p;
 }
@@ -69,8 +68,12 @@ SiteGeometry GeometryOf(const sim::Scenario& s, const nlohmann::json& doc) {
 }
 
 nlohmann::json ParameterJson(const ParameterCheck& p) {
-  return {{"name", p.name},         {"solved", p.solved}, {"truth", p.truth},
-          {"std_error", p.std_error}, {"z", std::isfinite(p.z) ? p.z : 1e9}, {"ok", p.ok}};
+  return {{"name", p.name},
+          {"solved", p.solved},
+          {"truth", p.truth},
+          {"std_error", p.std_error},
+          {"z", std::isfinite(p.z) ? p.z : 1e9},
+          {"ok", p.ok}};
 }
 
 nlohmann::json SiteJson(const SiteResult& s) {
@@ -90,18 +93,17 @@ nlohmann::json SiteJson(const SiteResult& s) {
   }
   nlohmann::json frames = nlohmann::json::array();
   for (const auto& f : s.frames) {
-    frames.push_back(
-        {{"from", f.from},
-         {"truth_area_m2", f.truth_area_m2},
-         {"area_m2", f.area_m2},
-         {"area_error_pct_of_reservoir",
-          100.0 * f.area_abs_error_m2 / std::max(s.reservoir_area_m2, 1e-9)},
-         {"edge_rmse_m", f.edge_rmse_m},
-         {"edge_p95_m", f.edge_p95_m},
-         {"edge_ptz_limit_m", f.edge_ptz_limit_m},
-         {"edge_samples", f.edge_samples},
-         {"coverage", f.coverage},
-         {"seconds", f.seconds}});
+    frames.push_back({{"from", f.from},
+                      {"truth_area_m2", f.truth_area_m2},
+                      {"area_m2", f.area_m2},
+                      {"area_error_pct_of_reservoir",
+                       100.0 * f.area_abs_error_m2 / std::max(s.reservoir_area_m2, 1e-9)},
+                      {"edge_rmse_m", f.edge_rmse_m},
+                      {"edge_p95_m", f.edge_p95_m},
+                      {"edge_ptz_limit_m", f.edge_ptz_limit_m},
+                      {"edge_samples", f.edge_samples},
+                      {"coverage", f.coverage},
+                      {"seconds", f.seconds}});
   }
   const SiteGeometry& g = s.geometry;
   return {{"seed", s.seed},
@@ -137,8 +139,7 @@ void SitesOptions::Check() const {
                                 std::to_string(sites));
   }
   if (jobs < 1 || jobs > 64) {
-    throw std::invalid_argument("SitesOptions.jobs: must be in 1..64, got " +
-                                std::to_string(jobs));
+    throw std::invalid_argument("SitesOptions.jobs: must be in 1..64, got " + std::to_string(jobs));
   }
   if (static_cast<unsigned long long>(first_seed) + static_cast<unsigned>(sites) - 1 >
       std::numeric_limits<unsigned>::max()) {
@@ -164,9 +165,12 @@ void SitesOptions::Check() const {
 
 const char* SiteStatusName(SiteStatus status) {
   switch (status) {
-    case SiteStatus::kMeasured: return "measured";
-    case SiteStatus::kCommissioningFailed: return "commissioning failed";
-    case SiteStatus::kFailed: return "failed";
+    case SiteStatus::kMeasured:
+      return "measured";
+    case SiteStatus::kCommissioningFailed:
+      return "commissioning failed";
+    case SiteStatus::kFailed:
+      return "failed";
   }
   return "?";
 }
@@ -232,11 +236,10 @@ void ScoreSite(SiteResult* s) {
   s->median_edge_rmse_m = Median(rmse);
   s->median_edge_ptz_limit_m = Median(limit);
   s->edge_ok = s->edge_scored && s->median_edge_rmse_m <= s->median_edge_ptz_limit_m;
-  s->commissioning_ok =
-      !s->cameras.empty() &&
-      std::all_of(s->cameras.begin(), s->cameras.end(), [](const CameraCommissioning& c) {
-        return c.residual_ok && c.offsets_ok;
-      });
+  s->commissioning_ok = !s->cameras.empty() && std::all_of(s->cameras.begin(), s->cameras.end(),
+                                                           [](const CameraCommissioning& c) {
+                                                             return c.residual_ok && c.offsets_ok;
+                                                           });
 }
 
 SiteResult RunSite(unsigned seed, const SitesOptions& options, const SiteSource& source) {
@@ -337,8 +340,8 @@ SitesSummary SummarizeSites(const std::vector<SiteResult>& sites, const SitesOpt
   }
   s.median_area_error_pct = Median(area);
   const int edge_denominator = s.sites - measured_without_edge;
-  s.edge_ok_share = edge_denominator > 0 ? static_cast<double>(s.edge_ok_sites) / edge_denominator
-                                         : 0.0;
+  s.edge_ok_share =
+      edge_denominator > 0 ? static_cast<double>(s.edge_ok_sites) / edge_denominator : 0.0;
   s.commissioned_share = s.sites > 0 ? static_cast<double>(s.commissioned) / s.sites : 0.0;
   s.commissioning_on_target_share =
       s.sites > 0 ? static_cast<double>(s.commissioning_on_target) / s.sites : 0.0;
@@ -377,8 +380,8 @@ std::string SiteTable(const SiteResult& s, const SitesOptions& options) {
                   c.residual_ok ? "ok" : "OVER");
     out += line;
     for (const auto& p : c.parameters) {
-      std::snprintf(line, sizeof line, " %s %.4f (truth %.4f, se %.4f, z %.1f%s)",
-                    p.name.c_str(), p.solved, p.truth, p.std_error, p.z, p.ok ? "" : " OVER");
+      std::snprintf(line, sizeof line, " %s %.4f (truth %.4f, se %.4f, z %.1f%s)", p.name.c_str(),
+                    p.solved, p.truth, p.std_error, p.z, p.ok ? "" : " OVER");
       out += line;
     }
     out += "\n";
@@ -393,15 +396,16 @@ std::string SiteTable(const SiteResult& s, const SitesOptions& options) {
     std::snprintf(line, sizeof line, "  %-22s %-22s %7.3f%s %8.3f %8.3f %8.3f %6.3f\n",
                   f.from.c_str(), kind.c_str(), pct, pct <= options.area_target_pct ? " " : "!",
                   f.edge_samples > 0 ? f.edge_rmse_m : std::nan(""),
-                  f.edge_samples > 0 ? f.edge_p95_m : std::nan(""), f.edge_ptz_limit_m,
-                  f.coverage);
+                  f.edge_samples > 0 ? f.edge_p95_m : std::nan(""), f.edge_ptz_limit_m, f.coverage);
     out += line;
   }
   std::snprintf(line, sizeof line,
                 "  max area error %.3f %%; median edge RMSE %.3f m vs PTZ limit %.3f m: %s; "
                 "commissioning %s; %d stations\n",
                 s.max_area_error_pct, s.median_edge_rmse_m, s.median_edge_ptz_limit_m,
-                !s.edge_scored ? "no edge" : s.edge_ok ? "ok" : "OVER",
+                !s.edge_scored ? "no edge"
+                : s.edge_ok    ? "ok"
+                               : "OVER",
                 s.commissioning_ok ? "on target" : "OFF TARGET", s.stations);
   out += line;
   return out;
@@ -411,15 +415,18 @@ std::string SitesSummaryTable(const std::vector<SiteResult>& sites, const SitesO
   const SitesSummary s = SummarizeSites(sites, options);
   std::string out;
   char line[400];
-  std::snprintf(line, sizeof line,
-                "%-6s %-21s %7s %6s %5s %-8s %7s %7s %7s %-6s %6s\n", "seed", "status", "across",
-                "base", "n_ep", "commiss", "maxerr%", "rmse_m", "ptzl_m", "edge", "sec");
+  std::snprintf(line, sizeof line, "%-6s %-21s %7s %6s %5s %-8s %7s %7s %7s %-6s %6s\n", "seed",
+                "status", "across", "base", "n_ep", "commiss", "maxerr%", "rmse_m", "ptzl_m",
+                "edge", "sec");
   out += line;
   for (const SiteResult& r : sites) {
-    std::snprintf(line, sizeof line, "%-6u %-21s %7.0f %6.1f %5zu %-8s %7.3f %7.3f %7.3f %-6s %6.0f\n",
-                  r.seed, SiteStatusName(r.status), r.geometry.across_m, r.geometry.baseline_m,
+    std::snprintf(line, sizeof line,
+                  "%-6u %-21s %7.0f %6.1f %5zu %-8s %7.3f %7.3f %7.3f %-6s %6.0f\n", r.seed,
+                  SiteStatusName(r.status), r.geometry.across_m, r.geometry.baseline_m,
                   r.frames.size(),
-                  r.status != SiteStatus::kMeasured ? "-" : r.commissioning_ok ? "ok" : "off",
+                  r.status != SiteStatus::kMeasured ? "-"
+                  : r.commissioning_ok              ? "ok"
+                                                    : "off",
                   r.max_area_error_pct, r.median_edge_rmse_m, r.median_edge_ptz_limit_m,
                   r.status != SiteStatus::kMeasured ? "-"
                   : !r.edge_scored                  ? "none"

@@ -11,10 +11,9 @@
 #pragma once
 
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "bench/accuracy.h"
 #include "sim/site_generator.h"
@@ -34,11 +33,11 @@ struct SitesOptions {
   // one frame (repeatability, backlash / 2, wind jitter / sqrt 2 combined: the figure the
   // PTZ-only limit uses), and every solved pan zero, tilt offset, roll and focal scale within
   // max_z standard errors of its truth field.
-  double residual_factor = 1.5;  // > 0
-  double max_z = 3.0;            // > 0
-  double area_target_pct = 0.3;  // per epoch, % of the reservoir; > 0
+  double residual_factor = 1.5;    // > 0
+  double max_z = 3.0;              // > 0
+  double area_target_pct = 0.3;    // per epoch, % of the reservoir; > 0
   double edge_share_target = 0.9;  // share of sites with median edge RMSE <= PTZ limit; 0..1
-  void Check() const;  // throws std::invalid_argument naming the field
+  void Check() const;              // throws std::invalid_argument naming the field
 };
 
 // One solved parameter against its truth.
@@ -70,7 +69,7 @@ struct SiteGeometry {
   std::string layout;  // "one shore" or "opposite shores"
   double baseline_m = 0.0;
   std::vector<std::string> camera_ids;
-  std::vector<double> heights_m;  // above surface_up_m
+  std::vector<double> heights_m;     // above surface_up_m
   std::vector<double> pan_zero_deg;  // truth
   int gcps = 0;
   std::vector<std::string> epochs;  // kind (surface)
@@ -106,22 +105,22 @@ struct SiteResult {
 struct SitesSummary {
   int sites = 0;
   int measured = 0;
-  int commissioned = 0;  // the survey solved and the site was measured (kMeasured)
-  int commissioning_on_target = 0;  // solved and within the residual and offset targets
-  int epochs = 0;                  // measured epochs over the measured sites
-  int epochs_area_ok = 0;          // of those, area error <= area_target_pct
+  int commissioned = 0;               // the survey solved and the site was measured (kMeasured)
+  int commissioning_on_target = 0;    // solved and within the residual and offset targets
+  int epochs = 0;                     // measured epochs over the measured sites
+  int epochs_area_ok = 0;             // of those, area error <= area_target_pct
   double worst_area_error_pct = 0.0;  // over every measured epoch
   unsigned worst_area_seed = 0;
   double median_area_error_pct = 0.0;  // median over every measured epoch
-  int edge_sites = 0;    // measured sites with a scored edge
-  int edge_ok_sites = 0;  // of those, median edge RMSE <= the PTZ limit
+  int edge_sites = 0;                  // measured sites with a scored edge
+  int edge_ok_sites = 0;               // of those, median edge RMSE <= the PTZ limit
   // edge_ok_sites / (sites - measured sites without a scored edge): a failed site counts as
   // not meeting the edge target.
   double edge_ok_share = 0.0;
   double commissioned_share = 0.0;  // commissioned / sites
   double commissioning_on_target_share = 0.0;
-  bool area_target_met = false;   // every epoch of every site, and no site failed
-  bool edge_target_met = false;   // edge_ok_share >= edge_share_target
+  bool area_target_met = false;           // every epoch of every site, and no site failed
+  bool edge_target_met = false;           // edge_ok_share >= edge_share_target
   bool commissioning_target_met = false;  // every site commissioned within the targets
 };
 

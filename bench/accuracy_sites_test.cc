@@ -19,8 +19,8 @@ struct CliResult {
 };
 
 CliResult RunIcewatch(const std::string& args) {
-  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch bench accuracy " + args +
-                          " 2>&1";
+  const std::string cmd =
+      std::string(ICEWATCH_BIN_DIR) + "/icewatch bench accuracy " + args + " 2>&1";
   CliResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (p == nullptr) return r;
@@ -131,10 +131,10 @@ SiteResult Measured(unsigned seed, std::vector<FrameScore> frames, bool commissi
 
 TEST(AccuracySitesSummaryTest, PerSiteMediansComeFromTheEpochsWithAnEdge) {
   // Epochs: no edge (open water), then RMSEs 0.2, 0.6, 0.3 m against limits 0.5, 0.3, 0.4 m.
-  const SiteResult s = Measured(
-      7, {Epoch(0.5, 0.0, 0.0, 0), Epoch(1.0, 0.2, 0.5, 100), Epoch(4.0, 0.6, 0.3, 50),
-          Epoch(2.0, 0.3, 0.4, 80)},
-      true);
+  const SiteResult s = Measured(7,
+                                {Epoch(0.5, 0.0, 0.0, 0), Epoch(1.0, 0.2, 0.5, 100),
+                                 Epoch(4.0, 0.6, 0.3, 50), Epoch(2.0, 0.3, 0.4, 80)},
+                                true);
   EXPECT_DOUBLE_EQ(s.max_area_error_pct, 0.4);
   EXPECT_TRUE(s.edge_scored);
   EXPECT_DOUBLE_EQ(s.median_edge_rmse_m, 0.3);
@@ -142,8 +142,7 @@ TEST(AccuracySitesSummaryTest, PerSiteMediansComeFromTheEpochsWithAnEdge) {
   EXPECT_TRUE(s.edge_ok);
   EXPECT_TRUE(s.commissioning_ok);
   // Even count: the mean of the two middle values; 0.45 > 0.4 fails the edge target.
-  const SiteResult t =
-      Measured(8, {Epoch(1.0, 0.3, 0.5, 10), Epoch(1.0, 0.6, 0.3, 10)}, false);
+  const SiteResult t = Measured(8, {Epoch(1.0, 0.3, 0.5, 10), Epoch(1.0, 0.6, 0.3, 10)}, false);
   EXPECT_DOUBLE_EQ(t.median_edge_rmse_m, 0.45);
   EXPECT_DOUBLE_EQ(t.median_edge_ptz_limit_m, 0.4);
   EXPECT_FALSE(t.edge_ok);
@@ -233,9 +232,8 @@ TEST(AccuracySitesCommissioningTest, ResidualAndOffsetsAgainstTheTruth) {
   c.mount.pan_zero_azimuth_deg = 359.99;  // 0.02 deg from the truth across north: z 2
   c.mount.tilt_offset_deg = 1.05;         // z 5: off
   c.mount.roll_deg = 0.2;
-  c.parameter_names = {"pan_zero_azimuth_deg", "tilt_offset_deg", "roll_deg",
-                       "principal_offset_x_px", "focal_scale@zoom=0.000",
-                       "focal_scale@zoom=0.500"};
+  c.parameter_names = {"pan_zero_azimuth_deg",  "tilt_offset_deg",        "roll_deg",
+                       "principal_offset_x_px", "focal_scale@zoom=0.000", "focal_scale@zoom=0.500"};
   c.values = {359.99, 1.05, 0.2, 3.0, 1.021, 1.05};
   c.std_errors = {0.01, 0.01, 0.05, 1.0, 0.002, 0.01};
   // Residuals of 0.05 deg per axis: sqrt(2) x 0.05 deg as a 2D angle at 100 m.
@@ -250,7 +248,7 @@ TEST(AccuracySitesCommissioningTest, ResidualAndOffsetsAgainstTheTruth) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_NEAR(out[0].pointing_noise_deg, 0.04, 1e-12);
   EXPECT_NEAR(out[0].residual_rms_deg, 0.05, 1e-9);
-  EXPECT_TRUE(out[0].residual_ok);  // 0.05 <= 1.5 x 0.04
+  EXPECT_TRUE(out[0].residual_ok);          // 0.05 <= 1.5 x 0.04
   ASSERT_EQ(out[0].parameters.size(), 5u);  // pan, tilt, roll, two focal groups
   EXPECT_NEAR(out[0].parameters[0].z, 2.0, 1e-6);
   EXPECT_TRUE(out[0].parameters[0].ok);
