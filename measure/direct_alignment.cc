@@ -198,6 +198,8 @@ DirectAlignResult AlignEuclidean(const cv::Mat& keyframe, const cv::Mat& frame,
   const int top = static_cast<int>(key_pyr.size()) - 1;
   const int finest = std::min(o.finest_level, top);
   Eigen::Matrix3d w = Eigen::Matrix3d::Identity();
+  w(0, 2) = o.initial_shift_px[0] / std::ldexp(1.0, top);
+  w(1, 2) = o.initial_shift_px[1] / std::ldexp(1.0, top);
   bool any = false;
   for (int l = top; l >= finest; --l) {
     if (l != top) {

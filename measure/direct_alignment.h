@@ -19,6 +19,8 @@ struct DirectAlignOptions {
   double eps_px = 1e-3;       // convergence: largest motion of a selected pixel in an update
   int max_points = 60000;     // selected pixels per level (strongest gradients)
   double min_point_fraction = 0.15;  // keep at least this share of the mask's pixels per level
+  // Translation (frame - keyframe, full-resolution pixels) the alignment starts from.
+  cv::Vec2d initial_shift_px{0.0, 0.0};
 };
 
 struct DirectAlignResult {

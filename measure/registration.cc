@@ -17,6 +17,22 @@ namespace {
 
 constexpr double kDeg = M_PI / 180.0;
 
+// The translation (frame - keyframe, pixels) that phase correlation finds between the masked
+// regions: outside the mask both images are their masked mean (the surface changes between
+// captures), and a Hann window keeps the crop's borders out of the spectrum.
+cv::Vec2d PhaseShift(const cv::Mat& keyframe, const cv::Mat& frame, const cv::Mat& mask) {
+  auto masked = [&](const cv::Mat& gray) {
+    cv::Mat1f f;
+    gray.convertTo(f, CV_32F);
+    f.setTo(cv::Scalar(cv::mean(gray, mask)[0]), mask == 0);
+    return f;
+  };
+  cv::Mat window;
+  cv::createHanningWindow(window, keyframe.size(), CV_32F);
+  const cv::Point2d shift = cv::phaseCorrelate(masked(keyframe), masked(frame), window);
+  return {shift.x, shift.y};
+}
+
 // (I - local mean) / local standard deviation, mapped to 8 bits around 128 (40 levels per
 // sigma). The floor on the deviation (3 grey levels) keeps flat, noisy regions from being
 // amplified into texture.
@@ -178,8 +194,19 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
   dao.max_iterations = options.max_iterations;
   dao.max_points = options.max_points;
   dao.eps_px = options.eps_px;
-  const internal::DirectAlignResult da =
+  internal::DirectAlignResult da =
       internal::AlignEuclidean(keyframe(box), frame(box), mask(box), dao);
+  bool searched = false;
+  if (!(da.ok && da.correlation >= options.min_correlation) && options.translation_search_retry) {
+    internal::DirectAlignOptions from_shift = dao;
+    from_shift.initial_shift_px = PhaseShift(keyframe(box), frame(box), mask(box));
+    internal::DirectAlignResult ds =
+        internal::AlignEuclidean(keyframe(box), frame(box), mask(box), from_shift);
+    if (ds.ok && ds.correlation >= options.min_correlation) {
+      da = ds;
+      searched = true;
+    }
+  }
   double rho = da.correlation;
   std::string failure = da.failure;
   bool normalized = false;
@@ -206,7 +233,7 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
     k2f(1, 2) += oy - (k2f(1, 0) * ox + k2f(1, 1) * oy);
     m.keyframe_to_frame = k2f;
     m.correlation = rho;
-    m.method = normalized ? "ecc-normalized" : "ecc";
+    m.method = normalized ? "ecc-normalized" : searched ? "ecc-searched" : "ecc";
     m.ok = true;
   } else {
     if (failure.empty()) failure = "ECC correlation " + std::to_string(rho) + " too low";

@@ -47,6 +47,13 @@ struct RegistrationOptions {
   // Gaussian sigma of the local mean and deviation. 2027-01-10, frames refined of 34 (fog RMSE):
   // 6 without the retry (0.687 m), sigma 4: 8, 12: 10 (0.660), 30: 13 (0.594), 60: 16 (0.643).
   double contrast_sigma_px = 30.0;
+  // When the direct alignment from no motion fails, retry it from the translation that phase
+  // correlation of the masked land finds (before the normalised retry). The alignment only
+  // reaches a few pixels at its coarsest level, i.e. tens of pixels at full resolution, and less
+  // on streaked land (fields seen at a grazing angle); a zoomed view's per-move pointing error
+  // can exceed that (0.1 deg is 35 px at fy 20,000), while phase correlation weighs every shift
+  // of the crop at once.
+  bool translation_search_retry = true;
   bool feature_fallback = true;     // ORB + RANSAC when ECC fails
   int min_inliers = 25;             // fallback: fewer RANSAC inliers is a rejection
   void Check() const;               // throws std::invalid_argument naming the field
@@ -71,7 +78,7 @@ struct ImageMotion {
   double rotation_deg = 0.0;        // in-image rotation of the content (+u towards +v > 0)
   double correlation = 0.0;         // ECC correlation (or inlier ratio for features)
   int inliers = 0;                  // features only
-  std::string method;               // "ecc", "ecc-normalized" or "orb"
+  std::string method;               // "ecc", "ecc-searched", "ecc-normalized" or "orb"
   std::string failure;              // why not ok
 };
 

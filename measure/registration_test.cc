@@ -103,6 +103,38 @@ TEST(Registration, RecoversSubPixelShift) {
   EXPECT_NEAR(f.dy_px, dy, 0.3);
 }
 
+// Land streaked along the image rows (fields at a grazing angle) re-taken after a pan error of
+// 150 px, beyond the reach of the alignment's pyramid from no motion: it fails there, and started
+// from the phase correlation's translation it finds the motion exactly.
+TEST(Registration, AFarMoveIsFoundByTheTranslationSearch) {
+  cv::Mat1f noise(600, 1300);
+  cv::RNG rng(11);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, 1.0);
+  cv::Mat1f streaks;
+  cv::GaussianBlur(noise, streaks, cv::Size(0, 0), 5.0, 0.8);
+  cv::Scalar mean, dev;
+  cv::meanStdDev(streaks, mean, dev);
+  cv::Mat texture;
+  streaks.convertTo(texture, CV_8U, 14.0 / dev[0], 128.0 - 14.0 * mean[0] / dev[0]);
+  const int dx = 150, dy = 6;  // frame(u, v) = texture(u - dx, v - dy)
+  const cv::Rect view(200, 100, 960, 400);
+  const cv::Mat key = texture(view).clone();
+  const cv::Mat frame = texture(view - cv::Point(dx, dy)).clone();
+  const PinholeIntrinsics k{1600, 1600, 479.5, 199.5};
+  cv::Mat1b mask(key.size(), static_cast<uchar>(0));
+  mask(cv::Rect(10, 10, 940, 180)).setTo(255);
+  RegistrationOptions o;
+  o.feature_fallback = false;
+  const ImageMotion m = EstimateImageMotion(key, frame, mask, k, o);
+  ASSERT_TRUE(m.ok) << m.failure;
+  EXPECT_EQ(m.method, "ecc-searched");
+  EXPECT_NEAR(m.dx_px, dx, 0.05);
+  EXPECT_NEAR(m.dy_px, dy, 0.05);
+  o.translation_search_retry = false;
+  const ImageMotion plain = EstimateImageMotion(key, frame, mask, k, o);
+  EXPECT_FALSE(plain.ok && std::abs(plain.dx_px - dx) < 1.0) << plain.method << " " << plain.dx_px;
+}
+
 TEST(Registration, FogLikeContrastIsRegisteredByTheNormalisedRetry) {
   // Fog blends the land with the air light by distance: gain and bias vary across the frame.
   const Waves waves(11, 0.5);
