@@ -51,6 +51,11 @@ class Stmt {
     sqlite3_bind_null(stmt_, i);
     return *this;
   }
+  Stmt& Bind(int i, const std::optional<std::int64_t>& v) {
+    if (v) return Bind(i, *v);
+    sqlite3_bind_null(stmt_, i);
+    return *this;
+  }
   Stmt& Bind(int i, const std::vector<unsigned char>& blob) {
     sqlite3_bind_blob(stmt_, i, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
     return *this;
@@ -67,6 +72,10 @@ class Stmt {
   std::optional<double> OptReal(int c) const {
     if (sqlite3_column_type(stmt_, c) == SQLITE_NULL) return std::nullopt;
     return Real(c);
+  }
+  std::optional<std::int64_t> OptInt(int c) const {
+    if (sqlite3_column_type(stmt_, c) == SQLITE_NULL) return std::nullopt;
+    return Int(c);
   }
   std::string Text(int c) const {
     const unsigned char* t = sqlite3_column_text(stmt_, c);
@@ -525,6 +534,142 @@ std::pair<int, int> Store::DeleteLearnt() {
     const int rolls = sqlite3_changes(db_);
     Exec("COMMIT");
     return {refs, rolls};
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::optional<std::pair<std::int64_t, std::string>> Store::RunningPatrolRun() {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_, "SELECT id, patrol FROM patrol_runs WHERE status='running' ORDER BY id DESC LIMIT 1");
+  if (!s.Step()) return std::nullopt;
+  return std::make_pair(s.Int(0), s.Text(1));
+}
+
+namespace {
+constexpr const char* kDeclarationSelect =
+    "SELECT id, declared_ms, expires_ms, patrols, patrols_done, note, closed FROM "
+    "open_water_declarations ";
+OpenWaterDeclaration ReadDeclaration(const Stmt& s) {
+  OpenWaterDeclaration d;
+  d.id = s.Int(0);
+  d.declared = FromUnixMs(s.Int(1));
+  d.expires = FromUnixMs(s.Int(2));
+  d.patrols = static_cast<int>(s.Int(3));
+  d.patrols_done = static_cast<int>(s.Int(4));
+  d.note = s.Text(5);
+  d.closed = s.Text(6);
+  return d;
+}
+}  // namespace
+
+std::int64_t Store::DeclareOpenWater(const OpenWaterDeclaration& d) {
+  std::lock_guard lock(mutex_);
+  Exec("BEGIN IMMEDIATE");
+  try {
+    Exec("UPDATE open_water_declarations SET closed='superseded' WHERE closed IS NULL");
+    Stmt s(db_,
+           "INSERT INTO open_water_declarations(declared, declared_ms, expires_ms, patrols, "
+           "patrols_done, note) VALUES(?, ?, ?, ?, 0, ?)");
+    s.Bind(1, FormatIso(d.declared)).Bind(2, ToUnixMs(d.declared)).Bind(3, ToUnixMs(d.expires));
+    s.Bind(4, d.patrols).Bind(5, d.note);
+    s.Step();
+    const std::int64_t id = sqlite3_last_insert_rowid(db_);
+    Exec("COMMIT");
+    return id;
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::optional<OpenWaterDeclaration> Store::ActiveOpenWater(Clock::time_point now) {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_, (std::string(kDeclarationSelect) +
+               "WHERE closed IS NULL AND patrols_done < patrols AND expires_ms > ? "
+               "ORDER BY id DESC LIMIT 1")
+                  .c_str());
+  s.Bind(1, ToUnixMs(now));
+  if (!s.Step()) return std::nullopt;
+  return ReadDeclaration(s);
+}
+
+bool Store::PutOpenWaterPatrol(std::int64_t declaration_id, Clock::time_point now,
+                               const std::vector<AppearanceRecord>& references) {
+  std::lock_guard lock(mutex_);
+  Exec("BEGIN IMMEDIATE");
+  try {
+    {
+      Stmt d(db_, (std::string(kDeclarationSelect) +
+                   "WHERE id=? AND closed IS NULL AND patrols_done < patrols AND expires_ms > ?")
+                      .c_str());
+      d.Bind(1, declaration_id).Bind(2, ToUnixMs(now));
+      if (!d.Step()) {
+        Exec("ROLLBACK");
+        return false;
+      }
+    }
+    for (const AppearanceRecord& r : references) {
+      Stmt s(db_,
+             "INSERT OR REPLACE INTO appearance_references(station, camera_id, stats_json, frames, "
+             "recorded, recorded_ms, updated, updated_ms, patrol, patrol_run_id, declaration_id, "
+             "reported_pan_deg, reported_tilt_deg, reported_zoom) "
+             "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+      s.Bind(1, r.station).Bind(2, r.camera_id).Bind(3, r.stats_json).Bind(4, r.frames);
+      s.Bind(5, FormatIso(r.recorded)).Bind(6, ToUnixMs(r.recorded));
+      s.Bind(7, FormatIso(r.updated)).Bind(8, ToUnixMs(r.updated));
+      s.Bind(9, r.patrol).Bind(10, r.patrol_run_id).Bind(11, r.declaration_id);
+      s.Bind(12, r.reported.pan_deg).Bind(13, r.reported.tilt_deg).Bind(14, r.reported.zoom);
+      s.Step();
+    }
+    Stmt u(db_,
+           "UPDATE open_water_declarations SET patrols_done = patrols_done + 1, "
+           "closed = CASE WHEN patrols_done + 1 >= patrols THEN 'done' ELSE NULL END WHERE id=?");
+    u.Bind(1, declaration_id);
+    u.Step();
+    Exec("COMMIT");
+    return true;
+  } catch (...) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
+}
+
+std::vector<AppearanceRecord> Store::AppearanceList() {
+  std::lock_guard lock(mutex_);
+  Stmt s(db_,
+         "SELECT station, camera_id, stats_json, frames, recorded_ms, updated_ms, patrol, "
+         "patrol_run_id, declaration_id, reported_pan_deg, reported_tilt_deg, reported_zoom FROM "
+         "appearance_references ORDER BY station, camera_id");
+  std::vector<AppearanceRecord> out;
+  while (s.Step()) {
+    AppearanceRecord r;
+    r.station = s.Text(0);
+    r.camera_id = s.Text(1);
+    r.stats_json = s.Text(2);
+    r.frames = static_cast<int>(s.Int(3));
+    r.recorded = FromUnixMs(s.Int(4));
+    r.updated = FromUnixMs(s.Int(5));
+    r.patrol = s.Text(6);
+    r.patrol_run_id = s.OptInt(7);
+    r.declaration_id = s.OptInt(8);
+    r.reported = {s.Real(9), s.Real(10), s.Real(11)};
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::pair<int, int> Store::DeleteAppearance() {
+  std::lock_guard lock(mutex_);
+  Exec("BEGIN IMMEDIATE");
+  try {
+    Exec("DELETE FROM appearance_references");
+    const int refs = sqlite3_changes(db_);
+    Exec("UPDATE open_water_declarations SET closed='reset' WHERE closed IS NULL");
+    const int declarations = sqlite3_changes(db_);
+    Exec("COMMIT");
+    return {refs, declarations};
   } catch (...) {
     sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
     throw;

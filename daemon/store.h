@@ -105,6 +105,36 @@ struct LearntRollRecord {
   Clock::time_point time;  // last update
 };
 
+// A station's open-water appearance for one camera (issue 18, schema 4): the surface statistics
+// the segmentation compares a one-class frame with (measure::AppearanceReference), recorded only
+// from patrols run while the operator declared the reservoir open water. One per (station,
+// camera); later declared patrols fold their frames into it.
+struct AppearanceRecord {
+  std::string station;
+  std::string camera_id;
+  std::string stats_json = "{}";  // measure::SurfaceStats as JSON (AppearanceStatsToJson)
+  int frames = 0;                 // frames folded into it (>= 1 once stored)
+  Clock::time_point recorded;     // the first frame folded in
+  Clock::time_point updated;      // the last
+  std::string patrol;                          // the patrol of the last frame
+  std::optional<std::int64_t> patrol_run_id;   // its run (patrol_runs.id), if known
+  std::optional<std::int64_t> declaration_id;  // the declaration it was recorded under
+  drivers::PtzPosition reported;  // the head's reported pose of the frames
+};
+
+// The operator's word that the reservoir is open water (POST /api/v1/references/open-water):
+// the next `patrols` patrols (the running one included) before `expires` record each station's
+// open-water appearance. Without one nothing is recorded.
+struct OpenWaterDeclaration {
+  std::int64_t id = 0;
+  Clock::time_point declared;
+  Clock::time_point expires;
+  int patrols = 1;       // patrols to record, >= 1
+  int patrols_done = 0;  // recorded so far
+  std::string note;      // free text from the operator
+  std::string closed;    // "" while active; "done", "superseded" or "reset"
+};
+
 class StoreError : public std::runtime_error {
  public:
   StoreError(const std::string& message, bool disk_full)
@@ -162,6 +192,26 @@ class Store {
   // Forgets every reference keyframe and learnt roll (they are rebuilt by the next patrols).
   // Returns how many of each went.
   std::pair<int, int> DeleteLearnt();
+
+  // The patrol run started last and still running (the patrol runner begins the run before the
+  // measurement): its id and patrol name.
+  std::optional<std::pair<std::int64_t, std::string>> RunningPatrolRun();
+
+  // Open-water declarations and appearance references (schema 4). A new declaration closes the
+  // active ones ("superseded"); returns its id.
+  std::int64_t DeclareOpenWater(const OpenWaterDeclaration& d);
+  // The newest declaration still open, with patrols left and not expired at `now`.
+  std::optional<OpenWaterDeclaration> ActiveOpenWater(Clock::time_point now);
+  // One declared patrol's references (each replaces its (station, camera) row) and the patrol
+  // counted against declaration `declaration_id` (closed "done" when its patrols are done), in
+  // one transaction. Writes nothing and returns false if that declaration is no longer active
+  // at `now` (reset or expired meanwhile).
+  bool PutOpenWaterPatrol(std::int64_t declaration_id, Clock::time_point now,
+                          const std::vector<AppearanceRecord>& references);
+  std::vector<AppearanceRecord> AppearanceList();
+  // Forgets every appearance reference and closes the active declarations ("reset"). Returns
+  // how many of each went.
+  std::pair<int, int> DeleteAppearance();
 
   std::string IntegrityCheck();  // "ok" when healthy
   bool Ping();

@@ -103,6 +103,39 @@ ALTER TABLE measurements ADD COLUMN unobserved_area_m2 REAL;
 ALTER TABLE measurements ADD COLUMN estimated_ice_m2 REAL;
 ALTER TABLE measurements ADD COLUMN estimated_ice_sigma_m2 REAL;
 )sql",
+      // 4: site memory (issue 18): each station's open-water appearance per camera, recorded only
+      // while the operator has declared the reservoir open water (open_water_declarations), with
+      // the reported pose it was seen at and the patrol run it came from. stats_json is the
+      // measure::SurfaceStats of the surface (daemon/reference_keyframes.h serialises it);
+      // frames counts the frames folded into it. A declaration counts the patrols it asked for
+      // and those done; closed is NULL while it is active, else 'done', 'superseded' or 'reset'.
+      R"sql(
+CREATE TABLE open_water_declarations (
+  id INTEGER PRIMARY KEY,
+  declared TEXT NOT NULL,
+  declared_ms INTEGER NOT NULL,
+  expires_ms INTEGER NOT NULL,
+  patrols INTEGER NOT NULL,
+  patrols_done INTEGER NOT NULL DEFAULT 0,
+  note TEXT NOT NULL DEFAULT '',
+  closed TEXT
+);
+CREATE TABLE appearance_references (
+  station TEXT NOT NULL,
+  camera_id TEXT NOT NULL,
+  stats_json TEXT NOT NULL,
+  frames INTEGER NOT NULL,
+  recorded TEXT NOT NULL,
+  recorded_ms INTEGER NOT NULL,
+  updated TEXT NOT NULL,
+  updated_ms INTEGER NOT NULL,
+  patrol TEXT NOT NULL DEFAULT '',
+  patrol_run_id INTEGER REFERENCES patrol_runs(id) ON DELETE SET NULL,
+  declaration_id INTEGER REFERENCES open_water_declarations(id) ON DELETE SET NULL,
+  reported_pan_deg REAL NOT NULL, reported_tilt_deg REAL NOT NULL, reported_zoom REAL NOT NULL,
+  PRIMARY KEY (station, camera_id)
+);
+)sql",
   };
   return migrations;
 }

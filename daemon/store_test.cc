@@ -177,6 +177,172 @@ TEST(DaemonStoreTest, MigratesAVersionOneFile) {
   EXPECT_EQ(store.IntegrityCheck(), "ok");
 }
 
+AppearanceRecord SampleAppearance(const std::string& station, const std::string& camera,
+                                  std::int64_t declaration) {
+  AppearanceRecord a;
+  a.station = station;
+  a.camera_id = camera;
+  a.stats_json = R"({"pixels":120000,"l":41.5,"l_spread":3.25,"a":-2.5,"b":-6.0,"texture":1.75})";
+  a.frames = 3;
+  a.recorded = FromUnixMs(1'790'000'000'000);
+  a.updated = FromUnixMs(1'790'000'600'000);
+  a.patrol = "hourly";
+  a.declaration_id = declaration;
+  a.reported = {-31.5, 2.25, 0.62};
+  return a;
+}
+
+OpenWaterDeclaration Declaration(Clock::time_point t, int patrols, double hours = 24) {
+  OpenWaterDeclaration d;
+  d.declared = t;
+  d.expires = t + std::chrono::milliseconds(static_cast<std::int64_t>(hours * 3.6e6));
+  d.patrols = patrols;
+  d.note = "after commissioning";
+  return d;
+}
+
+// Declarations: active until their patrols are done, they expire or a newer one supersedes
+// them; a patrol's references are written only under an active declaration, and it counts.
+TEST(DaemonStoreTest, OpenWaterDeclarationsGateTheAppearanceReferences) {
+  Store store(TempDb("open_water.db"));
+  const Clock::time_point t0 = FromUnixMs(1'790'000'000'000);
+  EXPECT_FALSE(store.ActiveOpenWater(t0).has_value()) << "nothing declared yet";
+  EXPECT_FALSE(store.PutOpenWaterPatrol(1, t0, {SampleAppearance("s01", "cam-west", 1)}))
+      << "no declaration, nothing recorded";
+  EXPECT_TRUE(store.AppearanceList().empty());
+
+  const std::int64_t id = store.DeclareOpenWater(Declaration(t0, 2));
+  auto active = store.ActiveOpenWater(t0 + std::chrono::minutes(5));
+  ASSERT_TRUE(active.has_value());
+  EXPECT_EQ(active->id, id);
+  EXPECT_EQ(active->patrols, 2);
+  EXPECT_EQ(active->patrols_done, 0);
+  EXPECT_EQ(active->note, "after commissioning");
+  EXPECT_FALSE(store.ActiveOpenWater(t0 + std::chrono::hours(25)).has_value()) << "expired";
+  EXPECT_FALSE(store.PutOpenWaterPatrol(id, t0 + std::chrono::hours(25),
+                                        {SampleAppearance("s01", "cam-west", id)}))
+      << "an expired declaration records nothing";
+
+  const std::int64_t run = store.BeginPatrolRun("hourly", "api", t0);
+  auto running = store.RunningPatrolRun();
+  ASSERT_TRUE(running.has_value());
+  EXPECT_EQ(running->first, run);
+  EXPECT_EQ(running->second, "hourly");
+  AppearanceRecord west = SampleAppearance("s01", "cam-west", id);
+  west.patrol_run_id = run;
+  ASSERT_TRUE(store.PutOpenWaterPatrol(id, t0, {west, SampleAppearance("s01", "cam-east", id)}));
+  EXPECT_EQ(store.ActiveOpenWater(t0)->patrols_done, 1) << "one of two patrols done";
+  west.frames = 4;
+  west.stats_json = R"({"pixels":160000,"l":42,"l_spread":3,"a":-2,"b":-5.5,"texture":1.5})";
+  ASSERT_TRUE(store.PutOpenWaterPatrol(id, t0, {west}));
+  EXPECT_FALSE(store.ActiveOpenWater(t0).has_value()) << "its two patrols are done";
+  EXPECT_FALSE(store.PutOpenWaterPatrol(id, t0, {west})) << "a done declaration records nothing";
+
+  const auto list = store.AppearanceList();
+  ASSERT_EQ(list.size(), 2u);
+  EXPECT_EQ(list[0].camera_id, "cam-east");  // ordered by station, camera
+  EXPECT_FALSE(list[0].patrol_run_id.has_value());
+  const AppearanceRecord& w = list[1];
+  EXPECT_EQ(w.frames, 4) << "the second patrol replaced the row";
+  EXPECT_EQ(w.stats_json, west.stats_json);
+  EXPECT_EQ(*w.patrol_run_id, run);
+  EXPECT_EQ(*w.declaration_id, id);
+  EXPECT_EQ(w.patrol, "hourly");
+  EXPECT_EQ(w.recorded, west.recorded);
+  EXPECT_EQ(w.updated, west.updated);
+  EXPECT_DOUBLE_EQ(w.reported.tilt_deg, 2.25);
+
+  // A newer declaration supersedes an older one; a reset closes the active one and forgets the
+  // references, but not the keyframes and rolls.
+  const std::int64_t a = store.DeclareOpenWater(Declaration(t0, 1));
+  const std::int64_t b = store.DeclareOpenWater(Declaration(t0, 3));
+  EXPECT_EQ(store.ActiveOpenWater(t0)->id, b);
+  EXPECT_FALSE(store.PutOpenWaterPatrol(a, t0, {west})) << "superseded";
+  ReferenceRecord key;
+  key.station = "s01";
+  key.camera_id = "cam-west";
+  key.image = {1};
+  key.land = {2};
+  store.PutReference(key);
+  EXPECT_EQ(store.DeleteAppearance(), std::make_pair(2, 1));
+  EXPECT_TRUE(store.AppearanceList().empty());
+  EXPECT_FALSE(store.ActiveOpenWater(t0).has_value());
+  EXPECT_FALSE(store.PutOpenWaterPatrol(b, t0, {west})) << "reset";
+  EXPECT_EQ(store.ReferenceList().size(), 1u) << "keyframes are not open-water references";
+}
+
+// What a declared patrol wrote is there after a restart (the store closed and opened again).
+TEST(DaemonStoreTest, AppearanceReferencesSurviveARestart) {
+  const std::string path = TempDb("appearance_restart.db");
+  const Clock::time_point t0 = FromUnixMs(1'790'000'000'000);
+  std::int64_t id = 0;
+  {
+    Store store(path);
+    id = store.DeclareOpenWater(Declaration(t0, 2));
+    ASSERT_TRUE(store.PutOpenWaterPatrol(id, t0, {SampleAppearance("s07", "cam-west", id)}));
+  }
+  Store store(path);
+  const auto list = store.AppearanceList();
+  ASSERT_EQ(list.size(), 1u);
+  EXPECT_EQ(list[0].station, "s07");
+  EXPECT_EQ(list[0].stats_json, SampleAppearance("s07", "cam-west", id).stats_json);
+  EXPECT_EQ(list[0].frames, 3);
+  EXPECT_DOUBLE_EQ(list[0].reported.zoom, 0.62);
+  auto active = store.ActiveOpenWater(t0);
+  ASSERT_TRUE(active.has_value()) << "the declaration's second patrol is still to come";
+  EXPECT_EQ(active->patrols_done, 1);
+  EXPECT_EQ(store.IntegrityCheck(), "ok");
+}
+
+// A database of schema 3 (keyframes, rolls and the unobserved split, before the appearance
+// references) migrates to the current schema with its rows kept, and the new tables work.
+TEST(DaemonStoreTest, MigratesASchemaThreeFile) {
+  const std::string path = TempDb("v3.db");
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+    for (int v = 0; v < 3; ++v) {
+      ASSERT_EQ(sqlite3_exec(db, StoreMigrations().at(v), nullptr, nullptr, nullptr), SQLITE_OK)
+          << "migration " << v + 1;
+    }
+    ASSERT_EQ(sqlite3_exec(
+                  db,
+                  "PRAGMA user_version=3; INSERT INTO measurements(time, time_ms, patrol, area_m2, "
+                  "reservoir_area_m2, coverage, method, quality, stations_ok, stations_total, "
+                  "observed_ice_m2, unobserved_area_m2) VALUES('2026-12-05T10:00:00.000Z', "
+                  "1796464800000, 'hourly', 35100.5, 61976, 0.99, 'stereo', 'ok', 8, 8, 35000, "
+                  "620); INSERT INTO learnt_rolls VALUES('cam-west', 0.12, 1e-4, 6, -0.3, "
+                  "'2026-12-05T10:00:00.000Z'); INSERT INTO reference_keyframes(station, "
+                  "camera_id, time, time_ms, image_png, land_png, reported_pan_deg, "
+                  "reported_tilt_deg, reported_zoom, azimuth_deg, depression_deg, roll_deg, fx, "
+                  "fy, cx, cy, absolute_depression_sigma_deg, quality) VALUES('s02', 'cam-east', "
+                  "'2026-12-05T10:00:00.000Z', 1796464800000, x'0102', x'03', 10, 2, 0.5, 140, "
+                  "2.1, 0, 2000, 2000, 960, 540, 0.01, 0.93)",
+                  nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(db);
+  }
+  Store store(path);
+  EXPECT_EQ(store.user_version(), Store::SchemaVersion());
+  EXPECT_GE(Store::SchemaVersion(), 4);
+  auto m = store.Latest();
+  ASSERT_TRUE(m.has_value());
+  EXPECT_DOUBLE_EQ(*m->area_m2, 35100.5);
+  EXPECT_DOUBLE_EQ(*m->unobserved_area_m2, 620.0);
+  auto key = store.Reference("s02", "cam-east");
+  ASSERT_TRUE(key.has_value());
+  EXPECT_EQ(key->image, (std::vector<unsigned char>{1, 2}));
+  EXPECT_DOUBLE_EQ(key->quality, 0.93);
+  ASSERT_EQ(store.LearntRolls().size(), 1u);
+  EXPECT_DOUBLE_EQ(store.LearntRolls()[0].roll_correction_deg, 0.12);
+  EXPECT_TRUE(store.AppearanceList().empty());
+  const Clock::time_point t0 = FromUnixMs(1'790'000'000'000);
+  const std::int64_t id = store.DeclareOpenWater(Declaration(t0, 1));
+  ASSERT_TRUE(store.PutOpenWaterPatrol(id, t0, {SampleAppearance("s02", "cam-east", id)}));
+  EXPECT_EQ(store.AppearanceList().size(), 1u);
+  EXPECT_EQ(store.IntegrityCheck(), "ok");
+}
+
 TEST(DaemonStoreTest, HistoryFiltersByTimeNewestFirst) {
   Store store(TempDb("history.db"));
   for (int i = 0; i < 10; ++i) store.InsertMeasurement(Sample(i), "{}", {});
