@@ -5,6 +5,7 @@
 #include <charconv>
 #include <cmath>
 #include <filesystem>
+#include <set>
 
 namespace icewatch::daemon {
 
@@ -76,6 +77,44 @@ std::int64_t ValidateId(const std::string& text, const std::string& what) {
                    what + "=\"" + text + "\": expected a positive integer id");
   }
   return id;
+}
+
+OpenWaterRequest ValidateOpenWaterRequest(const std::string& body) {
+  OpenWaterRequest r;
+  if (body.find_first_not_of(" \t\r\n") == std::string::npos) return r;
+  const Json j = Json::parse(body, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    throw ApiError(ErrorCode::kBadParameter,
+                   "body: expected a JSON object such as {\"patrols\": 1, \"expires_in_h\": 24}");
+  }
+  for (const auto& [key, value] : j.items()) {
+    if (key == "patrols") {
+      if (!value.is_number_integer() || value.get<std::int64_t>() < 1 ||
+          value.get<std::int64_t>() > kMaxOpenWaterPatrols) {
+        throw ApiError(ErrorCode::kBadParameter,
+                       "body.patrols=" + value.dump() + ": expected an integer in [1, " +
+                           std::to_string(kMaxOpenWaterPatrols) + "]");
+      }
+      r.patrols = value.get<int>();
+    } else if (key == "expires_in_h") {
+      if (!value.is_number() || !(value.get<double>() > 0.0) ||
+          value.get<double>() > kMaxOpenWaterHours) {
+        throw ApiError(ErrorCode::kBadParameter, "body.expires_in_h=" + value.dump() +
+                                                     ": expected hours in (0, 720]");
+      }
+      r.expires_in_h = value.get<double>();
+    } else if (key == "note") {
+      if (!value.is_string() || value.get<std::string>().size() > 500) {
+        throw ApiError(ErrorCode::kBadParameter,
+                       "body.note: expected a string of at most 500 characters");
+      }
+      r.note = value.get<std::string>();
+    } else {
+      throw ApiError(ErrorCode::kBadParameter,
+                     "body." + key + ": unknown field (expected patrols, expires_in_h, note)");
+    }
+  }
+  return r;
 }
 
 ApiService::ApiService(Store* store, RuntimeView* runtime, Metrics* metrics)
@@ -196,7 +235,36 @@ Json ApiService::RunPatrol(const std::string& name) {
   throw ApiError(ErrorCode::kInternal, "unexpected trigger result");
 }
 
+namespace {
+Json DeclarationJson(const OpenWaterDeclaration& d) {
+  return {{"id", d.id},
+          {"declared", FormatIso(d.declared)},
+          {"expires", FormatIso(d.expires)},
+          {"patrols", d.patrols},
+          {"patrols_done", d.patrols_done},
+          {"note", d.note}};
+}
+}  // namespace
+
 Json ApiService::References() {
+  const std::vector<AppearanceRecord> appearance = Guard([&] { return store_->AppearanceList(); });
+  std::set<std::pair<std::string, std::string>> with_open_water;
+  Json open_water = Json::array();
+  for (const auto& a : appearance) {
+    with_open_water.insert({a.station, a.camera_id});
+    Json stats = Json::parse(a.stats_json, nullptr, false);
+    open_water.push_back({{"station", a.station},
+                          {"camera_id", a.camera_id},
+                          {"frames", a.frames},
+                          {"recorded", FormatIso(a.recorded)},
+                          {"updated", FormatIso(a.updated)},
+                          {"patrol", a.patrol},
+                          {"patrol_run_id", a.patrol_run_id ? Json(*a.patrol_run_id) : Json()},
+                          {"declaration_id", a.declaration_id ? Json(*a.declaration_id) : Json()},
+                          {"reported", PoseJson(a.reported)},
+                          {"stats", stats.is_discarded() ? Json() : stats}});
+  }
+  const auto active = Guard([&] { return store_->ActiveOpenWater(Clock::now()); });
   Json refs = Json::array();
   for (const auto& r : Guard([&] { return store_->ReferenceList(); })) {
     refs.push_back({{"station", r.station},
@@ -209,7 +277,8 @@ Json ApiService::References() {
                       {"roll_deg", r.roll_deg}}},
                     {"absolute_depression_sigma_deg", r.absolute_depression_sigma_deg},
                     {"quality", r.quality},
-                    {"poor_patrols", r.poor_patrols}});
+                    {"poor_patrols", r.poor_patrols},
+                    {"open_water_reference", with_open_water.count({r.station, r.camera_id}) > 0}});
   }
   Json rolls = Json::array();
   for (const auto& r : Guard([&] { return store_->LearntRolls(); })) {
@@ -220,7 +289,29 @@ Json ApiService::References() {
                      {"calibration_roll_deg", r.calibration_roll_deg},
                      {"time", FormatIso(r.time)}});
   }
-  return {{"references", refs}, {"rolls", rolls}};
+  return {{"references", refs},
+          {"rolls", rolls},
+          {"open_water", open_water},
+          {"open_water_declaration", active ? DeclarationJson(*active) : Json()}};
+}
+
+Json ApiService::DeclareOpenWater(const OpenWaterRequest& request) {
+  OpenWaterDeclaration d;
+  d.declared = Clock::now();
+  d.expires = d.declared + std::chrono::milliseconds(
+                               static_cast<std::int64_t>(std::llround(request.expires_in_h * 3.6e6)));
+  d.patrols = request.patrols;
+  d.note = request.note;
+  d.id = Guard([&] { return store_->DeclareOpenWater(d); });
+  bool running = false;
+  for (const auto& p : runtime_->Patrols()) running = running || p.running;
+  return {{"declaration", DeclarationJson(d)},
+          {"records_from", running ? "the running patrol" : "the next patrol"}};
+}
+
+Json ApiService::ForgetOpenWater() {
+  const auto [refs, declarations] = Guard([&] { return store_->DeleteAppearance(); });
+  return {{"open_water_references_deleted", refs}, {"declarations_closed", declarations}};
 }
 
 Json ApiService::ForgetReferences() {

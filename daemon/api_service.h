@@ -76,6 +76,23 @@ HistoryQuery ValidateHistoryQuery(const RawHistoryQuery& raw);
 // Path ids: positive decimal integers; ApiError naming `what` otherwise.
 std::int64_t ValidateId(const std::string& text, const std::string& what);
 
+// POST /api/v1/references/open-water's body (JSON object, every field optional; an empty body
+// takes the defaults).
+struct OpenWaterRequest {
+  // Patrols to record, the running one included: each folds one frame per station and camera
+  // into the references (several under different light make a broader reference). [1, 100].
+  int patrols = 1;
+  // The declaration lapses after this many hours if its patrols have not run by then (cameras
+  // down, no daylight): a declaration made in autumn must not record a lake that froze
+  // meanwhile. (0, 720].
+  double expires_in_h = 24.0;
+  std::string note;  // free text kept with the declaration, at most 500 characters
+};
+constexpr int kMaxOpenWaterPatrols = 100;
+constexpr double kMaxOpenWaterHours = 720.0;
+// ApiError kBadParameter naming the field ("body.patrols: ...") on bad input.
+OpenWaterRequest ValidateOpenWaterRequest(const std::string& body);
+
 class ApiService {
  public:
   ApiService(Store* store, RuntimeView* runtime, Metrics* metrics);
@@ -95,6 +112,12 @@ class ApiService {
   nlohmann::json References();
   // DELETE /api/v1/references: kPatrolBusy while a patrol runs.
   nlohmann::json ForgetReferences();
+  // POST /api/v1/references/open-water: the operator declares the reservoir open water; the
+  // running patrol (if any) and the next ones record each station's open-water reference.
+  nlohmann::json DeclareOpenWater(const OpenWaterRequest& request);
+  // DELETE /api/v1/references/open-water: forgets the open-water references and closes the
+  // active declaration (from the next patrol on; the running one keeps what it loaded).
+  nlohmann::json ForgetOpenWater();
   // The overlay image's file path (exists at the time of the call).
   std::string OverlayPath(std::int64_t observation_id);
   nlohmann::json Ready(bool* ready);

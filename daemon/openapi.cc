@@ -147,19 +147,62 @@ Json OpenApiDocument() {
   paths["/api/v1/references"]["get"] = {
       {"summary",
        "What the patrols learnt and keep across restarts: the reference keyframe of each "
-       "station and camera (frame time, reported pose, pointing, last registration quality) "
-       "and each camera's learnt roll correction"},
+       "station and camera (frame time, reported pose, pointing, last registration quality, "
+       "open_water_reference: whether the station has an open-water reference for the camera), "
+       "each camera's learnt roll correction, the open-water appearance references (open_water: "
+       "station, camera_id, frames, recorded, updated, patrol, patrol_run_id, declaration_id, "
+       "reported, stats {pixels, l, l_spread, a, b, texture} in CIELAB) and the active "
+       "open-water declaration (open_water_declaration, null when none)"},
       {"responses", WithErrors({{"200", JsonResponse("references and rolls", Ref("Object"))}},
                                {ErrorCode::kStorageError})}};
   paths["/api/v1/references"]["delete"] = {
       {"summary",
        "Forget every reference keyframe and learnt roll (e.g. after re-aiming or recalibrating "
-       "a camera); the next patrol builds them again. Refused while a patrol runs"},
+       "a camera); the next patrol builds them again. Refused while a patrol runs. The "
+       "open-water references stay (DELETE /api/v1/references/open-water)"},
       {"security", {{{"bearer", Json::array()}}}},
       {"responses",
        WithErrors({{"200", JsonResponse("references_deleted, rolls_deleted", Ref("Object"))}},
                   {ErrorCode::kUnauthorized, ErrorCode::kForbidden, ErrorCode::kWritesDisabled,
                    ErrorCode::kPatrolBusy, ErrorCode::kStorageError})}};
+  paths["/api/v1/references/open-water"]["post"] = {
+      {"summary",
+       "Declare the reservoir open water (after commissioning, in autumn): the running patrol "
+       "(if any) and the next ones, up to `patrols` and within `expires_in_h` hours, record each "
+       "station's surface per camera as its open-water reference, which the segmentation then "
+       "compares one-class frames with. Without a declaration nothing is recorded. A new "
+       "declaration replaces the active one"},
+      {"security", {{{"bearer", Json::array()}}}},
+      {"requestBody",
+       {{"required", false},
+        {"content",
+         {{"application/json",
+           {{"schema",
+             {{"type", "object"},
+              {"additionalProperties", false},
+              {"properties",
+               {{"patrols", {{"type", "integer"}, {"minimum", 1}, {"maximum", 100},
+                             {"default", 1}}},
+                {"expires_in_h", {{"type", "number"}, {"exclusiveMinimum", true},
+                                  {"minimum", 0}, {"maximum", 720}, {"default", 24}}},
+                {"note", {{"type", "string"}, {"maxLength", 500}}}}}}}}}}}}},
+      {"responses",
+       WithErrors({{"202", JsonResponse("declaration {id, declared, expires, patrols, "
+                                        "patrols_done, note}, records_from",
+                                        Ref("Object"))}},
+                  {ErrorCode::kBadParameter, ErrorCode::kUnauthorized, ErrorCode::kForbidden,
+                   ErrorCode::kWritesDisabled, ErrorCode::kStorageError})}};
+  paths["/api/v1/references/open-water"]["delete"] = {
+      {"summary",
+       "Forget every open-water reference and close the active declaration (e.g. after "
+       "re-planning the patrol). They come back only from a declared open-water patrol. The "
+       "running patrol keeps the references it loaded"},
+      {"security", {{{"bearer", Json::array()}}}},
+      {"responses",
+       WithErrors({{"200", JsonResponse("open_water_references_deleted, declarations_closed",
+                                        Ref("Object"))}},
+                  {ErrorCode::kUnauthorized, ErrorCode::kForbidden, ErrorCode::kWritesDisabled,
+                   ErrorCode::kStorageError})}};
   paths["/api/v1/observations/{id}/overlay.jpg"]["get"] = {
       {"summary", "A camera frame with the detected ice edge drawn"},
       {"parameters", {IdParam("observation id")}},

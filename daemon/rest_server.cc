@@ -112,6 +112,21 @@ void RestServer::Routes() {
       SendJson(res, service_->ForgetReferences());
     });
   });
+  s.Post("/api/v1/references/open-water",
+         [this](const httplib::Request& req, httplib::Response& res) {
+           Handle(res, [&] {
+             service_->Authorize(Header(req, "Authorization"));
+             SendJson(res, service_->DeclareOpenWater(ValidateOpenWaterRequest(req.body)));
+             res.status = 202;
+           });
+         });
+  s.Delete("/api/v1/references/open-water",
+           [this](const httplib::Request& req, httplib::Response& res) {
+             Handle(res, [&] {
+               service_->Authorize(Header(req, "Authorization"));
+               SendJson(res, service_->ForgetOpenWater());
+             });
+           });
   s.Get(R"(/api/v1/observations/([^/]+)/overlay\.jpg)",
         [this](const httplib::Request& req, httplib::Response& res) {
           Handle(res, [&] {

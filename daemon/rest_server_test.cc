@@ -28,6 +28,7 @@ class FakeRuntime : public RuntimeView {
     p.name = "hourly";
     p.schedule = {{"interval_s", 3600}};
     p.stations = 3;
+    p.running = busy;
     return {p};
   }
   TriggerResult TriggerPatrol(const std::string& name) override {
@@ -215,6 +216,114 @@ TEST_F(DaemonRestTest, ReferencesAreListedAndForgottenWithTheToken) {
   EXPECT_TRUE(store_->LearntRolls().empty());
   auto doc = Json::parse(client_->Get("/api/v1/openapi.json")->body);
   EXPECT_TRUE(doc["paths"]["/api/v1/references"].contains("delete"));
+}
+
+// The operator's open-water declaration: token required, every bad field named, shown in the
+// listing with the references a declared patrol recorded, and reset with the token.
+TEST_F(DaemonRestTest, OpenWaterIsDeclaredListedAndResetWithTheToken) {
+  const std::string path = "/api/v1/references/open-water";
+  const httplib::Headers token{{"Authorization", "Bearer s3cret"}};
+  auto post = [&](const httplib::Headers& h, const std::string& body) {
+    auto res = client_->Post(path, h, body, "application/json");
+    EXPECT_TRUE(res) << body;
+    return res;
+  };
+  EXPECT_EQ(post({}, "{}")->status, 401);
+  EXPECT_EQ(post({{"Authorization", "Bearer nope"}}, "{}")->status, 403);
+  EXPECT_FALSE(store_->ActiveOpenWater(Clock::now()).has_value()) << "refused: nothing declared";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"[1, 2]", "body"},
+      {"patrols=2", "body"},
+      {R"({"patrols": 0})", "body.patrols"},
+      {R"({"patrols": 1.5})", "body.patrols"},
+      {R"({"patrols": "2"})", "body.patrols"},
+      {R"({"expires_in_h": 0})", "body.expires_in_h"},
+      {R"({"expires_in_h": 1000})", "body.expires_in_h"},
+      {R"({"note": 7})", "body.note"},
+      {R"({"patrols": 1, "colour": "blue"})", "body.colour"},
+  };
+  for (const auto& [body, field] : bad) {
+    auto res = post(token, body);
+    ASSERT_EQ(res->status, 400) << body << ": " << res->body;
+    const Json e = Json::parse(res->body)["error"];
+    EXPECT_EQ(e["slug"], "bad_parameter") << body;
+    const std::string detail = e["detail"];
+    EXPECT_EQ(detail.rfind(field, 0), 0u) << body << " -> " << detail << " should name " << field;
+  }
+  EXPECT_FALSE(store_->ActiveOpenWater(Clock::now()).has_value()) << "bad bodies declare nothing";
+
+  auto ok = post(token, R"({"patrols": 2, "expires_in_h": 6, "note": "autumn, after commissioning"})");
+  ASSERT_EQ(ok->status, 202) << ok->body;
+  const Json d = Json::parse(ok->body);
+  EXPECT_EQ(d["declaration"]["patrols"], 2);
+  EXPECT_EQ(d["declaration"]["patrols_done"], 0);
+  EXPECT_EQ(d["records_from"], "the next patrol");
+  const auto declared = ParseIso(d["declaration"]["declared"]);
+  const auto expires = ParseIso(d["declaration"]["expires"]);
+  ASSERT_TRUE(declared && expires);
+  EXPECT_EQ(std::chrono::duration_cast<std::chrono::minutes>(*expires - *declared).count(), 360);
+  const std::int64_t id = d["declaration"]["id"];
+  runtime_.busy = true;
+  auto during = post(token, "");  // an empty body takes the defaults
+  ASSERT_EQ(during->status, 202) << during->body;
+  EXPECT_EQ(Json::parse(during->body)["records_from"], "the running patrol");
+  EXPECT_EQ(Json::parse(during->body)["declaration"]["patrols"], 1);
+  runtime_.busy = false;
+  const std::int64_t id2 = Json::parse(during->body)["declaration"]["id"];
+  EXPECT_NE(id2, id);
+  EXPECT_EQ(store_->ActiveOpenWater(Clock::now())->id, id2) << "the newer one replaces it";
+
+  // A declared patrol's recording, as the measurer stores it; a keyframe of the same view.
+  AppearanceRecord a;
+  a.station = "s02";
+  a.camera_id = "cam-west";
+  a.stats_json = R"({"pixels":90000,"l":38.5,"l_spread":2.5,"a":-1.5,"b":-4.0,"texture":1.25})";
+  a.frames = 1;
+  a.recorded = a.updated = *ParseIso("2026-10-20T11:00:00Z");
+  a.patrol = "hourly";
+  a.declaration_id = id2;
+  a.reported = {12.5, 3.0, 0.4};
+  ASSERT_TRUE(store_->PutOpenWaterPatrol(id2, Clock::now(), {a}));
+  ReferenceRecord r;
+  r.station = "s02";
+  r.camera_id = "cam-west";
+  r.image = {1};
+  r.land = {2};
+  store_->PutReference(r);
+  r.camera_id = "cam-east";
+  store_->PutReference(r);
+  Json list = Json::parse(client_->Get("/api/v1/references")->body);
+  ASSERT_EQ(list["open_water"].size(), 1u) << list.dump();
+  EXPECT_EQ(list["open_water"][0]["station"], "s02");
+  EXPECT_EQ(list["open_water"][0]["frames"], 1);
+  EXPECT_EQ(list["open_water"][0]["declaration_id"], id2);
+  EXPECT_DOUBLE_EQ(list["open_water"][0]["stats"]["l"].get<double>(), 38.5);
+  EXPECT_EQ(list["open_water"][0]["recorded"], "2026-10-20T11:00:00.000Z");
+  EXPECT_TRUE(list["open_water_declaration"].is_null()) << "its one patrol is done";
+  ASSERT_EQ(list["references"].size(), 2u);
+  for (const auto& k : list["references"]) {
+    EXPECT_EQ(k["open_water_reference"].get<bool>(), k["camera_id"] == "cam-west") << k.dump();
+  }
+
+  // Forgetting the keyframes keeps the open-water references (only open water rebuilds them).
+  ASSERT_EQ(client_->Delete("/api/v1/references", token)->status, 200);
+  EXPECT_EQ(store_->AppearanceList().size(), 1u);
+
+  post(token, R"({"patrols": 3})");
+  EXPECT_EQ(client_->Delete(path)->status, 401);
+  EXPECT_EQ(client_->Delete(path, httplib::Headers{{"Authorization", "Bearer nope"}})->status, 403);
+  EXPECT_EQ(store_->AppearanceList().size(), 1u);
+  auto reset = client_->Delete(path, token);
+  ASSERT_EQ(reset->status, 200) << reset->body;
+  EXPECT_EQ(Json::parse(reset->body)["open_water_references_deleted"], 1);
+  EXPECT_EQ(Json::parse(reset->body)["declarations_closed"], 1);
+  list = Json::parse(client_->Get("/api/v1/references")->body);
+  EXPECT_TRUE(list["open_water"].empty());
+  EXPECT_TRUE(list["open_water_declaration"].is_null());
+
+  auto doc = Json::parse(client_->Get("/api/v1/openapi.json")->body);
+  EXPECT_TRUE(doc["paths"][path].contains("post"));
+  EXPECT_TRUE(doc["paths"][path].contains("delete"));
 }
 
 TEST_F(DaemonRestTest, WritesDisabledWithoutToken) {
