@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <stdexcept>
 
@@ -103,13 +104,22 @@ bool ReferenceMatches(const ReferenceRecord& r, const drivers::PtzPosition& repo
     return false;
   };
   if (r.calibration != calibration) return no("built with another calibration");
-  const double dpan = std::remainder(reported.pan_deg - r.reported.pan_deg, 360.0);
-  const double dtilt = reported.tilt_deg - r.reported.tilt_deg;
+  return PoseMatches(r.reported, reported, policy, why);
+}
+
+bool PoseMatches(const drivers::PtzPosition& stored, const drivers::PtzPosition& reported,
+                 const ReferencePolicy& policy, std::string* why) {
+  auto no = [&](const std::string& reason) {
+    if (why != nullptr) *why = reason;
+    return false;
+  };
+  const double dpan = std::remainder(reported.pan_deg - stored.pan_deg, 360.0);
+  const double dtilt = reported.tilt_deg - stored.tilt_deg;
   if (std::abs(dpan) > policy.max_pose_change_deg || std::abs(dtilt) > policy.max_pose_change_deg) {
     return no("the station's pose moved by " + std::to_string(dpan) + " / " +
               std::to_string(dtilt) + " deg");
   }
-  if (std::abs(reported.zoom - r.reported.zoom) > policy.max_zoom_change) {
+  if (std::abs(reported.zoom - stored.zoom) > policy.max_zoom_change) {
     return no("the station's zoom changed");
   }
   return true;
@@ -182,6 +192,86 @@ int ReferenceBook::ClearMemory() {
   const int n = static_cast<int>(memory_.size());
   memory_.clear();
   return n;
+}
+
+// ---- open-water appearance references ----
+
+std::string AppearanceStatsToJson(const measure::SurfaceStats& s) {
+  return nlohmann::json{{"pixels", s.pixels}, {"l", s.l},   {"l_spread", s.l_spread},
+                        {"a", s.a},           {"b", s.b},   {"texture", s.texture}}
+      .dump();
+}
+
+measure::SurfaceStats AppearanceStatsFromJson(const AppearanceRecord& r) {
+  const std::string where = "open-water reference of station '" + r.station + "', camera '" +
+                            r.camera_id + "': stats_json";
+  const nlohmann::json j = nlohmann::json::parse(r.stats_json, nullptr, false);
+  if (!j.is_object()) throw std::invalid_argument(where + ": not a JSON object");
+  auto num = [&](const char* field) {
+    auto it = j.find(field);
+    if (it == j.end() || !it->is_number()) {
+      throw std::invalid_argument(where + "." + field + ": missing or not a number");
+    }
+    return it->get<double>();
+  };
+  measure::SurfaceStats s;
+  const double pixels = num("pixels");
+  if (!(pixels >= 1.0)) throw std::invalid_argument(where + ".pixels: must be >= 1");
+  s.pixels = static_cast<long>(pixels);
+  s.l = num("l");
+  s.l_spread = num("l_spread");
+  s.a = num("a");
+  s.b = num("b");
+  s.texture = num("texture");
+  return s;
+}
+
+measure::AppearanceReference AppearanceReferenceOf(const AppearanceRecord& r) {
+  measure::AppearanceReference ref;
+  ref.open_water = AppearanceStatsFromJson(r);
+  ref.frames = r.frames;
+  return ref;
+}
+
+std::vector<AppearanceRecord> AppearanceBook::List() {
+  if (store_ == nullptr) return {};
+  try {
+    return store_->AppearanceList();
+  } catch (const StoreError& e) {
+    spdlog::error("open-water references not read: {}", e.what());
+    return {};
+  }
+}
+
+std::optional<OpenWaterDeclaration> AppearanceBook::Active(Clock::time_point now) {
+  if (store_ == nullptr) return std::nullopt;
+  try {
+    return store_->ActiveOpenWater(now);
+  } catch (const StoreError& e) {
+    spdlog::error("open-water declaration not read: {}", e.what());
+    return std::nullopt;
+  }
+}
+
+bool AppearanceBook::Record(std::int64_t declaration_id, Clock::time_point now,
+                            const std::vector<AppearanceRecord>& references) {
+  if (store_ == nullptr) return false;
+  try {
+    return store_->PutOpenWaterPatrol(declaration_id, now, references);
+  } catch (const StoreError& e) {
+    spdlog::error("open-water references not stored: {}", e.what());
+    return false;
+  }
+}
+
+std::optional<std::pair<std::int64_t, std::string>> AppearanceBook::RunningPatrol() {
+  if (store_ == nullptr) return std::nullopt;
+  try {
+    return store_->RunningPatrolRun();
+  } catch (const StoreError& e) {
+    spdlog::error("running patrol run not read: {}", e.what());
+    return std::nullopt;
+  }
 }
 
 }  // namespace icewatch::daemon

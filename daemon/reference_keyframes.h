@@ -1,4 +1,7 @@
-// The reference keyframes icewatchd keeps per station and camera (issue 20), as the benchmark's
+// What icewatchd keeps per station and camera: the reference keyframes (issue 20) and the
+// open-water appearance references (issue 18, below).
+//
+// The reference keyframes, as the benchmark's
 // pipeline uses them (measure/station_pipeline.h: BuildKeyframe, ProcessStation): built from the
 // first patrol whose frame fits the surveyed shoreline (or shows GCP markers), refreshed when the
 // station's frames stop registering well to it (snow on the shore, a moved landmark), and kept in
@@ -14,6 +17,7 @@
 
 #include "daemon/store.h"
 #include "measure/registration.h"
+#include "measure/segmentation_cues.h"
 
 namespace icewatch::daemon {
 
@@ -67,6 +71,45 @@ class ReferenceBook {
   Store* store_;
   std::mutex mutex_;
   std::map<std::pair<std::string, std::string>, ReferenceRecord> memory_;
+};
+
+// ---- open-water appearance references (issue 18) ----
+//
+// A station's open-water reference per camera is recorded only from patrols run while the
+// operator has declared the reservoir open water (Store::DeclareOpenWater; a segmentation never
+// trains itself on its own guesses), folded frame by frame (measure::AddToReference), and given
+// to the segmentation of the station's later frames at the same reported pose
+// (measure::ProcessStation's AppearanceStore).
+
+// SurfaceStats <-> the stats_json column: {"pixels", "l", "l_spread", "a", "b", "texture"}.
+std::string AppearanceStatsToJson(const measure::SurfaceStats& s);
+// Throws std::invalid_argument naming the station, camera and field when a field is missing or
+// not a number, or pixels is not positive.
+measure::SurfaceStats AppearanceStatsFromJson(const AppearanceRecord& r);
+// The record as the measure/ reference: its stats and frame count.
+measure::AppearanceReference AppearanceReferenceOf(const AppearanceRecord& r);
+
+// Whether the head's reported pose is within the policy's pose and zoom change of `stored`;
+// `why` receives the reason when not.
+bool PoseMatches(const drivers::PtzPosition& stored, const drivers::PtzPosition& reported,
+                 const ReferencePolicy& policy, std::string* why);
+
+// The appearance references and declarations in the Store. Without a store (tests, dry runs)
+// there is none: no operator can declare open water, so nothing is recorded or used. Reads that
+// fail are logged and give nothing (a patrol goes on without references); a failed write is
+// logged and returns false.
+class AppearanceBook {
+ public:
+  explicit AppearanceBook(Store* store = nullptr) : store_(store) {}
+  std::vector<AppearanceRecord> List();
+  std::optional<OpenWaterDeclaration> Active(Clock::time_point now);
+  bool Record(std::int64_t declaration_id, Clock::time_point now,
+              const std::vector<AppearanceRecord>& references);
+  // The running patrol run (id, patrol name).
+  std::optional<std::pair<std::int64_t, std::string>> RunningPatrol();
+
+ private:
+  Store* store_;
 };
 
 }  // namespace icewatch::daemon

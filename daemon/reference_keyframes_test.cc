@@ -1,7 +1,9 @@
 // The daemon's reference keyframes (issue 20): encoding, the rules for using a stored one, and,
 // against the simulator, that the first patrol stores one per station and camera, a restart
 // (the store opened again, a new measurer) registers the next patrol's frames to the same
-// keyframe, and forgetting them makes the next patrol build them again.
+// keyframe, and forgetting them makes the next patrol build them again. The open-water
+// appearance references (issue 18): their serialisation, and against the simulator that only a
+// declared patrol records them and that they decide a dull one-class frame after a restart.
 #include "daemon/reference_keyframes.h"
 
 #include <gtest/gtest.h>
@@ -9,6 +11,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <iostream>
 
 #include "daemon/station_measurer.h"
 #include "measure/calibration.h"
@@ -81,6 +85,57 @@ TEST(DaemonReferenceTest, AStoredKeyframeServesOnlyItsPoseAndCalibration) {
   EXPECT_NE(why.find("zoom"), std::string::npos) << why;
   p.refresh_patrols = 0;
   EXPECT_THROW(p.Check(), std::invalid_argument);
+}
+
+TEST(DaemonReferenceTest, AppearanceStatsRoundTripAndBadOnesNameTheField) {
+  measure::SurfaceStats w;
+  w.pixels = 123456;
+  w.l = 41.25;
+  w.l_spread = 3.5;
+  w.a = -2.75;
+  w.b = -6.125;
+  w.texture = 1.625;
+  AppearanceRecord r;
+  r.station = "s05";
+  r.camera_id = "cam-east";
+  r.stats_json = AppearanceStatsToJson(w);
+  r.frames = 4;
+  const measure::AppearanceReference back = AppearanceReferenceOf(r);
+  EXPECT_EQ(back.frames, 4);
+  EXPECT_EQ(back.open_water.pixels, 123456);
+  EXPECT_DOUBLE_EQ(back.open_water.l, 41.25);
+  EXPECT_DOUBLE_EQ(back.open_water.l_spread, 3.5);
+  EXPECT_DOUBLE_EQ(back.open_water.a, -2.75);
+  EXPECT_DOUBLE_EQ(back.open_water.b, -6.125);
+  EXPECT_DOUBLE_EQ(back.open_water.texture, 1.625);
+  for (const auto& [json, field] : std::vector<std::pair<std::string, std::string>>{
+           {"[]", "stats_json"},
+           {R"({"pixels":5,"l":1,"l_spread":1,"a":0,"b":"x","texture":1})", "stats_json.b"},
+           {R"({"pixels":5,"l":1,"l_spread":1,"a":0,"b":0})", "stats_json.texture"},
+           {R"({"pixels":0,"l":1,"l_spread":1,"a":0,"b":0,"texture":1})", "stats_json.pixels"}}) {
+    r.stats_json = json;
+    try {
+      AppearanceStatsFromJson(r);
+      ADD_FAILURE() << json << ": no error";
+    } catch (const std::invalid_argument& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("s05"), std::string::npos) << m;
+      EXPECT_NE(m.find("cam-east"), std::string::npos) << m;
+      EXPECT_NE(m.find(field + ":"), std::string::npos) << m << " should name " << field;
+    }
+  }
+}
+
+// The open-water reference of a station serves only the pose it was recorded at (a re-planned
+// station is another view), with the keyframes' tolerances.
+TEST(DaemonReferenceTest, APoseMatchesWithinThePolicy) {
+  const ReferencePolicy p;
+  std::string why;
+  EXPECT_TRUE(PoseMatches({179.8, 5.0, 0.3}, {-179.9, 5.4, 0.305}, p, &why)) << why;
+  EXPECT_FALSE(PoseMatches({179.8, 5.0, 0.3}, {179.8, 4.3, 0.3}, p, &why));
+  EXPECT_NE(why.find("pose moved"), std::string::npos) << why;
+  EXPECT_FALSE(PoseMatches({179.8, 5.0, 0.3}, {179.8, 5.0, 0.32}, p, &why));
+  EXPECT_NE(why.find("zoom"), std::string::npos) << why;
 }
 
 // ---- against the simulator ----
@@ -158,6 +213,16 @@ class DaemonReferenceSimTest : public ::testing::Test {
     throw std::runtime_error("no stats for " + camera);
   }
 
+  // Renders epoch `epoch` from now on with `change` applied to its appearance and another
+  // sensor-noise seed (a later patrol's frames are never the same pixels).
+  void Restyle(int epoch, const std::function<void(sim::Appearance&)>& change, unsigned seed) {
+    change(scenario_->ice.at(epoch).appearance);
+    sim::RenderOptions ro;
+    ro.noise_seed = seed;
+    ro.truth_mask = false;
+    renderer_ = std::make_unique<sim::Renderer>(*scenario_, ro);
+  }
+
   fs::path dir_;
   Config cfg_;
   std::shared_ptr<sim::Scenario> scenario_;
@@ -208,6 +273,105 @@ TEST_F(DaemonReferenceSimTest, ARestartRegistersToTheSameKeyframeAndAResetForget
   const IceMeasurement after = measurer->Measure({Station(2, 0.02, 0.01)}, cfg_);
   for (const auto& c : cfg_.cameras) EXPECT_FALSE(Stats(after, c.id).at("keyframe").get<bool>());
   EXPECT_EQ(store.ReferenceList().size(), 2u) << "built again";
+}
+
+// Dull grey open water under an overcast sky, dimly lit: no colour, no snow around it, not
+// bright: without a reference the segmentation says "undecided" (the map leaves it unobserved).
+void DullOpenWater(sim::Appearance& a) {
+  a.sky = sim::SkyKind::kOvercast;
+  a.water_bgr = Eigen::Vector3f(80, 82, 80);
+  a.light = 0.7;
+}
+
+std::string Decision(const nlohmann::json& s) { return s.at("decision").get<std::string>(); }
+
+// Site memory (issue 18): nothing is recorded without the operator's open-water declaration; a
+// declared patrol records each camera's reference with its patrol run; after a restart the
+// station's dull one-class frame, undecided without the reference, is decided water with it;
+// and the references and the reset reach the next patrol.
+TEST_F(DaemonReferenceSimTest, OpenWaterReferencesAreRecordedOnlyWhenDeclaredAndDecideDullWater) {
+  Restyle(0, DullOpenWater, 5);
+  {
+    Store store(cfg_.storage.database);
+    auto measurer = MakeStationMeasurer(cfg_, &store);
+    const IceMeasurement m = measurer->Measure({Station(0, 0.01, -0.01)}, cfg_);
+    for (const auto& c : cfg_.cameras) {
+      const nlohmann::json& s = Stats(m, c.id);
+      EXPECT_NE(Decision(s).find("undecided"), std::string::npos) << c.id << ": " << s.dump();
+      EXPECT_FALSE(s.at("open_water_reference").get<bool>()) << c.id;
+    }
+    EXPECT_TRUE(store.AppearanceList().empty()) << "undeclared: the segmentation's own guess "
+                                                   "is never recorded";
+    EXPECT_EQ(m.coverage, 0.0) << "undecided views leave the reservoir unobserved";
+
+    // The operator declares open water; the runner begins the patrol's run, then measures.
+    OpenWaterDeclaration d;
+    d.declared = Clock::now();
+    d.expires = d.declared + std::chrono::hours(24);
+    d.patrols = 1;
+    const std::int64_t id = store.DeclareOpenWater(d);
+    const std::int64_t run = store.BeginPatrolRun("autumn", "api", Clock::now());
+    measurer->Measure({Station(0, -0.02, 0.01)}, cfg_);
+    const auto refs = store.AppearanceList();
+    ASSERT_EQ(refs.size(), 2u) << "one reference per camera of the station";
+    for (const auto& r : refs) {
+      EXPECT_EQ(r.station, "s01");
+      EXPECT_EQ(r.frames, 1);
+      EXPECT_EQ(r.declaration_id, id);
+      EXPECT_EQ(r.patrol_run_id, run);
+      EXPECT_EQ(r.patrol, "autumn");
+      const measure::SurfaceStats w = AppearanceStatsFromJson(r);
+      EXPECT_GT(w.pixels, 1000) << r.camera_id;
+      EXPECT_NEAR(w.l, 49.0, 6.0) << r.camera_id << ": the dull water's L*";
+    }
+    EXPECT_FALSE(store.ActiveOpenWater(Clock::now()).has_value()) << "its one patrol is done";
+    store.FinishPatrolRun({run, "autumn", "api", {}, Clock::now(), "ok", 1, 0, 1.0, ""});
+    measurer->Measure({Station(0, 0.0, 0.0)}, cfg_);
+    EXPECT_EQ(store.AppearanceList().at(0).frames, 1) << "the declaration ended: nothing folded";
+  }
+
+  // Restart: another patrol's frames of the same dull water (other noise, other pointing errors).
+  Restyle(0, DullOpenWater, 9);
+  Store store(cfg_.storage.database);
+  auto measurer = MakeStationMeasurer(cfg_, &store);
+  const IceMeasurement m = measurer->Measure({Station(0, 0.02, 0.02)}, cfg_);
+  for (const auto& c : cfg_.cameras) {
+    const nlohmann::json& s = Stats(m, c.id);
+    EXPECT_TRUE(s.at("open_water_reference").get<bool>()) << c.id;
+    EXPECT_NE(Decision(s).find("open-water reference"), std::string::npos) << c.id << ": " << s.dump();
+    EXPECT_EQ(Decision(s).substr(Decision(s).size() - 5), "water") << c.id << ": " << s.dump();
+    EXPECT_EQ(s.at("ice_pixels").get<long>(), 0) << c.id;
+    EXPECT_GT(s.at("water_pixels").get<long>(), 1000) << c.id << ": decided, not unobserved";
+  }
+  EXPECT_GT(m.coverage, 0.3) << "the station's views now observe open water";
+  ASSERT_TRUE(m.observed_ice_m2.has_value());
+  EXPECT_LT(*m.observed_ice_m2, 50.0);
+
+  // A second declaration of two patrols folds two more frames into each reference.
+  OpenWaterDeclaration d;
+  d.declared = Clock::now();
+  d.expires = d.declared + std::chrono::hours(1);
+  d.patrols = 2;
+  store.DeclareOpenWater(d);
+  const auto before = store.AppearanceList();
+  measurer->Measure({Station(0, 0.0, 0.01)}, cfg_);
+  measurer->Measure({Station(0, 0.01, 0.0)}, cfg_);
+  const auto after = store.AppearanceList();
+  ASSERT_EQ(after.size(), 2u);
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    EXPECT_EQ(after[i].frames, 3) << after[i].camera_id;
+    EXPECT_EQ(after[i].recorded, before[i].recorded) << "first frame's time kept";
+    EXPECT_GE(after[i].updated, before[i].updated);
+  }
+
+  // Reset: the next patrol is undecided again.
+  EXPECT_EQ(store.DeleteAppearance().first, 2);
+  const IceMeasurement reset = measurer->Measure({Station(0, 0.0, 0.0)}, cfg_);
+  for (const auto& c : cfg_.cameras) {
+    const nlohmann::json& s = Stats(reset, c.id);
+    EXPECT_FALSE(s.at("open_water_reference").get<bool>()) << c.id;
+    EXPECT_NE(Decision(s).find("undecided"), std::string::npos) << c.id << ": " << s.dump();
+  }
 }
 
 }  // namespace

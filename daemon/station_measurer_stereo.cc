@@ -1,13 +1,14 @@
 // measurement.method "stereo": the measure/ pipeline per station as the benchmark runs it (each
 // frame registered to its station's reference keyframe, or fitted to the surveyed shoreline
 // where it has none; ROI, segmentation, edge, stereo triangulation), fused over the patrol on the
-// BEV ice map. The keyframes and the learnt roll are kept in the store (daemon/reference_keyframes.h,
-// daemon/roll_learner.h).
+// BEV ice map. The keyframes, the open-water appearance references and the learnt roll are kept
+// in the store (daemon/reference_keyframes.h, daemon/roll_learner.h).
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <opencv2/imgproc.hpp>
 
 #include "daemon/reference_keyframes.h"
@@ -44,13 +45,20 @@ class PipelinePatrol : public PatrolMeasurement {
  public:
   // previous: the last patrol's map raster (read, then replaced by this patrol's).
   PipelinePatrol(const Config& config, const Calibrations& calibrations, RollLearner* roll,
-                 ReferenceBook* references, const ReferencePolicy& policy,
-                 std::shared_ptr<measure::IceMap>* previous)
+                 ReferenceBook* references, AppearanceBook* appearance,
+                 const ReferencePolicy& policy, std::shared_ptr<measure::IceMap>* previous)
       : config_(config),
         roll_(roll),
         references_(references),
+        appearance_(appearance),
         policy_(policy),
         previous_(previous) {
+    // The open-water references as they stand when the patrol starts (a reset during the patrol
+    // takes effect from the next one), and the patrol run the runner began for it.
+    for (AppearanceRecord& r : appearance_->List()) {
+      open_water_[{r.station, r.camera_id}] = std::move(r);
+    }
+    run_ = appearance_->RunningPatrol();
     for (const auto& c : config.cameras) {
       measure::PipelineCamera pc;
       pc.id = c.id;
@@ -86,10 +94,15 @@ class PipelinePatrol : public PatrolMeasurement {
     measure::KeyframeStore keyframes;  // this station's, decoded for it only (memory)
     std::map<int, ReferenceRecord> used;
     LoadKeyframes(st.station, frames, &keyframes, &used);
+    measure::AppearanceStore appearance;  // this station's open-water references
+    const std::set<int> with_reference = LoadOpenWater(st.station, frames, &appearance);
+    for (const auto& f : frames) {
+      reported_[{st.station, cameras_[f.camera].id}] = {f.pan_deg, f.tilt_deg, f.zoom};
+    }
     try {
-      results_.push_back(measure::ProcessStation(st.station, frames, cameras_,
-                                                 config_.site.shoreline_enu,
-                                                 config_.site.surface_up_m, &keyframes, options_));
+      results_.push_back(measure::ProcessStation(
+          st.station, frames, cameras_, config_.site.shoreline_enu, config_.site.surface_up_m,
+          &keyframes, options_, &appearance));
     } catch (const std::exception& e) {
       spdlog::error("station {}: measurement failed: {}", st.station, e.what());
       return out;
@@ -109,7 +122,8 @@ class PipelinePatrol : public PatrolMeasurement {
                         {"decision", r.segmentation.decision},
                         {"edges", r.edges.size()},
                         {"depression_correction_deg", r.depression_correction_deg},
-                        {"keyframe", used.count(r.camera) > 0}};
+                        {"keyframe", used.count(r.camera) > 0},
+                        {"open_water_reference", with_reference.count(r.camera) > 0}};
       if (r.refinement) {
         s.segmentation["registration"] = {{"accepted", r.refinement->accepted},
                                           {"reason", r.refinement->reason},
@@ -147,6 +161,7 @@ class PipelinePatrol : public PatrolMeasurement {
       m.note = "no station gave frames to measure";
       return m;
     }
+    RecordDeclaredOpenWater();
     std::vector<measure::StationResult> as_measured = results_;  // the images are shared
     roll_->Apply(cameras_, config_.site.surface_up_m, options_, &results_);
     measure::IceMap map = measure::MergePatrol(results_, cameras_, config_.site.shoreline_enu,
@@ -225,6 +240,84 @@ class PipelinePatrol : public PatrolMeasurement {
     }
   }
 
+  // The station's open-water references of its cameras whose stored pose matches the frame's,
+  // into `store`; returns those cameras. A reference's frame count stays in the record (the
+  // segmentation reads only its statistics).
+  std::set<int> LoadOpenWater(const std::string& station,
+                              const std::vector<measure::StationFrame>& frames,
+                              measure::AppearanceStore* store) {
+    std::set<int> loaded;
+    for (const auto& f : frames) {
+      const std::string& id = cameras_[f.camera].id;
+      auto it = open_water_.find({station, id});
+      if (it == open_water_.end()) continue;
+      std::string why;
+      if (!PoseMatches(it->second.reported, {f.pan_deg, f.tilt_deg, f.zoom}, policy_, &why)) {
+        spdlog::info("station {} [{}]: open-water reference not used ({})", station, id, why);
+        continue;
+      }
+      try {
+        store->AddOpenWater(station, id, AppearanceStatsFromJson(it->second));
+        loaded.insert(f.camera);
+      } catch (const std::exception& e) {
+        spdlog::error("station {} [{}]: {}: not used", station, id, e.what());
+      }
+    }
+    return loaded;
+  }
+
+  // While the operator's open-water declaration is active: every station's surface of this
+  // patrol folded into its camera's reference (measure::RecordOpenWater, AddToReference; a
+  // reference at another pose, or unreadable, is started afresh), stored with the patrol counted
+  // against the declaration.
+  void RecordDeclaredOpenWater() {
+    const Clock::time_point now = Clock::now();
+    const std::optional<OpenWaterDeclaration> declared = appearance_->Active(now);
+    if (!declared) return;
+    measure::AppearanceStore seen;  // this patrol's surfaces, one frame each
+    for (const auto& r : results_) measure::RecordOpenWater(r, cameras_, &seen);
+    std::vector<AppearanceRecord> records;
+    for (const auto& [key, pose] : reported_) {
+      const measure::AppearanceReference* frame = seen.Find(key.first, key.second);
+      if (frame == nullptr) continue;
+      AppearanceRecord rec;
+      measure::AppearanceReference ref;
+      auto old = open_water_.find(key);
+      if (old != open_water_.end() && PoseMatches(old->second.reported, pose, policy_, nullptr)) {
+        try {
+          ref = AppearanceReferenceOf(old->second);
+          rec = old->second;
+        } catch (const std::exception& e) {
+          spdlog::warn("station {} [{}]: {}: started afresh", key.first, key.second, e.what());
+          ref = {};
+        }
+      }
+      if (ref.frames == 0) {
+        rec = {};
+        rec.station = key.first;
+        rec.camera_id = key.second;
+        rec.recorded = now;
+      }
+      measure::AddToReference(frame->open_water, &ref);
+      rec.stats_json = AppearanceStatsToJson(ref.open_water);
+      rec.frames = ref.frames;
+      rec.updated = now;
+      rec.reported = pose;
+      rec.declaration_id = declared->id;
+      rec.patrol_run_id = run_ ? std::optional<std::int64_t>(run_->first) : std::nullopt;
+      rec.patrol = run_ ? run_->second : "";
+      records.push_back(std::move(rec));
+    }
+    if (!appearance_->Record(declared->id, now, records)) {
+      spdlog::warn("open-water declaration {} ended during the patrol: nothing recorded",
+                   declared->id);
+      return;
+    }
+    spdlog::info("open water declared ({}): {} station view(s) recorded as open-water references "
+                 "(patrol {} of {})",
+                 declared->id, records.size(), declared->patrols_done + 1, declared->patrols);
+  }
+
   // Keyframes for the cameras that had none (or a poor one for refresh_patrols patrols), from
   // this frame when its pose fits the shoreline or the markers; the quality of the others.
   void UpdateKeyframes(const StationObservations& st,
@@ -278,8 +371,12 @@ class PipelinePatrol : public PatrolMeasurement {
   const Config& config_;
   RollLearner* roll_;
   ReferenceBook* references_;
+  AppearanceBook* appearance_;
   ReferencePolicy policy_;
   std::shared_ptr<measure::IceMap>* previous_;
+  std::map<std::pair<std::string, std::string>, AppearanceRecord> open_water_;  // at Begin
+  std::map<std::pair<std::string, std::string>, drivers::PtzPosition> reported_;  // this patrol
+  std::optional<std::pair<std::int64_t, std::string>> run_;  // its patrol run, if stored
   std::vector<std::string> calibration_keys_;  // by camera index
   std::vector<measure::PipelineCamera> cameras_;
   std::map<std::string, int> index_;
@@ -290,7 +387,10 @@ class PipelinePatrol : public PatrolMeasurement {
 class PipelineMeasurer : public StationMeasurer {
  public:
   PipelineMeasurer(const Config& config, Store* store)
-      : store_(store), references_(store), roll_(MakeRollLearner(config, store)) {
+      : store_(store),
+        references_(store),
+        appearance_(store),
+        roll_(MakeRollLearner(config, store)) {
     policy_.Check();
     if (config.site.calibration_file.empty()) return;
     std::ifstream in(config.site.calibration_file);
@@ -314,7 +414,7 @@ class PipelineMeasurer : public StationMeasurer {
 
   std::unique_ptr<PatrolMeasurement> Begin(const Config& config) override {
     return std::make_unique<PipelinePatrol>(config, calibrations_, roll_.get(), &references_,
-                                            policy_, &previous_map_);
+                                            &appearance_, policy_, &previous_map_);
   }
 
   LearntCounts ForgetLearnt() override {
@@ -342,6 +442,7 @@ class PipelineMeasurer : public StationMeasurer {
   Store* store_;
   Calibrations calibrations_;
   ReferenceBook references_;
+  AppearanceBook appearance_;
   ReferencePolicy policy_;
   std::unique_ptr<RollLearner> roll_;
   std::shared_ptr<measure::IceMap> previous_map_;  // the last patrol's raster (memory only)
