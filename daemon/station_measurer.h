@@ -96,7 +96,9 @@ class StationMeasurer {
 
 // measurement.method "fixed": reports fixed_area_m2 scaled by the stations covered (tests, dry
 // runs). "stereo": the measure/ pipeline; what it learns is kept in `store` (null: in memory,
-// and the learnt roll in roll_selfcal.json beside the database).
+// and the learnt roll in roll_selfcal.json beside the database). The open-water appearance
+// references need the store: they are recorded only under an open-water declaration stored
+// there (Store::DeclareOpenWater), and without a store none is recorded or used.
 std::unique_ptr<StationMeasurer> MakeStationMeasurer(const Config& config, Store* store = nullptr);
 
 // Share of stations at which every targeted camera delivered a frame.
