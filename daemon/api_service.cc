@@ -91,16 +91,16 @@ OpenWaterRequest ValidateOpenWaterRequest(const std::string& body) {
     if (key == "patrols") {
       if (!value.is_number_integer() || value.get<std::int64_t>() < 1 ||
           value.get<std::int64_t>() > kMaxOpenWaterPatrols) {
-        throw ApiError(ErrorCode::kBadParameter,
-                       "body.patrols=" + value.dump() + ": expected an integer in [1, " +
-                           std::to_string(kMaxOpenWaterPatrols) + "]");
+        throw ApiError(ErrorCode::kBadParameter, "body.patrols=" + value.dump() +
+                                                     ": expected an integer in [1, " +
+                                                     std::to_string(kMaxOpenWaterPatrols) + "]");
       }
       r.patrols = value.get<int>();
     } else if (key == "expires_in_h") {
       if (!value.is_number() || !(value.get<double>() > 0.0) ||
           value.get<double>() > kMaxOpenWaterHours) {
-        throw ApiError(ErrorCode::kBadParameter, "body.expires_in_h=" + value.dump() +
-                                                     ": expected hours in (0, 720]");
+        throw ApiError(ErrorCode::kBadParameter,
+                       "body.expires_in_h=" + value.dump() + ": expected hours in (0, 720]");
       }
       r.expires_in_h = value.get<double>();
     } else if (key == "note") {
@@ -298,8 +298,8 @@ Json ApiService::References() {
 Json ApiService::DeclareOpenWater(const OpenWaterRequest& request) {
   OpenWaterDeclaration d;
   d.declared = Clock::now();
-  d.expires = d.declared + std::chrono::milliseconds(
-                               static_cast<std::int64_t>(std::llround(request.expires_in_h * 3.6e6)));
+  d.expires = d.declared + std::chrono::milliseconds(static_cast<std::int64_t>(
+                               std::llround(request.expires_in_h * 3.6e6)));
   d.patrols = request.patrols;
   d.note = request.note;
   d.id = Guard([&] { return store_->DeclareOpenWater(d); });

@@ -197,8 +197,8 @@ int ReferenceBook::ClearMemory() {
 // ---- open-water appearance references ----
 
 std::string AppearanceStatsToJson(const measure::SurfaceStats& s) {
-  return nlohmann::json{{"pixels", s.pixels}, {"l", s.l},   {"l_spread", s.l_spread},
-                        {"a", s.a},           {"b", s.b},   {"texture", s.texture}}
+  return nlohmann::json{{"pixels", s.pixels}, {"l", s.l}, {"l_spread", s.l_spread},
+                        {"a", s.a},           {"b", s.b}, {"texture", s.texture}}
       .dump();
 }
 

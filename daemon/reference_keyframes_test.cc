@@ -338,7 +338,8 @@ TEST_F(DaemonReferenceSimTest, OpenWaterReferencesAreRecordedOnlyWhenDeclaredAnd
   for (const auto& c : cfg_.cameras) {
     const nlohmann::json& s = Stats(m, c.id);
     EXPECT_TRUE(s.at("open_water_reference").get<bool>()) << c.id;
-    EXPECT_NE(Decision(s).find("open-water reference"), std::string::npos) << c.id << ": " << s.dump();
+    EXPECT_NE(Decision(s).find("open-water reference"), std::string::npos)
+        << c.id << ": " << s.dump();
     EXPECT_EQ(Decision(s).substr(Decision(s).size() - 5), "water") << c.id << ": " << s.dump();
     EXPECT_EQ(s.at("ice_pixels").get<long>(), 0) << c.id;
     EXPECT_GT(s.at("water_pixels").get<long>(), 1000) << c.id << ": decided, not unobserved";

@@ -252,7 +252,8 @@ TEST_F(DaemonRestTest, OpenWaterIsDeclaredListedAndResetWithTheToken) {
   }
   EXPECT_FALSE(store_->ActiveOpenWater(Clock::now()).has_value()) << "bad bodies declare nothing";
 
-  auto ok = post(token, R"({"patrols": 2, "expires_in_h": 6, "note": "autumn, after commissioning"})");
+  auto ok =
+      post(token, R"({"patrols": 2, "expires_in_h": 6, "note": "autumn, after commissioning"})");
   ASSERT_EQ(ok->status, 202) << ok->body;
   const Json d = Json::parse(ok->body);
   EXPECT_EQ(d["declaration"]["patrols"], 2);

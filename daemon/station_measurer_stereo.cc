@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
-#include <set>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "daemon/reference_keyframes.h"
 #include "daemon/roll_learner.h"
@@ -100,9 +100,9 @@ class PipelinePatrol : public PatrolMeasurement {
       reported_[{st.station, cameras_[f.camera].id}] = {f.pan_deg, f.tilt_deg, f.zoom};
     }
     try {
-      results_.push_back(measure::ProcessStation(
-          st.station, frames, cameras_, config_.site.shoreline_enu, config_.site.surface_up_m,
-          &keyframes, options_, &appearance));
+      results_.push_back(
+          measure::ProcessStation(st.station, frames, cameras_, config_.site.shoreline_enu,
+                                  config_.site.surface_up_m, &keyframes, options_, &appearance));
     } catch (const std::exception& e) {
       spdlog::error("station {}: measurement failed: {}", st.station, e.what());
       return out;
@@ -313,9 +313,10 @@ class PipelinePatrol : public PatrolMeasurement {
                    declared->id);
       return;
     }
-    spdlog::info("open water declared ({}): {} station view(s) recorded as open-water references "
-                 "(patrol {} of {})",
-                 declared->id, records.size(), declared->patrols_done + 1, declared->patrols);
+    spdlog::info(
+        "open water declared ({}): {} station view(s) recorded as open-water references "
+        "(patrol {} of {})",
+        declared->id, records.size(), declared->patrols_done + 1, declared->patrols);
   }
 
   // Keyframes for the cameras that had none (or a poor one for refresh_patrols patrols), from
@@ -374,7 +375,7 @@ class PipelinePatrol : public PatrolMeasurement {
   AppearanceBook* appearance_;
   ReferencePolicy policy_;
   std::shared_ptr<measure::IceMap>* previous_;
-  std::map<std::pair<std::string, std::string>, AppearanceRecord> open_water_;  // at Begin
+  std::map<std::pair<std::string, std::string>, AppearanceRecord> open_water_;    // at Begin
   std::map<std::pair<std::string, std::string>, drivers::PtzPosition> reported_;  // this patrol
   std::optional<std::pair<std::int64_t, std::string>> run_;  // its patrol run, if stored
   std::vector<std::string> calibration_keys_;  // by camera index

@@ -116,10 +116,10 @@ struct AppearanceRecord {
   int frames = 0;                 // frames folded into it (>= 1 once stored)
   Clock::time_point recorded;     // the first frame folded in
   Clock::time_point updated;      // the last
-  std::string patrol;                          // the patrol of the last frame
+  std::string patrol;             // the patrol of the last frame
   std::optional<std::int64_t> patrol_run_id;   // its run (patrol_runs.id), if known
   std::optional<std::int64_t> declaration_id;  // the declaration it was recorded under
-  drivers::PtzPosition reported;  // the head's reported pose of the frames
+  drivers::PtzPosition reported;               // the head's reported pose of the frames
 };
 
 // The operator's word that the reservoir is open water (POST /api/v1/references/open-water):
