@@ -19,6 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "daemon/reference_keyframes.h"
+#include "daemon/store.h"
 #include "measure/calibration.h"
 #include "tests/camsim_process.h"
 #include "tests/e2e/daemon_process.h"
@@ -232,6 +234,63 @@ TEST_F(CommissionCamsimTest, HeadThatNeverArrivesIsReported) {
   EXPECT_FALSE(fs::exists(dir + "/calibration.json"));
 }
 
+// Commissioning in autumn, the reservoir open: `--references` shoots each patrol station once after
+// the calibration and leaves its reference keyframes in the daemon's database, no open-water
+// reference (not declared); a rerun with `--open-water` (the calibration's shots replayed) adds
+// each station's open-water reference per camera, with its patrol run, and no declaration stays
+// open. Read back with the daemon's own store.
+TEST_F(CommissionCamsimTest, ReferencesAndOpenWaterGoToTheDaemonsDatabase) {
+  const std::string dir = TestDir("open-water");
+  testing::CamsimProcess camsim({"--time", "2026-11-26T12:00:00Z", "--fps", "5"}, 60.0);
+  const std::string config = WriteSiteConfig(dir, camsim);
+  const std::string db = ReadJson(config)["storage"]["database"];
+  const IcewatchRun first =
+      RunIcewatch(dir, {"commission", "--config", config, "--out", dir + "/out", "--references"});
+  ASSERT_EQ(first.exit_code, 0) << first.stderr_text;
+  ExpectCalibrated(dir, ReservoirA());
+  Json refs = ReadJson(dir + "/out/report.json")["references"];
+  std::printf("--references: %.0f s, %s\n", first.seconds, refs.dump().c_str());
+  const int stations = refs["stations"];
+  ASSERT_GT(stations, 0);
+  EXPECT_EQ(refs["stations_ok"], stations);
+  EXPECT_GT(refs["keyframes_stored"].get<int>(), 0);
+  EXPECT_EQ(refs["open_water_references_stored"], 0) << "open water not declared";
+  int keyframes = 0;
+  {
+    daemon::Store store(db);
+    keyframes = static_cast<int>(store.ReferenceList().size());
+    EXPECT_EQ(keyframes, refs["keyframes_stored"].get<int>());
+    EXPECT_TRUE(store.AppearanceList().empty());
+    EXPECT_FALSE(store.ActiveOpenWater(daemon::Clock::now()).has_value());
+    auto run = store.LastRun(refs["patrol"]);
+    ASSERT_TRUE(run.has_value());
+    EXPECT_EQ(run->trigger, "commission");
+    EXPECT_EQ(run->status, "ok");
+  }
+
+  const IcewatchRun second =
+      RunIcewatch(dir, {"commission", "--config", config, "--out", dir + "/out", "--open-water"});
+  ASSERT_EQ(second.exit_code, 0) << second.stderr_text;
+  refs = ReadJson(dir + "/out/report.json")["references"];
+  std::printf("--open-water: %.0f s, %s\n", second.seconds, refs.dump().c_str());
+  const int views = static_cast<int>(refs["views"].size());
+  EXPECT_GE(views, stations);
+  EXPECT_EQ(refs["open_water_references_stored"], views);
+  daemon::Store store(db);
+  const auto open_water = store.AppearanceList();
+  ASSERT_EQ(static_cast<int>(open_water.size()), views);
+  for (const auto& a : open_water) {
+    SCOPED_TRACE(a.station + " " + a.camera_id);
+    EXPECT_EQ(a.frames, 1);
+    EXPECT_EQ(a.patrol_run_id, refs["patrol_run_id"].get<std::int64_t>());
+    EXPECT_EQ(a.patrol, refs["patrol"]);
+    EXPECT_TRUE(a.declaration_id.has_value());
+    EXPECT_GT(daemon::AppearanceStatsFromJson(a).pixels, 1000);
+  }
+  EXPECT_FALSE(store.ActiveOpenWater(daemon::Clock::now()).has_value()) << "declaration consumed";
+  EXPECT_GE(static_cast<int>(store.ReferenceList().size()), keyframes) << "keyframes kept";
+}
+
 TEST_F(CommissionCamsimTest, BadInputsNameTheArgument) {
   const std::string dir = TestDir("bad");
   testing::CamsimProcess camsim({"--time", kSceneTime, "--fps", "1"}, 60.0);
@@ -249,6 +308,10 @@ TEST_F(CommissionCamsimTest, BadInputsNameTheArgument) {
   run = RunIcewatch(dir, {"commission", "--config", config, "--tilt-range", "10"});
   EXPECT_EQ(run.exit_code, 2);
   EXPECT_NE(run.stderr_text.find("--tilt-range"), std::string::npos) << run.stderr_text;
+  run = RunIcewatch(dir, {"commission", "--config", config, "--patrol", "hourly"});
+  EXPECT_EQ(run.exit_code, 2);
+  EXPECT_NE(run.stderr_text.find("--patrol: only with --references"), std::string::npos)
+      << run.stderr_text;
 }
 
 }  // namespace

@@ -5,7 +5,10 @@
 // Levenberg-Marquardt (measure/gcp_survey.h, the procedure `icewatch calibrate --scenario` and
 // the benchmark run), and write the calibration file where the daemon reads it.
 // Every shot is recorded in --out as it is taken: a rerun after an interruption replays them and
-// goes on from the first shot not taken.
+// goes on from the first shot not taken. With --references (or --open-water), each station of a
+// patrol is then shot once and measured by the daemon's own measurer into the daemon's database:
+// the stations' reference keyframes and, with --open-water (the reservoir open, in autumn), their
+// open-water appearance references.
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -26,8 +29,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "daemon/calibration_mounts.h"
 #include "daemon/camera_factory.h"
 #include "daemon/config.h"
+#include "daemon/patrol_runner.h"
+#include "daemon/station_measurer.h"
+#include "daemon/store.h"
 #include "drivers/http/http_client.h"
 #include "drivers/snapshot/snapshot_frame_source.h"
 #include "drivers/wait_idle.h"
@@ -48,6 +55,7 @@ constexpr const char* kUsage =
     "         [--marker-side-m M] [--max-rms-deg D] [--move-tolerance-deg D]\n"
     "         [--tilt-range MIN,MAX] [--full-sweep] [--restart] [--save-frames]\n"
     "         [--frames auto|snapshot|rtsp] [--rtsp-lag-s S]\n"
+    "         [--references [--open-water] [--patrol NAME]]\n"
     "  Calibrates the PTZ cameras of icewatchd's config SITE.json from the site's GCP markers\n"
     "  (site.gcps; the ArUco DICT_4X4_50 id printed on a GCP's board is its place in site.gcps,\n"
     "  0-based), over the cameras' drivers (cameras[].driver, url, credentials, position, lens).\n"
@@ -65,6 +73,12 @@ constexpr const char* kUsage =
     "  --frames (auto): snapshot (fetched once the head holds still: no stream latency; auto\n"
     "      takes it when the camera offers one) or rtsp (the stream's frames from --rtsp-lag-s,\n"
     "      default 1 s, after the head holds still: more than the stream's latency)\n"
+    "  --references: once every camera is calibrated, shoot each station of the patrol (--patrol,\n"
+    "      default the config's first) once and measure it as icewatchd does, into the daemon's\n"
+    "      database (storage.database): each station's reference keyframe per camera\n"
+    "  --open-water: with --references; the reservoir is open water now (autumn): the same\n"
+    "      patrol also records each station's open-water reference (the segmentation's site\n"
+    "      memory; never declare it with ice on the reservoir)\n"
     "  Writes site.calibration_file (DIR/calibration.json if the config names none). Progress on\n"
     "  stderr, the report on stdout. Exit 0: every camera calibrated; 1: one failed (the report\n"
     "  and stderr say why and what to do); 2: bad input.\n";
@@ -78,6 +92,9 @@ struct CommissionOptions {
   double tilt_min_deg = -90.0, tilt_max_deg = 90.0;
   bool save_frames = false;
   bool restart = false;
+  bool references = false;  // shoot the patrol's stations after the calibration
+  bool open_water = false;  // and record their open-water references
+  std::string patrol;       // "": the config's first
   std::string frames = "auto";  // auto (snapshot if offered) | snapshot | rtsp
   double rtsp_lag_s = 1.0;       // a stream frame counts from this long after the move
 };
@@ -610,6 +627,116 @@ CameraOutcome CommissionCamera(const daemon::CameraConfig& cc,
   return oc;
 }
 
+// After the calibration: each station of the patrol shot once (all cameras at a station move
+// together, as icewatchd's visit) and measured by icewatchd's own measurer into its database, so
+// that the daemon starts with every station's keyframe and, with open_water, its open-water
+// reference. config: the site config with the calibration file just written.
+Json ShootPatrolReferences(daemon::Config config, const std::string& cal_path,
+                           const CommissionOptions& options, Log& log) {
+  config.site.calibration_file = cal_path;
+  for (const auto& p : daemon::ApplyCalibrationMounts(&config)) {
+    log("references", "calibration: " + p);
+  }
+  if (config.measurement.method != "stereo") {
+    throw tools::UsageError("--references: $.measurement.method is \"" +
+                            config.measurement.method + "\"; references need \"stereo\"");
+  }
+  if (config.patrols.empty()) throw tools::UsageError("--references: $.patrols: none");
+  const daemon::PatrolConfig* patrol =
+      options.patrol.empty() ? &config.patrols.front() : config.FindPatrol(options.patrol);
+  if (patrol == nullptr) {
+    throw tools::UsageError("--patrol: " + options.patrol + " is not a patrol of the config");
+  }
+  const std::vector<daemon::StationConfig> stations = daemon::PatrolStations(config, *patrol);
+  std::map<std::string, std::unique_ptr<CameraHead>> heads;
+  for (const auto& c : config.cameras) {
+    heads[c.id] = std::make_unique<CameraHead>(c, options, [&log, id = c.id](const std::string& m) {
+      log(id, m);
+    });
+  }
+  const std::string& db = config.storage.database;
+  if (!fs::path(db).parent_path().empty()) fs::create_directories(fs::path(db).parent_path());
+  daemon::Store store(db);
+  if (options.open_water) {
+    daemon::OpenWaterDeclaration d;
+    d.declared = daemon::Clock::now();
+    d.expires = d.declared + std::chrono::hours(1);
+    d.patrols = 1;
+    d.note = "icewatch commission --open-water";
+    store.DeclareOpenWater(d);
+  }
+  const daemon::Clock::time_point started = daemon::Clock::now();
+  daemon::PatrolRunRecord run;
+  run.id = store.BeginPatrolRun(patrol->name, "commission", started);
+  const std::unique_ptr<daemon::StationMeasurer> measurer =
+      daemon::MakeStationMeasurer(config, &store);
+  const std::unique_ptr<daemon::PatrolMeasurement> measuring = measurer->Begin(config);
+  Json views = Json::array();
+  for (const auto& st : stations) {
+    daemon::StationObservations obs;
+    obs.station = st.name;
+    std::vector<std::string> ids;
+    for (const auto& [id, target] : st.targets) {
+      if (heads.count(id) && target.position) ids.push_back(id);
+      if (!target.position) log(id, "station " + st.name + ": a preset target: not shot");
+    }
+    obs.captures.resize(ids.size());
+    std::vector<std::thread> threads;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+      threads.emplace_back([&, k] {
+        daemon::StationCapture& cap = obs.captures[k];
+        cap.camera_id = ids[k];
+        cap.station = st.name;
+        const std::string what = "station " + st.name;
+        try {
+          CameraHead& head = *heads.at(ids[k]);
+          head.Move(what, *st.targets.at(ids[k]).position, true);
+          cv::Mat image = head.FreshFrame(what);
+          cap.frame = drivers::Frame{image, drivers::Clock::now(), 0};
+          cap.reported = head.Position(what);
+        } catch (const std::exception& e) {
+          cap.status = "camera_down";
+          cap.detail = e.what();
+          log(ids[k], "FAILED: " + std::string(e.what()));
+        }
+      });
+    }
+    for (auto& t : threads) t.join();
+    bool ok = !obs.captures.empty();
+    for (const auto& c : obs.captures) ok = ok && c.ok();
+    (ok ? run.stations_ok : run.stations_failed) += 1;
+    for (const auto& s : measuring->AddStation(obs)) {
+      views.push_back({{"station", s.station},
+                       {"camera_id", s.camera_id},
+                       {"decision", s.segmentation.value("decision", "")},
+                       {"ice_fraction", s.segmentation.value("ice_fraction", 0.0)}});
+    }
+    log("references", "station " + st.name + (ok ? " shot" : " incomplete"));
+  }
+  const daemon::IceMeasurement m = measuring->Finish();
+  run.patrol = patrol->name;
+  run.finished = daemon::Clock::now();
+  run.status = run.stations_failed == 0 ? "ok" : (run.stations_ok > 0 ? "partial" : "failed");
+  run.duration_s = std::chrono::duration<double>(*run.finished - started).count();
+  run.detail = options.open_water ? "commission --open-water" : "commission --references";
+  store.FinishPatrolRun(run);
+  int keyframes = 0, open_water = 0;
+  const std::vector<daemon::ReferenceRecord> all_keyframes = store.ReferenceList();
+  for (const auto& r : all_keyframes) keyframes += r.time >= started ? 1 : 0;
+  for (const auto& a : store.AppearanceList()) open_water += a.updated >= started ? 1 : 0;
+  return {{"database", db},
+          {"patrol", patrol->name},
+          {"patrol_run_id", run.id},
+          {"stations", stations.size()},
+          {"stations_ok", run.stations_ok},
+          {"keyframes_stored", keyframes},  // built by this run (a rerun registers to them)
+          {"keyframes_total", all_keyframes.size()},
+          {"open_water_declared", options.open_water},
+          {"open_water_references_stored", open_water},
+          {"area_m2", m.area_m2 ? Json(*m.area_m2) : Json()},
+          {"views", views}};
+}
+
 Json OutcomeJson(const CameraOutcome& oc) {
   Json j;
   j["status"] = oc.ok ? "ok" : "failed";
@@ -698,6 +825,12 @@ CommissionOptions ParseOptions(const tools::Args& args) {
     throw tools::UsageError("--rtsp-lag-s: must be in [0, 30]");
   }
   o.restart = args.Flag("restart");
+  o.open_water = args.Flag("open-water");
+  o.references = args.Flag("references") || o.open_water;
+  o.patrol = args.Str("patrol", "");
+  if (!o.references && !o.patrol.empty()) {
+    throw tools::UsageError("--patrol: only with --references or --open-water");
+  }
   try {
     o.survey.Check();
   } catch (const std::invalid_argument& e) {
@@ -709,14 +842,15 @@ CommissionOptions ParseOptions(const tools::Args& args) {
 }  // namespace
 
 int RunCommission(const Argv& argv) {
-  const tools::Args args(argv, {"help", "full-sweep", "restart", "save-frames"});
+  const tools::Args args(argv, {"help", "full-sweep", "restart", "save-frames", "references",
+                                "open-water"});
   if (args.HelpRequested()) {
     std::fputs(kUsage, stdout);
     return 0;
   }
   args.RejectUnknown({"help", "config", "out", "cameras", "marker-side-m", "max-rms-deg",
                       "move-tolerance-deg", "tilt-range", "full-sweep", "restart", "save-frames",
-                      "frames", "rtsp-lag-s"});
+                      "frames", "rtsp-lag-s", "references", "open-water", "patrol"});
   const std::string config_path = args.Str("config");
   daemon::Config config;
   try {
@@ -800,6 +934,26 @@ int RunCommission(const Argv& argv) {
   report["elapsed_s"] = elapsed;
   report["cameras"] = Json::object();
   for (const auto& oc : outcomes) report["cameras"][oc.id] = OutcomeJson(oc);
+  bool references_ok = true;
+  if (options.references) {
+    if (!all_ok || !any_written) {
+      report["references"] = {{"error", "not shot: a camera was not calibrated"}};
+      references_ok = false;
+    } else {
+      log("references", "shooting the patrol's stations for the daemon's references");
+      try {
+        report["references"] = ShootPatrolReferences(config, cal_path, options, log);
+        references_ok = report["references"]["stations_ok"].get<int>() ==
+                        report["references"]["stations"].get<int>();
+      } catch (const tools::UsageError&) {
+        throw;
+      } catch (const std::exception& e) {
+        report["references"] = {{"error", e.what()}};
+        log("references", std::string("FAILED: ") + e.what());
+        references_ok = false;
+      }
+    }
+  }
   WriteAtomically(out_dir + "/report.json", report);
   std::printf("%s\n", report.dump(2).c_str());
   for (const auto& oc : outcomes) {
@@ -822,7 +976,16 @@ int RunCommission(const Argv& argv) {
     std::fprintf(stderr, "some cameras failed (see above); fix the cause and rerun the same "
                          "command: the shots taken are replayed from %s\n", out_dir.c_str());
   }
-  return all_ok ? 0 : 1;
+  if (options.references && references_ok) {
+    const Json& r = report["references"];
+    std::fprintf(stderr,
+                 "references: %d keyframe(s) built (%d in all), %d open-water reference(s) "
+                 "recorded, in %s\n",
+                 r["keyframes_stored"].get<int>(), r["keyframes_total"].get<int>(),
+                 r["open_water_references_stored"].get<int>(),
+                 r["database"].get<std::string>().c_str());
+  }
+  return all_ok && references_ok ? 0 : 1;
 }
 
 }  // namespace icewatch::cli
