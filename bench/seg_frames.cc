@@ -76,7 +76,8 @@ int ForEachSegFrame(const std::string& scenario_path, const SegFrameOptions& opt
       if (!epoch.polygons.empty() && u(rng) < options.surface_swap) {
         epoch.surface = static_cast<sim::IceSurface>(static_cast<int>(3.0 * u(rng)) % 3);
       }
-      epoch.appearance = sim::RandomAppearance(static_cast<unsigned>(rng()), epoch.surface);
+      epoch.appearance = sim::RandomAppearance(static_cast<unsigned>(rng()), epoch.surface,
+                                               !epoch.polygons.empty());
       const auto& cam =
           scenario.cameras[static_cast<size_t>(u(rng) * 1e6) % scenario.cameras.size()];
       const Eigen::Vector2d aim = RandomReservoirPoint(scenario, rng);
@@ -127,7 +128,8 @@ int ForEachSegFrame(const std::string& scenario_path, const SegFrameOptions& opt
             {"reflection", a.reflection},
             {"ripple", a.ripple},
             {"wet", a.wet},
-            {"treeline_m", a.treeline_m}}}};
+            {"treeline_m", a.treeline_m},
+            {"land_snow", a.land_snow}}}};
       visit(sf);
     }
     epoch.surface = scenario_surface;

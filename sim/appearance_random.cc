@@ -110,7 +110,7 @@ double DiffuseLight(const Appearance& a) {
   return (0.78 + 0.22 * sun_term) * a.light;
 }
 
-Appearance RandomAppearance(unsigned seed, IceSurface surface) {
+Appearance RandomAppearance(unsigned seed, IceSurface surface, bool ice_present) {
   Rng rng(0x1CE0A77EA2ULL ^ (static_cast<std::uint64_t>(seed) << 8) ^
           static_cast<std::uint64_t>(surface));
   Appearance a;
@@ -164,6 +164,13 @@ Appearance RandomAppearance(unsigned seed, IceSurface surface) {
   }
   a.noise_sigma = rng.Uniform(1.0, 3.5);
   a.jpeg_quality = static_cast<int>(std::lround(rng.Uniform(70.0, 92.0)));
+  // Snow on the land: the lake holds snow only in a snowy spell, and then the shore is white
+  // too (bare patches where the wind or the sun took it); bare ice comes with or without snow
+  // on the land; open water with snow on the land is an early snowfall before freeze-up.
+  const double p_snowy = !ice_present                  ? 0.1
+                         : surface == IceSurface::kSnow ? 0.9
+                                                        : 0.4;
+  a.land_snow = rng.Chance(p_snowy) ? rng.Uniform(0.6, 1.0) : rng.Uniform(0.0, 0.2);
   return a;
 }
 

@@ -21,7 +21,12 @@ namespace icewatch::sim {
 
 // A plausible random appearance for an epoch of this surface, deterministic in seed (the same
 // seed and surface give the same fields on every platform).
-Appearance RandomAppearance(unsigned seed, IceSurface surface);
+// Land snow (Appearance::land_snow) follows the season the surface implies: snow on the lake
+// means snow on the land nearly always; grey or clear ice sometimes under snow-covered land; an
+// epoch without ice (ice_present false: open water in late autumn or after the melt) rarely.
+// The land-snow draw comes last, so every other field is the same for both values of
+// ice_present.
+Appearance RandomAppearance(unsigned seed, IceSurface surface, bool ice_present = true);
 
 // A short class name for reports: comma-separated parts "<ice>, <sky>, water <tint>[ mirror]"
 // and ", fog" or ", haze" when the visibility is short, e.g. "snow dull, overcast, water dark

@@ -63,7 +63,8 @@ nlohmann::json ToJson(const Appearance& a) {
           {"grey_ice_bgr", ToJson(a.grey_ice_bgr)},
           {"clear_ice_bgr", ToJson(a.clear_ice_bgr)},
           {"wet", a.wet},
-          {"treeline_m", a.treeline_m}};
+          {"treeline_m", a.treeline_m},
+          {"land_snow", a.land_snow}};
 }
 
 // ---- parsing ----
@@ -395,6 +396,35 @@ TEST(AppearanceRenderTest, SurfaceColourOverridesApply) {
   EXPECT_LT(MeanLab(clear, kMaskIce)[0], MeanLab(clear_default, kMaskIce)[0] - 5.0);
 }
 
+TEST(AppearanceRenderTest, LandSnowWhitensTheOpenGroundOnly) {
+  // Overcast dull snow: the land's snow must match the lake's snow under the same light.
+  const nlohmann::json dull = {{"sky", "overcast"}, {"light", 0.6}};
+  nlohmann::json half = dull, full = dull;
+  half["land_snow"] = 0.5;
+  full["land_snow"] = 1.0;
+  const RenderedFrame bare = RenderWith(dull, kSnowView);
+  const RenderedFrame part = RenderWith(half, kSnowView);
+  const RenderedFrame white = RenderWith(full, kSnowView);
+  // The truth mask is the same: snow on land is land.
+  EXPECT_EQ(cv::countNonZero(bare.truth_mask != white.truth_mask), 0);
+  // Water, ice and sky pixels are untouched.
+  const cv::Mat not_land = bare.truth_mask != kMaskLand;
+  EXPECT_EQ(cv::norm(bare.image, white.image, cv::NORM_INF, not_land), 0.0);
+  // Bare land is far darker than the snow on the lake; fully snow-covered land is within a few
+  // L* of it; half covered lies between, with a share of its pixels near the snow's lightness.
+  const double snow_l = MeanLab(bare, kMaskIce)[0];
+  const double bare_l = MeanLab(bare, kMaskLand)[0];
+  const double white_l = MeanLab(white, kMaskLand)[0];
+  const double part_l = MeanLab(part, kMaskLand)[0];
+  EXPECT_LT(bare_l, snow_l - 15.0);
+  EXPECT_NEAR(white_l, snow_l, 5.0);
+  EXPECT_GT(part_l, bare_l + 5.0);
+  EXPECT_LT(part_l, white_l - 5.0);
+  // Neutral: the snow on land takes snow_bgr's colour, not the grass's.
+  const cv::Vec3d lab = MeanLab(white, kMaskLand);
+  EXPECT_LT(std::hypot(lab[1], lab[2]), 4.0);
+}
+
 // ---- the random draw ----
 
 TEST(RandomAppearanceTest, DeterministicInSeedAndSurface) {
@@ -436,6 +466,33 @@ TEST(RandomAppearanceTest, FieldsPassTheScenarioReadersRanges) {
       }
     }
   }
+}
+
+TEST(RandomAppearanceTest, LandSnowFollowsTheSeason) {
+  int snowy[3] = {0, 0, 0};  // snow lake, grey ice, open water
+  constexpr int kSeeds = 400;
+  for (unsigned seed = 0; seed < kSeeds; ++seed) {
+    const Appearance snow = RandomAppearance(seed, IceSurface::kSnow);
+    const Appearance grey = RandomAppearance(seed, IceSurface::kGrey);
+    const Appearance open = RandomAppearance(seed, IceSurface::kGrey, false);
+    for (const Appearance* a : {&snow, &grey, &open}) {
+      ASSERT_GE(a->land_snow, 0.0);
+      ASSERT_LE(a->land_snow, 1.0);
+    }
+    snowy[0] += snow.land_snow >= 0.5;
+    snowy[1] += grey.land_snow >= 0.5;
+    snowy[2] += open.land_snow >= 0.5;
+    // The land-snow draw is the last: every other field is the same without ice.
+    nlohmann::json g = ToJson(grey), o = ToJson(open);
+    g.erase("land_snow");
+    o.erase("land_snow");
+    EXPECT_EQ(g, o) << seed;
+  }
+  EXPECT_GT(snowy[0], 0.8 * kSeeds);
+  EXPECT_GT(snowy[1], 0.25 * kSeeds);
+  EXPECT_LT(snowy[1], 0.55 * kSeeds);
+  EXPECT_LT(snowy[2], 0.2 * kSeeds);
+  EXPECT_GT(snowy[2], 0);
 }
 
 TEST(RandomAppearanceTest, EveryClassPartIsReachable) {

@@ -211,7 +211,12 @@ Bgr ShadeGround(const Shading& sh, IceSurface surface, std::uint8_t cls, double 
     const float detail = tex_b * (1.0f / 128.0f);
     Bgr c = Mix(kSoil, kGrass, std::clamp(coarse * 1.6f - 0.3f, 0.0f, 1.0f));
     if (shore_sd > -2.5) c = Mix(kGravel, c, static_cast<float>(-shore_sd / 2.5));
-    return c * (sh.light * (0.7f + 0.3f * detail));
+    if (sh.land_snow <= 0.0f) return c * (sh.light * (0.7f + 0.3f * detail));
+    // Snow lies in patches where the coarse noise is low: a share of about land_snow of the
+    // ground (all of it at 1), with a soft edge; grass tufts and ruts show through a little.
+    const float cover =
+        std::clamp((1.4f * sh.land_snow - 0.2f - coarse) * 12.5f + 0.5f, 0.0f, 1.0f);
+    return Mix(c * (0.7f + 0.3f * detail), sh.snow * (0.93f + 0.07f * detail), cover) * sh.light;
   }
   const float ripple = (tex_a - 128) * (1.0f / 128.0f) * sh.ripple_scale;
   if (cls == kMaskIce) {

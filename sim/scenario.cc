@@ -160,6 +160,7 @@ void ReadAppearanceFields(const Node& n, bool all_required, Appearance* a) {
   optional("clear_ice_bgr", [&](const Node& v) { a->clear_ice_bgr = bgr(v); });
   optional("wet", [&](const Node& v) { a->wet = v.Num(0.0, 1.0); });
   optional("treeline_m", [&](const Node& v) { a->treeline_m = v.Num(0.0, 40.0); });
+  optional("land_snow", [&](const Node& v) { a->land_snow = v.Num(0.0, 1.0); });
 }
 
 ScenarioCamera ReadCamera(const Node& n) {

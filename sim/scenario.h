@@ -115,6 +115,10 @@ struct Appearance {
   Eigen::Vector3f clear_ice_bgr = Eigen::Vector3f(66, 62, 56);
   double wet = 0.0;         // 0..1: wetness of the ice surface (darker, more sky reflection)
   double treeline_m = 0.0;  // 0..40: height of the trees beyond the far shore (0 = none)
+  // 0..1: share of the land's open ground (grass, soil, the gravel strip) under snow, in
+  // patches (0 = bare land, as in the first version; 1 = the whole shore white). Snow on land is
+  // the same material as snow_bgr under the same light.
+  double land_snow = 0.0;
 };
 
 enum class IceSurface { kClear, kGrey, kSnow };

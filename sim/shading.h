@@ -57,6 +57,7 @@ struct Shading {
   float reflection = 0.0f;    // Appearance::reflection
   float wet = 0.0f;           // Appearance::wet
   float treeline_m = 0.0f;    // Appearance::treeline_m
+  float land_snow = 0.0f;     // Appearance::land_snow
 };
 
 inline Shading MakeShading(const Appearance& a) {
@@ -89,6 +90,7 @@ inline Shading MakeShading(const Appearance& a) {
   s.reflection = static_cast<float>(a.reflection);
   s.wet = static_cast<float>(a.wet);
   s.treeline_m = static_cast<float>(a.treeline_m);
+  s.land_snow = static_cast<float>(a.land_snow);
   return s;
 }
 
