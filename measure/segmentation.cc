@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -732,6 +733,28 @@ void ToFullResolution(const WorkFrame& w, const cv::Size& frame_size, bool decid
   }
 }
 
+std::string FixedL(double v, int digits = 1) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.*f", digits, v);
+  return buf;
+}
+
+// Whether the water side of the split in lab_w (window coordinates) mirrors the shore above the
+// ROI (SegmentationCueOptions.mirror_*): read on the whole work image's L*, so that the rows
+// above the ROI's window count.
+bool MirrorOfShore(const WorkFrame& w, const cv::Mat1b& lab_w, double dark_above_l,
+                   const SegmentationCueOptions& cues) {
+  cv::Mat lab;
+  cv::cvtColor(w.image, lab, cv::COLOR_BGR2Lab);
+  cv::Mat1b l8;
+  cv::extractChannel(lab, l8, 0);
+  cv::Mat1f l;
+  l8.convertTo(l, CV_32F, 100.0 / 255.0);
+  cv::Mat1b dark(w.image.size(), static_cast<unsigned char>(0));
+  cv::Mat1b(lab_w == kSegWater).copyTo(dark(w.win));
+  return MirrorShare(l, w.roi, dark, dark_above_l, cues) >= cues.mirror_min_share;
+}
+
 }  // namespace
 
 SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
@@ -783,38 +806,95 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
     const SplitTrial trial = BestSplit(f, pts, step, samples, options);
     st.fisher = trial.fisher;
     bool split = trial.split;
-    std::string veto;
-    if (split) {
-      LabelBySplit(f, pts, trial, options, lab_w);
-      const SurfaceStats ice_side =
-          StatsOf(f, pts, step, lab_w, [](unsigned char k) { return k == kSegIce; });
-      if (reference != nullptr && reference->frames > 0 &&
-          MatchesOpenWater(ice_side, *reference, options.cues)) {
-        veto = "the brighter side matches the station's open water";
-      } else if (trial.by_brightness) {
-        st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
-        if (BrightSideIsNotSnow(ice_side, st.context, options.cues)) {
-          veto = "the brighter side is far darker than the shore's bright surfaces";
-        } else if (WaterNearBorderShare(roi_w, lab_w, options.wet_margin_rows * ws.height) >=
-                   options.wet_margin_share) {
-          veto = "the darker side is a rim along the shore: a wet margin";
+    bool by_brightness = trial.by_brightness;
+    std::string veto, how;
+    bool mirrored = false;
+    const auto is_ice = [](unsigned char k) { return k == kSegIce; };
+    const auto is_water = [](unsigned char k) { return k == kSegWater; };
+    // The vetoes of a split labelled into lab_w (empty: none).
+    const auto veto_of = [&](bool brightness, double dark_above_l) -> std::string {
+      const SurfaceStats ice_side = StatsOf(f, pts, step, lab_w, is_ice);
+      if (reference != nullptr && reference->frames > 0) {
+        const SurfaceStats water_side = StatsOf(f, pts, step, lab_w, is_water);
+        // The side nearer the station's open water is the water: only a brighter side that
+        // matches it, and better than the darker side does, vetoes the split.
+        if (MatchesOpenWater(ice_side, *reference, options.cues) &&
+            OpenWaterDistance(ice_side, *reference, options.cues) <
+                OpenWaterDistance(water_side, *reference, options.cues)) {
+          return "the brighter side matches the station's open water";
         }
       }
+      if (!brightness) return "";
+      const SurfaceStats dark_side = StatsOf(f, pts, step, lab_w, is_water);
+      if (ice_side.texture > 2.0 * dark_side.texture + 1.0) {
+        return "the brighter side sparkles: glint";
+      }
+      // Haze over one sheet (see BrightnessVeto).
+      if (dark_side.l >= options.cues.bright_ice_min_l) {
+        return "darker side too bright for water: haze";
+      }
+      if (st.context.band_pixels == 0) {
+        st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
+      }
+      if (BrightSideIsNotSnow(ice_side, st.context, options.cues)) {
+        return "the brighter side is far darker than the shore's bright surfaces";
+      }
+      if (WaterNearBorderShare(roi_w, lab_w, options.wet_margin_rows * ws.height) >=
+          options.wet_margin_share) {
+        return "the darker side is a rim along the shore: a wet margin";
+      }
+      if (MirrorOfShore(w, lab_w, dark_above_l, options.cues)) {
+        mirrored = true;
+        return "the darker side mirrors the far shore: reflections on calm water";
+      }
+      return "";
+    };
+    if (split) {
+      LabelBySplit(f, pts, trial, options, lab_w);
+      const SurfaceStats ice_side = StatsOf(f, pts, step, lab_w, is_ice);
+      const SurfaceStats water_side = StatsOf(f, pts, step, lab_w, is_water);
+      veto = veto_of(trial.by_brightness, 0.5 * (ice_side.l + water_side.l));
       split = veto.empty();
+      how = std::string("two classes (") + std::to_string(trial.k) + " clusters, " +
+            (trial.by_brightness ? "brightness" : "colour") + "): " +
+            (trial.by_brightness ? "the brighter side is ice" : "the neutral one is ice");
+    }
+    if (!split && !mirrored) {
+      // No clustering split: brightness at an edge (SegmentationCueOptions.edge_split_*).
+      const BrightnessEdgeSplit es =
+          FindBrightnessEdgeSplit(f.l, roi_w, options.min_cluster_fraction, options.cues);
+      if (es.ok) {
+        for (const cv::Point& p : pts) lab_w(p) = es.ice(p) ? kSegIce : kSegWater;
+        const SurfaceStats water_side = StatsOf(f, pts, step, lab_w, is_water);
+        const std::string v = veto_of(true, water_side.l + 0.5 * es.contrast);
+        if (v.empty()) {
+          split = true;
+          by_brightness = true;
+          st.fisher = es.fisher;
+          how = std::string("two classes (brightness edge") + (es.detrended ? ", detrended" : "") +
+                ", " + FixedL(es.contrast) + " L*, sharpness " + FixedL(es.sharpness, 2) +
+                "/px): the brighter side is ice";
+        } else if (veto.empty()) {
+          veto = v;
+        }
+      } else if (veto.empty() && !trial.split) {
+        veto = trial.why + "; brightness edge: " + es.why;
+      }
     }
     if (split) {
       st.split = true;
-      st.by_brightness = trial.by_brightness;
-      st.decision = std::string("two classes (") + std::to_string(trial.k) + " clusters, " +
-                    (trial.by_brightness ? "brightness" : "colour") + "): " +
-                    (trial.by_brightness ? "the brighter side is ice" : "the neutral one is ice");
+      st.by_brightness = by_brightness;
+      st.decision = how;
       CleanSplitMask(f, roi_w, n_roi, options, ws, win, sc, lab_w);
     } else {
       if (st.context.band_pixels == 0) {
         st.context = MeasureShoreContext(w.image, w.roi, st.surface.l, options.cues);
       }
-      const SurfaceDecision d =
-          DecideOneClassSurface(st.surface, st.context, reference, options.cues);
+      SurfaceDecision d = DecideOneClassSurface(st.surface, st.context, reference, options.cues);
+      if (mirrored && d.verdict != SurfaceVerdict::kIce) {
+        d.verdict = SurfaceVerdict::kWater;
+        d.why = "the shore's mirror image: water";
+      }
       st.decision = (veto.empty() ? trial.why : veto) + "; " + d.why;
       decided = d.verdict != SurfaceVerdict::kUndecided;
       const unsigned char label = d.verdict == SurfaceVerdict::kIce ? kSegIce : kSegWater;

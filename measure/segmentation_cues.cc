@@ -48,6 +48,18 @@ void SegmentationCueOptions::Check() const {
           "must be > 0");
   Require(reference_ice_margin_l > 0, "reference_ice_margin_l", reference_ice_margin_l,
           "must be > 0");
+  Require(edge_split_min_dl > 0, "edge_split_min_dl", edge_split_min_dl, "must be > 0");
+  Require(edge_split_min_fisher > 0, "edge_split_min_fisher", edge_split_min_fisher,
+          "must be > 0");
+  Require(edge_split_min_sharpness > 0 && edge_split_min_sharpness <= 1,
+          "edge_split_min_sharpness", edge_split_min_sharpness, "must be in (0, 1]");
+  Require(edge_split_detrend_quantile > 0 && edge_split_detrend_quantile <= 0.5,
+          "edge_split_detrend_quantile", edge_split_detrend_quantile, "must be in (0, 0.5]");
+  Require(edge_split_detrend_rows > 0 && edge_split_detrend_rows <= 0.5,
+          "edge_split_detrend_rows", edge_split_detrend_rows, "must be in (0, 0.5]");
+  Require(mirror_max_ratio >= 1, "mirror_max_ratio", mirror_max_ratio, "must be >= 1");
+  Require(mirror_min_share > 0 && mirror_min_share <= 1, "mirror_min_share", mirror_min_share,
+          "must be in (0, 1]");
 }
 
 double WaterChroma(const SurfaceStats& s) {
@@ -56,15 +68,202 @@ double WaterChroma(const SurfaceStats& s) {
   return std::hypot(a, b);
 }
 
-bool MatchesOpenWater(const SurfaceStats& surface, const AppearanceReference& reference,
-                      const SegmentationCueOptions& o) {
+double OpenWaterDistance(const SurfaceStats& surface, const AppearanceReference& reference,
+                         const SegmentationCueOptions& o) {
   const SurfaceStats& r = reference.open_water;
   const double sl = std::max(r.l_spread, o.reference_min_spread_l);
   const double sab = o.reference_min_spread_ab;
   const double dl = (surface.l - r.l) / sl;
   const double da = (surface.a - r.a) / sab;
   const double db = (surface.b - r.b) / sab;
-  return std::sqrt(dl * dl + da * da + db * db) <= o.reference_water_sigmas;
+  return std::sqrt(dl * dl + da * da + db * db);
+}
+
+bool MatchesOpenWater(const SurfaceStats& surface, const AppearanceReference& reference,
+                      const SegmentationCueOptions& o) {
+  return OpenWaterDistance(surface, reference, o) <= o.reference_water_sigmas;
+}
+
+namespace {
+
+// Each row's level of l inside roi (quantile q), median-filtered over +-half rows; rows without
+// enough ROI pixels take the nearest row's level.
+std::vector<float> RowLevels(const cv::Mat1f& l, const cv::Mat1b& roi, double q, int half) {
+  std::vector<float> level(static_cast<size_t>(l.rows), NAN), row;
+  for (int r = 0; r < l.rows; ++r) {
+    row.clear();
+    for (int c = 0; c < l.cols; ++c) {
+      if (roi(r, c)) row.push_back(l(r, c));
+    }
+    if (row.size() < 8) continue;
+    auto it = row.begin() + static_cast<long>(q * static_cast<double>(row.size() - 1));
+    std::nth_element(row.begin(), it, row.end());
+    level[static_cast<size_t>(r)] = *it;
+  }
+  int last = -1;
+  for (int r = 0; r < l.rows; ++r) {
+    if (!std::isnan(level[static_cast<size_t>(r)])) {
+      for (int k = last + 1; k < r; ++k) {
+        level[static_cast<size_t>(k)] =
+            last < 0 || r - k < k - last ? level[static_cast<size_t>(r)]
+                                         : level[static_cast<size_t>(last)];
+      }
+      last = r;
+    }
+  }
+  for (int k = last + 1; k < l.rows && last >= 0; ++k) {
+    level[static_cast<size_t>(k)] = level[static_cast<size_t>(last)];
+  }
+  if (last < 0) return level;
+  std::vector<float> out(level.size());
+  for (int r = 0; r < l.rows; ++r) {
+    row.clear();
+    for (int k = std::max(0, r - half); k <= std::min(l.rows - 1, r + half); ++k) {
+      row.push_back(level[static_cast<size_t>(k)]);
+    }
+    auto it = row.begin() + static_cast<long>(row.size() / 2);
+    std::nth_element(row.begin(), it, row.end());
+    out[static_cast<size_t>(r)] = *it;
+  }
+  return out;
+}
+
+double Quantile(std::vector<float> v, double q) {
+  if (v.empty()) return 0.0;
+  auto it = v.begin() + static_cast<long>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), it, v.end());
+  return *it;
+}
+
+// Two-means threshold of v (isodata), started at the midpoint of the 5th and 95th percentiles.
+double TwoMeansThreshold(const std::vector<float>& v) {
+  double t = 0.5 * (Quantile(v, 0.05) + Quantile(v, 0.95));
+  for (int it = 0; it < 30; ++it) {
+    double s[2] = {0, 0};
+    long n[2] = {0, 0};
+    for (float x : v) {
+      const int k = x >= t ? 1 : 0;
+      s[k] += x;
+      ++n[k];
+    }
+    if (n[0] == 0 || n[1] == 0) break;
+    const double nt = 0.5 * (s[0] / n[0] + s[1] / n[1]);
+    if (std::abs(nt - t) < 1e-3) break;
+    t = nt;
+  }
+  return t;
+}
+
+// One try of the edge split on value v (l or its residual), judged with the gradient of l.
+BrightnessEdgeSplit TryEdgeSplit(const cv::Mat1f& v, const cv::Mat1f& grad, const cv::Mat1b& roi,
+                                 const cv::Mat1b& interior, double min_share,
+                                 const SegmentationCueOptions& o) {
+  BrightnessEdgeSplit s;
+  std::vector<float> vals;
+  for (int r = 0; r < v.rows; ++r) {
+    for (int c = 0; c < v.cols; ++c) {
+      if (roi(r, c)) vals.push_back(v(r, c));
+    }
+  }
+  if (vals.size() < 50) {
+    s.why = "roi too small";
+    return s;
+  }
+  s.threshold = TwoMeansThreshold(vals);
+  std::vector<float> hi, lo;
+  for (float x : vals) (x >= s.threshold ? hi : lo).push_back(x);
+  s.ice_share = static_cast<double>(hi.size()) / static_cast<double>(vals.size());
+  if (std::min(s.ice_share, 1.0 - s.ice_share) < min_share) {
+    s.why = "one side too small";
+    return s;
+  }
+  const double spread_hi = (Quantile(hi, 0.9) - Quantile(hi, 0.1)) / 2.56;
+  const double spread_lo = (Quantile(lo, 0.9) - Quantile(lo, 0.1)) / 2.56;
+  s.contrast = Quantile(hi, 0.5) - Quantile(lo, 0.5);
+  s.fisher = s.contrast / std::sqrt(0.5 * (spread_hi * spread_hi + spread_lo * spread_lo) + 1e-6);
+  s.ice = cv::Mat1b(v.size(), static_cast<unsigned char>(0));
+  for (int r = 0; r < v.rows; ++r) {
+    for (int c = 0; c < v.cols; ++c) {
+      if (roi(r, c) && v(r, c) >= s.threshold) s.ice(r, c) = 255;
+    }
+  }
+  // The boundary: interior pixels whose 4-neighbours are on both sides.
+  std::vector<float> g;
+  for (int r = 1; r + 1 < v.rows; ++r) {
+    for (int c = 1; c + 1 < v.cols; ++c) {
+      if (!interior(r, c)) continue;
+      const unsigned char k = s.ice(r, c);
+      if (s.ice(r - 1, c) != k || s.ice(r + 1, c) != k || s.ice(r, c - 1) != k ||
+          s.ice(r, c + 1) != k) {
+        g.push_back(grad(r, c));
+      }
+    }
+  }
+  s.sharpness = g.empty() || s.contrast <= 0 ? 0.0 : Quantile(g, 0.5) / s.contrast;
+  if (s.contrast < o.edge_split_min_dl) {
+    s.why = "no brightness contrast (" + Fixed(s.contrast) + " L*)";
+  } else if (s.fisher < o.edge_split_min_fisher) {
+    s.why = "sides overlap (Fisher " + Fixed(s.fisher) + ")";
+  } else if (s.sharpness < o.edge_split_min_sharpness) {
+    s.why = "no edge between the sides (a brightness ramp, sharpness " + Fixed(s.sharpness, 3) +
+            "/px)";
+  } else {
+    s.ok = true;
+  }
+  return s;
+}
+
+}  // namespace
+
+BrightnessEdgeSplit FindBrightnessEdgeSplit(const cv::Mat1f& l, const cv::Mat1b& roi,
+                                            double min_share, const SegmentationCueOptions& o) {
+  cv::Mat1f smooth, gx, gy, grad;
+  cv::GaussianBlur(l, smooth, cv::Size(5, 5), 1.0);
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::magnitude(gx, gy, grad);
+  cv::Mat1b interior;
+  cv::erode(roi, interior, cv::Mat(), cv::Point(-1, -1), 3);
+  BrightnessEdgeSplit plain = TryEdgeSplit(l, grad, roi, interior, min_share, o);
+  if (plain.ok) return plain;
+  const int half = std::max(1, static_cast<int>(std::lround(o.edge_split_detrend_rows * l.rows)));
+  const std::vector<float> level = RowLevels(l, roi, o.edge_split_detrend_quantile, half);
+  cv::Mat1f residual(l.size(), 0.0f);
+  for (int r = 0; r < l.rows; ++r) {
+    if (std::isnan(level[static_cast<size_t>(r)])) continue;
+    for (int c = 0; c < l.cols; ++c) residual(r, c) = l(r, c) - level[static_cast<size_t>(r)];
+  }
+  BrightnessEdgeSplit detrended = TryEdgeSplit(residual, grad, roi, interior, min_share, o);
+  detrended.detrended = true;
+  if (detrended.ok) return detrended;
+  detrended.why = "plain: " + plain.why + "; detrended: " + detrended.why;
+  return detrended;
+}
+
+double MirrorShare(const cv::Mat1f& l, const cv::Mat1b& roi, const cv::Mat1b& dark,
+                   double dark_above_l, const SegmentationCueOptions& o) {
+  long dark_px = 0, mirrored = 0;
+  for (int c = 0; c < roi.cols; ++c) {
+    int top = -1;
+    for (int r = 0; r < roi.rows; ++r) {
+      if (roi(r, c)) {
+        top = r;
+        break;
+      }
+    }
+    if (top < 0) continue;
+    int below = 0;
+    for (int r = top; r < roi.rows && roi(r, c) && dark(r, c); ++r) ++below;
+    int above = 0;
+    for (int r = top - 1; r >= 0 && !roi(r, c) && l(r, c) < dark_above_l; --r) ++above;
+    const bool mirror = below > 0 && below <= o.mirror_max_ratio * above + 2.0;
+    for (int r = top; r < roi.rows; ++r) {
+      if (!roi(r, c) || !dark(r, c)) continue;
+      ++dark_px;
+      if (mirror && r < top + below) ++mirrored;
+    }
+  }
+  return dark_px > 0 ? static_cast<double>(mirrored) / static_cast<double>(dark_px) : 0.0;
 }
 
 SurfaceDecision DecideOneClassSurface(const SurfaceStats& s, const ShoreContext& context,

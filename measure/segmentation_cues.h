@@ -91,8 +91,69 @@ struct SegmentationCueOptions {
   // bluer, is ice (snow, white or grey ice all outshine the same station's open water under
   // comparable light; the L* spread of the reference is added to the margin). L* units, > 0.
   double reference_ice_margin_l = 10.0;
+
+  // The brightness-edge split (when the clusterings find no split): a threshold on L*, or on
+  // L* less the surface's own level along each image row (detrended), read as ice brighter than
+  // water only where the two meet at an edge. Open water's brightness changes with the viewing
+  // angle, row by row and smoothly (the sky's reflection grows towards grazing); a sheet of snow
+  // or ice ends at an edge a few pixels wide. Both sides' median L* differ by at least
+  // edge_split_min_dl (L* units, > 0; noise of a camera is 1-3 L*, and dull snow is 5-25 L*
+  // brighter than open water beside it, issue 18) ...
+  double edge_split_min_dl = 6.0;
+  // ... with a Fisher separation (difference of medians over the pooled robust spread, both
+  // sides) of at least this (> 0) ...
+  double edge_split_min_fisher = 2.0;
+  // ... and the median L* gradient across the boundary, over that difference, is at least this
+  // (1/px at the work resolution, (0, 1]): 0.25 is an edge within about 4 pixels; a threshold
+  // through a smooth ramp has a gradient of the ramp's span over its length (~0.01).
+  double edge_split_min_sharpness = 0.25;
+  // Detrending: each row's level is this quantile of the row's L* inside the ROI (the darker
+  // part: the water when a sheet covers less than the rest of the row), run through a median
+  // over edge_split_detrend_rows x the image height. Ranges (0, 0.5] and (0, 0.5].
+  double edge_split_detrend_quantile = 0.25;
+  double edge_split_detrend_rows = 0.03;
+  // Mirror: a darker side that hangs from the ROI's upper border (the far shore) is the
+  // mirror image of what stands on that shore (trees, buildings) when, column by column, the
+  // dark run below the shoreline is at most mirror_max_ratio x the dark run above it (outside
+  // the ROI, darker than the split's threshold) plus 2 px, for at least mirror_min_share of the
+  // darker side's pixels. Calm water mirrors the shore at the same angular size about the
+  // shoreline; snow and ice do not mirror. Then the split is reflections on water, not ice
+  // beside water. Ranges >= 1 and (0, 1].
+  double mirror_max_ratio = 1.6;
+  double mirror_min_share = 0.6;
   void Check() const;  // throws std::invalid_argument naming the field
 };
+
+// A split of a surface by brightness at an edge (FindBrightnessEdgeSplit).
+struct BrightnessEdgeSplit {
+  bool ok = false;
+  std::string why;     // why not (empty when ok)
+  bool detrended = false;
+  cv::Mat1b ice;       // 255 = brighter side (inside the ROI), same size as the input
+  double contrast = 0.0;   // difference of the sides' median L* (detrended: of the residuals)
+  double fisher = 0.0;
+  double sharpness = 0.0;  // median |grad L*| on the boundary over contrast (1/px)
+  double ice_share = 0.0;  // share of the ROI on the brighter side
+  double threshold = 0.0;  // on L* or on the residual
+};
+
+// Finds a split of the ROI (nonzero) of l (L* 0..100, CV_32F) by brightness, validated by its
+// edge (SegmentationCueOptions.edge_split_*); min_share: the smaller side's minimum share of the
+// ROI. The plain L* threshold is tried first, then the detrended one.
+BrightnessEdgeSplit FindBrightnessEdgeSplit(const cv::Mat1f& l, const cv::Mat1b& roi,
+                                            double min_share, const SegmentationCueOptions& o);
+
+// Share of the darker side's pixels (dark: nonzero inside roi) that mirror the shore above the
+// ROI's upper border (SegmentationCueOptions.mirror_*). l: L* of the whole image (CV_32F),
+// the rows above the ROI included; dark_above_l: pixels above the border darker than this count
+// as the shore's dark objects.
+double MirrorShare(const cv::Mat1f& l, const cv::Mat1b& roi, const cv::Mat1b& dark,
+                   double dark_above_l, const SegmentationCueOptions& o);
+
+// Distance of a surface from the open-water reference in reference spreads (MatchesOpenWater
+// holds when it is at most reference_water_sigmas).
+double OpenWaterDistance(const SurfaceStats& surface, const AppearanceReference& reference,
+                         const SegmentationCueOptions& o);
 
 // The references of a site, one per (station, camera).
 class AppearanceStore {

@@ -171,9 +171,16 @@ TEST(SegmentIceCues, ABrightSheetBesideDarkNeutralWaterIsSplitOnBrightness) {
   cv::Mat1b truth(s.roi.size(), static_cast<unsigned char>(kSegWater));
   truth(cv::Rect(0, 0, 180, 200)).setTo(kSegIce);
   EXPECT_GT(LabelIoU(r.mask, truth, kSegIce, kSegIce, s.roi), 0.95);
-  // With brightness splits off (a contrast no frame reaches) the same frame is not split.
+  // With the clusterings' brightness reading off (a contrast no frame reaches), the brightness
+  // edge still splits it; with both off, the same frame is not split.
   SegmentationOptions off;
   off.min_split_dl = 90.0;
+  const SegmentationResult edge = SegmentIce(s.frame, s.roi, off);
+  EXPECT_TRUE(edge.stats.split) << edge.stats.decision;
+  EXPECT_NE(edge.stats.decision.find("brightness edge"), std::string::npos)
+      << edge.stats.decision;
+  EXPECT_GT(LabelIoU(edge.mask, truth, kSegIce, kSegIce, s.roi), 0.95);
+  off.cues.edge_split_min_dl = 90.0;
   EXPECT_FALSE(SegmentIce(s.frame, s.roi, off).stats.split);
 }
 
@@ -279,6 +286,114 @@ TEST(SegmentIceCues, HazeOverOneSheetIsNoBrightnessEdge) {
   const SegmentationResult r = SegmentIce(s.frame, s.roi);
   EXPECT_FALSE(r.stats.split) << r.stats.decision;
   EXPECT_GT(IceShare(r, s.roi), 0.99) << r.stats.decision;
+}
+
+}  // namespace
+}  // namespace icewatch::measure
+
+namespace icewatch::measure {
+namespace {
+
+// A frame whose ROI (rows 40..199) is water brightening smoothly towards the far shore (L* 36
+// at the bottom, 50 at the top: the sky's reflection grows towards grazing), under green grass.
+Scene RampScene() {
+  Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(40.0));
+  for (int r = 40; r < 200; ++r) {
+    const double l = 50.0 - 14.0 * (r - 40) / 159.0;
+    s.frame.row(r).setTo(GreyOfL(l));
+  }
+  AddNoise(&s.frame, 1.5);
+  return s;
+}
+
+cv::Mat1f LStar(const cv::Mat& bgr) {
+  cv::Mat lab;
+  cv::cvtColor(bgr, lab, cv::COLOR_BGR2Lab);
+  cv::Mat1b l8;
+  cv::extractChannel(lab, l8, 0);
+  cv::Mat1f l;
+  l8.convertTo(l, CV_32F, 100.0 / 255.0);
+  return l;
+}
+
+TEST(BrightnessEdgeSplit, ARampIsNoEdgeButASheetOnItIs) {
+  const SegmentationCueOptions o;
+  const Scene ramp = RampScene();
+  const BrightnessEdgeSplit none = FindBrightnessEdgeSplit(LStar(ramp.frame), ramp.roi, 0.01, o);
+  EXPECT_FALSE(none.ok) << none.why;
+  EXPECT_NE(none.why.find("ramp"), std::string::npos) << none.why;
+  // A dull snow floe 10 L* brighter than the water beside it, on the same ramp: a small share of
+  // the surface (4 %), darker than the far water, found by the detrended threshold.
+  Scene s = RampScene();
+  const cv::Rect floe(200, 150, 60, 35);
+  for (int r = floe.y; r < floe.y + floe.height; ++r) {
+    const double l = 50.0 - 14.0 * (r - 40) / 159.0 + 10.0;
+    s.frame(cv::Rect(floe.x, r, floe.width, 1)).setTo(GreyOfL(l));
+  }
+  AddNoise(&s.frame, 1.5);
+  const BrightnessEdgeSplit es = FindBrightnessEdgeSplit(LStar(s.frame), s.roi, 0.01, o);
+  ASSERT_TRUE(es.ok) << es.why;
+  EXPECT_TRUE(es.detrended);
+  cv::Mat1b truth(s.roi.size(), static_cast<unsigned char>(0));
+  truth(floe).setTo(255);
+  EXPECT_GT(LabelIoU(es.ice, truth, 255, 255, s.roi), 0.85);
+  // End to end: the floe is ice, the ramp water (no colour, no snow on the shore).
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_TRUE(r.stats.split) << r.stats.decision;
+  cv::Mat1b truth_mask(s.roi.size(), static_cast<unsigned char>(kSegWater));
+  truth_mask(floe).setTo(kSegIce);
+  EXPECT_GT(LabelIoU(r.mask, truth_mask, kSegIce, kSegIce, s.roi), 0.85) << r.stats.decision;
+  // With a sharpness no edge reaches, the same frame is not split.
+  SegmentationOptions blunt;
+  blunt.cues.edge_split_min_sharpness = 1.0;
+  EXPECT_FALSE(SegmentIce(s.frame, s.roi, blunt).stats.split);
+}
+
+TEST(SegmentIceCues, TheShoresMirrorImageOnCalmWaterIsNoSheet) {
+  // Calm grey water (L* 48) under a snowless shore; dark trees (L* 20) stand 30 px tall above
+  // the far shoreline on the left half, and the water mirrors them: a dark band 30 px tall
+  // below the shoreline. Brightness alone would call the open water beside the band ice.
+  Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(48.0));
+  s.frame(cv::Rect(0, 10, 160, 30)).setTo(GreyOfL(20.0));
+  s.frame(cv::Rect(0, 40, 160, 30)).setTo(GreyOfL(22.0));
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_FALSE(r.stats.split) << r.stats.decision;
+  EXPECT_NE(r.stats.decision.find("mirror"), std::string::npos) << r.stats.decision;
+  EXPECT_EQ(r.stats.water_pixels, r.stats.roi_pixels) << r.stats.decision;
+  // The same dark band without the trees above it is no mirror: the frame is split.
+  Scene n = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(48.0));
+  n.frame(cv::Rect(0, 40, 160, 30)).setTo(GreyOfL(22.0));
+  AddNoise(&n.frame, 1.5);
+  const SegmentationResult rn = SegmentIce(n.frame, n.roi);
+  EXPECT_TRUE(rn.stats.split) << rn.stats.decision;
+  // MirrorShare itself: all of the band mirrors the trees; none without them.
+  const SegmentationCueOptions o;
+  cv::Mat1b band(s.roi.size(), static_cast<unsigned char>(0));
+  band(cv::Rect(0, 40, 160, 30)).setTo(255);
+  EXPECT_GT(MirrorShare(LStar(s.frame), s.roi, band, 35.0, o), 0.95);
+  EXPECT_LT(MirrorShare(LStar(n.frame), n.roi, band, 35.0, o), 0.05);
+}
+
+TEST(SegmentIceCues, TheSideNearerTheStationsOpenWaterIsTheWater) {
+  // A dull sheet (L* 52) beside grey water (L* 42), left and right, no colour, no snow on shore.
+  Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(42.0));
+  s.frame(cv::Rect(0, 40, 150, 160)).setTo(GreyOfL(52.0));
+  AddNoise(&s.frame, 1.5);
+  cv::Mat1b truth(s.roi.size(), static_cast<unsigned char>(kSegWater));
+  truth(cv::Rect(0, 0, 150, 200)).setTo(kSegIce);
+  // The station's open water was L* 45 (another light): the brighter side is within the
+  // reference's spread, but the darker side is nearer: the split stands.
+  const AppearanceReference near_dark = OpenWater(45.0);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi, {}, &near_dark);
+  EXPECT_TRUE(r.stats.split) << r.stats.decision;
+  EXPECT_GT(LabelIoU(r.mask, truth, kSegIce, kSegIce, s.roi), 0.95) << r.stats.decision;
+  // An open-water reference like the brighter side vetoes it.
+  const AppearanceReference like_bright = OpenWater(52.0);
+  const SegmentationResult rv = SegmentIce(s.frame, s.roi, {}, &like_bright);
+  EXPECT_FALSE(rv.stats.split) << rv.stats.decision;
+  EXPECT_NE(rv.stats.decision.find("station's open water"), std::string::npos)
+      << rv.stats.decision;
 }
 
 }  // namespace
