@@ -11,12 +11,10 @@
 //                     [--fps 10] [--stations 8] [--timeline] [--no-shore-pass]
 //   --timeline: the daemon logs at debug level; prints each station's and patrol's timeline.
 //   --no-shore-pass: camsim with config/demo.json's patrol without its shore pass.
-// Season (issue 20): daemon_bench --epochs all|N [--scenario F] [--fps 10] [--json OUT]
-//   icewatchd against icewatch-camsim over ONVIF + RTSP, one patrol per ice epoch of the
-//   scenario (camsim restarted at each epoch's scene time, the daemon restarted on the same
-//   state directory, so the keyframes and learnt roll carry over as through a season), with
-//   config/demo.json's patrol on the scenario's site: served area, truth, error, sigma,
-//   coverage, patrol time against the mechanical bound, peak RSS during the patrol.
+// Season (issue 20): daemon_bench --epochs all|N|I-J [--scenario F] [--seeds N,M] [--fps 2]
+//                     [--json OUT] [--no-shore-pass]
+//   the same code as `icewatch bench daemon` (bench/daemon_season.h): icewatchd against
+//   icewatch-camsim over ONVIF + RTSP, one patrol per ice epoch of the scenario.
 #include <signal.h>
 #include <unistd.h>
 
@@ -40,10 +38,9 @@
 #include <httplib.h>
 // clang-format on
 
+#include "bench/daemon_season.h"
 #include "daemon/store.h"
 #include "daemon/time_util.h"
-#include "sim/ptz_mechanics.h"
-#include "sim/scenario.h"
 #include "tests/camsim_process.h"
 #include "tests/e2e/daemon_process.h"
 
@@ -52,15 +49,7 @@ namespace {
 using namespace std::chrono_literals;
 using Json = nlohmann::json;
 using icewatch::e2e::DaemonProcess;
-
-long RssKb(pid_t pid) {
-  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
-  }
-  return -1;
-}
+using icewatch::bench::RssKb;
 
 double CpuSeconds(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
@@ -110,238 +99,23 @@ std::string ScenarioPath() {
   return std::string(ICEWATCH_SOURCE_DIR) + "/../shared/scenarios/reservoir-a.json";
 }
 
-// The camsim route's floor: per station, the slower camera's move (the scenario's PTZ speeds,
-// from where the head was) plus its settle time (the head reports MOVING that long). The
-// stations and their order are the daemon's, read back from the observations it stored.
-std::vector<double> CamsimBounds(const std::string& db_path, const std::vector<std::int64_t>& ids,
-                                 double speed) {
-  const icewatch::sim::Scenario scenario = icewatch::sim::LoadScenario(ScenarioPath());
-  std::map<std::string, std::unique_ptr<icewatch::sim::PtzMechanics>> heads;
-  std::map<std::string, icewatch::sim::PtzPose> at;  // camsim heads start at home
-  for (const auto& c : scenario.cameras) {
-    heads[c.id] = std::make_unique<icewatch::sim::PtzMechanics>(c, c.seed);
-    at[c.id] = icewatch::sim::PtzPose{};
-  }
-  icewatch::daemon::Store store(db_path);
-  std::vector<double> bounds;
-  for (std::int64_t id : ids) {
-    std::map<std::string, double> station_s;  // station -> slowest camera's move + settle
-    std::vector<std::string> order;
-    for (const auto& o : store.Observations(id)) {  // in capture order
-      if (!o.reported || !heads.count(o.camera_id)) continue;
-      const auto& head = *heads.at(o.camera_id);
-      const icewatch::sim::PtzPose to{o.reported->pan_deg, o.reported->tilt_deg, o.reported->zoom};
-      const double s = head.MoveDurationS(at[o.camera_id], to, speed) + head.camera().ptz.settle_s;
-      at[o.camera_id] = to;
-      if (!station_s.count(o.station)) order.push_back(o.station);
-      station_s[o.station] = std::max(station_s[o.station], s);
-    }
-    double total = 0;
-    for (const auto& st : order) total += station_s[st];
-    bounds.push_back(total);
-  }
-  return bounds;
-}
-
-// The site as a user knows it from the scenario (origin, surface, shoreline, GCPs, camera
-// positions and datasheets) in config/demo.json's template.
-void ApplyScenarioSite(const icewatch::sim::Scenario& sc, Json* cfg) {
-  Json& site = (*cfg)["site"];
-  site["origin"] = {{"lat_deg", sc.origin.lat_deg}, {"lon_deg", sc.origin.lon_deg},
-                    {"h_m", sc.origin.h_m}};
-  site["surface"]["up_m"] = sc.surface_up_m;
-  site["shoreline_enu"] = Json::array();
-  for (const auto& p : sc.reservoir) site["shoreline_enu"].push_back({p.x(), p.y()});
-  site["gcps"] = Json::array();
-  for (const auto& g : sc.gcps) {
-    site["gcps"].push_back({{"id", g.id}, {"enu", {g.enu.x(), g.enu.y(), g.enu.z()}}});
-  }
-  const Json templ = (*cfg)["cameras"][0];
-  Json cams = Json::array();
-  for (const auto& c : sc.cameras) {
-    Json cam = templ;
-    for (const auto& existing : (*cfg)["cameras"]) {
-      if (existing["id"] == c.id) cam = existing;
-    }
-    cam["id"] = c.id;
-    cam["position"] = {{"enu", {c.enu.x(), c.enu.y(), c.enu.z()}}};
-    auto curve = [](const auto& v) {
-      Json a = Json::array();
-      for (const auto& [x, y] : v) a.push_back({x, y});
-      return a;
-    };
-    cam["lens"] = {{"width_px", c.sensor.width},
-                   {"height_px", c.sensor.height},
-                   {"pixel_um", c.sensor.pixel_um},
-                   {"zoom_curve_mm", curve(c.lens.zoom_curve_mm)},
-                   {"k1", curve(c.lens.k1)},
-                   {"k2", curve(c.lens.k2)}};
-    cams.push_back(cam);
-  }
-  (*cfg)["cameras"] = cams;
-}
-
-double PeakRssMb(pid_t pid, double* peak) {
-  const double mb = RssKb(pid) / 1024.0;
-  *peak = std::max(*peak, mb);
-  return mb;
-}
-
-int Season(const std::string& epochs_arg, int fps, const std::string& json_out) {
-  const icewatch::sim::Scenario scenario = icewatch::sim::LoadScenario(ScenarioPath());
-  int n_epochs = static_cast<int>(scenario.ice.size());
-  if (epochs_arg != "all") {
-    n_epochs = std::min(n_epochs, std::max(1, std::atoi(epochs_arg.c_str())));
-  }
-  const std::string dir = icewatch::e2e::MakeTempDir("bench_season");
-  const std::string calibration = dir + "/calibration.json";
-  const std::string cmd = std::string(ICEWATCH_BIN_DIR) + "/icewatch calibrate --scenario '" +
-                          ScenarioPath() + "' --out '" + calibration + "' >/dev/null 2>&1";
-  if (std::system(cmd.c_str()) != 0) {
-    std::fprintf(stderr, "daemon_bench: failed: %s\n", cmd.c_str());
-    return 1;
-  }
-  const std::string token = "bench-camsim-token-0123456789";
-  Json rows = Json::array();
-  double reservoir = 0.0;
-  std::printf("%-20s %9s %9s %8s %7s %6s %6s %8s %8s %6s %7s\n", "epoch", "served", "truth",
-              "error", "err %", "sigma", "|e|/s", "coverage", "patrol s", "ratio", "rss MB");
-  for (int e = 0; e < n_epochs; ++e) {
-    const auto& epoch = scenario.ice[e];
-    // Shortly after the epoch starts (and before the next one), as bench accuracy.
-    auto t = epoch.from + std::chrono::minutes(30);
-    if (e + 1 < static_cast<int>(scenario.ice.size())) {
-      t = std::min(t, epoch.from + (scenario.ice[e + 1].from - epoch.from) / 4);
-    }
-    const std::string iso = icewatch::daemon::FormatIso(t);
-    icewatch::testing::CamsimProcess camsim(
-        {"--scenario", ScenarioPath(), "--time", iso, "--fps", std::to_string(fps)}, 60.0);
-    std::map<std::string, std::string> urls;
-    for (const auto& c : camsim.cameras()) urls[c.id] = c.onvif;
-    Json cfg = icewatch::e2e::DemoSiteConfig(dir, urls, calibration, 8, token,
-                                             icewatch::testing::kCamsimPassword);
-    ApplyScenarioSite(scenario, &cfg);
-    for (auto& cam : cfg["cameras"]) {
-      cam["url"] = urls.at(cam["id"].get<std::string>());
-      cam["password_file"] = dir + "/camera.pass";
-    }
-    // The demo's own max_stations (DemoSiteConfig sets the one given).
-    {
-      std::ifstream in(std::string(ICEWATCH_SOURCE_DIR) + "/config/demo.json");
-      const Json demo = Json::parse(in);
-      cfg["patrols"][0]["generate"] = demo["patrols"][0]["generate"];
-    }
-    const double speed = cfg["patrols"][0].value("speed", 1.0);
-    DaemonProcess d(dir);
-    if (!d.Start(d.WriteConfig(cfg), {}, std::chrono::seconds(60))) {
-      std::fprintf(stderr, "daemon did not start:\n%s", d.Log().c_str());
-      return 1;
-    }
-    std::int64_t before = 0;
-    {
-      icewatch::daemon::Store store(dir + "/state/icewatch.db");
-      if (auto m = store.Latest()) before = m->id;
-    }
-    {
-      httplib::Client c("127.0.0.1", d.port());
-      c.Post("/api/v1/patrols/demo/run", {{"Authorization", "Bearer " + token}}, "",
-             "application/json");  // 409 when the startup run already goes
-    }
-    double peak = 0.0;
-    Json m;
-    for (int i = 0; i < 12000; ++i) {  // 10 min
-      PeakRssMb(d.pid(), &peak);
-      Json p = Get(d.port(), "/api/v1/patrols");
-      if (!p.is_null() && !p["patrols"][0]["running"].get<bool>()) {
-        Json latest = Get(d.port(), "/api/v1/ice/latest");
-        if (!latest.is_null() && latest["id"].get<std::int64_t>() > before) {
-          m = latest;
-          break;
-        }
-      }
-      std::this_thread::sleep_for(50ms);
-    }
-    if (m.is_null()) {
-      std::fprintf(stderr, "daemon_bench: epoch %s: no measurement\n%s", epoch.from_iso.c_str(),
-                   d.Log().c_str());
-      return 1;
-    }
-    Json runs = Get(d.port(), "/api/v1/patrols");
-    const double duration = runs["patrols"][0]["last_run"]["duration_s"].get<double>();
-    const double bound =
-        CamsimBounds(dir + "/state/icewatch.db", {m["id"].get<std::int64_t>()}, speed).at(0);
-    std::this_thread::sleep_for(3s);
-    const double rss_after = RssKb(d.pid()) / 1024.0;
-    d.StopAndWait(SIGTERM, 20s);
-    reservoir = m["reservoir_area_m2"].get<double>();
-    const double area = m["area_m2"].is_number() ? m["area_m2"].get<double>() : 0.0;
-    const double sigma = m["area_sigma_m2"].is_number() ? m["area_sigma_m2"].get<double>() : 0.0;
-    const double err = area - epoch.truth_area_m2;
-    Json row = {{"epoch", epoch.from_iso},
-                {"scene_time", iso},
-                {"served_m2", area},
-                {"truth_m2", epoch.truth_area_m2},
-                {"error_m2", err},
-                {"error_pct_of_reservoir", 100.0 * err / reservoir},
-                {"sigma_m2", sigma},
-                {"coverage", m["coverage"]},
-                {"observed_ice_m2", m["observed_ice_m2"]},
-                {"estimated_ice_m2", m["estimated_ice_m2"]},
-                {"unobserved_area_m2", m["unobserved_area_m2"]},
-                {"stations", m["stations_total"]},
-                {"patrol_s", duration},
-                {"mechanical_bound_s", bound},
-                {"rss_peak_mb", peak},
-                {"rss_after_mb", rss_after}};
-    rows.push_back(row);
-    std::printf("%-20s %9.0f %9.0f %+8.0f %+7.3f %6.0f %6.2f %8.4f %8.1f %6.2f %7.1f\n",
-                epoch.from_iso.c_str(), area, epoch.truth_area_m2, err, 100.0 * err / reservoir,
-                sigma, sigma > 0 ? std::abs(err) / sigma : INFINITY, m["coverage"].get<double>(),
-                duration, duration / bound, peak);
-    std::fflush(stdout);
-  }
-  // The sigma check (issue 20): |error| <= 2 sigma in >= 95 % of cases, sigma <= 3 x RMS error.
-  int within = 0;
-  double sq = 0.0, sig = 0.0, worst_pct = 0.0, worst_ratio = 0.0, peak_rss = 0.0;
-  for (const auto& r : rows) {
-    const double err = r["error_m2"].get<double>(), s = r["sigma_m2"].get<double>();
-    within += std::abs(err) <= 2.0 * s;
-    sq += err * err;
-    sig += s * s;
-    worst_pct = std::max(worst_pct, std::abs(r["error_pct_of_reservoir"].get<double>()));
-    worst_ratio = std::max(worst_ratio, r["patrol_s"].get<double>() /
-                                            r["mechanical_bound_s"].get<double>());
-    peak_rss = std::max(peak_rss, r["rss_peak_mb"].get<double>());
-  }
-  const double n = static_cast<double>(rows.size());
-  const double rms = std::sqrt(sq / n), rms_sigma = std::sqrt(sig / n);
-  std::printf(
-      "summary: max |error| %.3f %% of the reservoir (target 0.3 %%); |error| <= 2 sigma in %d "
-      "of %zu; RMS error %.0f m2, RMS sigma %.0f m2 (%.2fx, target <= 3x); worst patrol %.2fx "
-      "its bound (target 1.3x); peak RSS %.1f MB (target 200 MB)\n",
-      worst_pct, within, rows.size(), rms, rms_sigma, rms > 0 ? rms_sigma / rms : 0.0,
-      worst_ratio, peak_rss);
-  if (!json_out.empty()) {
-    std::ofstream(json_out) << Json({{"scenario", ScenarioPath()},
-                                     {"reservoir_area_m2", reservoir},
-                                     {"epochs", rows},
-                                     {"summary",
-                                      {{"max_abs_error_pct", worst_pct},
-                                       {"within_2_sigma", within},
-                                       {"rms_error_m2", rms},
-                                       {"rms_sigma_m2", rms_sigma},
-                                       {"worst_patrol_ratio", worst_ratio},
-                                       {"peak_rss_mb", peak_rss}}}})
-                                   .dump(2)
-                            << "\n";
-  }
-  return 0;
-}
-
 int Bench(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--epochs") != 0) continue;
+    std::vector<std::string> args(argv + 1, argv + argc);
+    try {
+      const icewatch::bench::DaemonSeasonOptions options =
+          icewatch::bench::ParseDaemonSeasonArgs(args, ScenarioPath());
+      icewatch::bench::RunDaemonSeason(options, stdout);
+    } catch (const std::invalid_argument& e) {
+      std::fprintf(stderr, "daemon_bench: %s\n", e.what());
+      return 2;
+    }
+    return 0;
+  }
   // fps and max_stations as the demo runs them (scripts/demo, config/demo.json).
   int rate = 1000, seconds = 5, move_ms = 400, fps = 10, max_stations = 8;
-  std::string cameras = "fake", epochs, json_out;
+  std::string cameras = "fake";
   bool timeline = false, shore_pass = true;
   for (int i = 1; i < argc; i += 2) {
     if (!std::strcmp(argv[i], "--timeline")) {
@@ -370,12 +144,8 @@ int Bench(int argc, char** argv) {
       max_stations = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--cameras"))
       cameras = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--epochs"))
-      epochs = argv[i + 1];
     else if (!std::strcmp(argv[i], "--scenario"))
       g_scenario_path = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--json"))
-      json_out = argv[i + 1];
     else {
       std::fprintf(stderr, "daemon_bench: unknown argument %s\n", argv[i]);
       return 2;
@@ -391,7 +161,6 @@ int Bench(int argc, char** argv) {
                  "--move-ms >= 0\n");
     return 2;
   }
-  if (!epochs.empty()) return Season(epochs, fps, json_out);
   const std::string dir = icewatch::e2e::MakeTempDir("bench_" + cameras);
   DaemonProcess d(dir);
   Json cfg;
@@ -473,7 +242,7 @@ int Bench(int argc, char** argv) {
     // The fake heads move every station in move_ms and settle in steady_s: that is the floor.
     for (int n : station_counts) bounds.push_back(n * (move_ms / 1000.0 + steady_s));
   } else {
-    bounds = CamsimBounds(dir + "/state/icewatch.db", measurement_ids, speed);
+    bounds = icewatch::bench::CamsimBounds(ScenarioPath(), dir + "/state/icewatch.db", measurement_ids, speed);
   }
   for (size_t i = 0; i < durations.size() && i < bounds.size(); ++i) {
     std::printf("patrol %zu: %.3f s, mechanical lower bound %.3f s, ratio %.2f (target <= 1.3)\n",

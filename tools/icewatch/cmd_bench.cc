@@ -270,6 +270,7 @@ int RunBench(const Argv& argv) {
     return argv.empty() ? 2 : 0;
   }
   const std::string& sub = argv[0];
+  if (sub == "daemon") return RunBenchDaemon(Argv(argv.begin() + 1, argv.end()));  // issue 20
   const tools::Args args(Argv(argv.begin() + 1, argv.end()),
                          {"help", "quiet", "no-roll-selfcal", "no-shoreline-fit", "dump-frames",
                           "oracle-poses", "oracle-calibration", "no-appearance-references"});

@@ -26,6 +26,7 @@ int RunGeo(const Argv& args);
 int RunMeasureImage(const Argv& args);
 int RunCalibrate(const Argv& args);  // pipe
 int RunBench(const Argv& args);      // pipe
+int RunBenchDaemon(const Argv& args);  // bench daemon (issue 20; RunBench dispatches)
 int RunCommission(const Argv& args);  // commission: over the network drivers
 
 }  // namespace icewatch::cli
