@@ -4,10 +4,11 @@
 //   ice state of the observed cells around each unobserved region, or from the previous
 //   patrol's map where that saw it, each region with its own sigma;
 // - the area's sigma from the error sources that dominate (DESIGN.md section 3, error model):
-//   where the ice/water boundary runs, each camera locates it to s_n (pointing and registration
-//   residuals, the mask's edge near it, the water level); a view's pointing error shifts all of
-//   the boundary it carries, so s_n x length adds up linearly over a correlation length and in
-//   quadrature between such pieces; plus the unobserved estimate's sigma.
+//   where the ice/water boundary runs, each view locates it to its pointing and registration
+//   residuals, its mask's offset and the water level, and a view's error shifts all of the
+//   boundary it carries (summed per view, views in quadrature); where the views' decisions
+//   contradict each other away from the edge (weak evidence); plus the unobserved estimate's
+//   sigma (bench/ACCURACY_NOTES.md finding 29).
 #pragma once
 
 #include <vector>
@@ -47,29 +48,57 @@ UnobservedEstimate EstimateUnobserved(const IceMap& map, const IceMap* previous,
                                       const UnobservedOptions& options = {});
 
 struct EdgeUncertaintyOptions {
-  // The mask's edge against the true edge near it, pixels (1 sigma, added in quadrature to each
-  // view's col_px / row_px): segmentation_quality puts the median signed edge offset of refined
-  // masks at -0.24..+0.08 px and their spread near half a pixel (station_pipeline.h).
+  // Each frame's mask puts the ice edge off the true edge by one offset for the whole frame
+  // (its contrast, blur and haze set it), pixels, 1 sigma: segmentation_quality puts the median
+  // signed edge offset of refined masks at -0.24..+0.08 px by condition and their spread near
+  // half a pixel (station_pipeline.h). In [0, 10].
   double segmentation_px = 0.5;
-  // A view's pointing error is one offset for all of the boundary it carries: s_n x length adds
-  // linearly within a square tile of this side (m) and in quadrature between tiles. About the
-  // ground width of a zoomed patrol view at mid range.
-  double correlation_length_m = 30.0;
+  // The fusion whose edge this is: its vote weights (vote_resolution_px, single_class_vote_weight,
+  // max_range_m) weigh each view's share of the fused edge, as BuildIceMap weighs its votes.
+  IceMapOptions fusion;
+  // Weak evidence: the views' own decisions are compared on a grid of this spacing (m, > 0;
+  // the area of a grid square stands for the cells around its sample).
+  double evidence_grid_m = 1.0;
+  // A view's pure vote (its mask one class within evidence_pure_px of the sample) that
+  // contradicts the map counts as evidence against it only farther from the map's ice edge than
+  // this many of the view's own pointing sigmas (nearer, its pose explains it: the edge term).
+  // > 0.
+  double evidence_edge_sigmas = 3.0;
+  int evidence_pure_px = 2;  // >= 1
   void Check() const;  // throws std::invalid_argument naming the field
 };
 
 struct AreaUncertainty {
-  double edge_length_m = 0.0;        // ice/water boundary inside the reservoir
-  double edge_sigma_m2 = 0.0;        // pointing, registration and segmentation along it
-  double median_normal_sigma_m = 0.0;  // median s_n along the boundary
-  int unseen_edge_cells = 0;         // boundary cells no view's mask covers (not counted)
-  double random_sigma_m2 = 0.0;      // the triangulated points' own (EdgeAreaSigma)
-  double unobserved_sigma_m2 = 0.0;  // UnobservedEstimate::sigma_m2
-  double total_sigma_m2 = 0.0;       // the three in quadrature
+  double edge_length_m = 0.0;          // ice/water boundary inside the reservoir
+  double edge_sigma_m2 = 0.0;          // pointing and per-frame mask offsets along it
+  double median_normal_sigma_m = 0.0;  // median s_n of the fused edge along the boundary
+  int unseen_edge_cells = 0;           // boundary cells no view's mask covers (not counted)
+  int edge_views = 0;                  // views that carry some of the boundary
+  double random_sigma_m2 = 0.0;        // the triangulated points' own (EdgeAreaSigma)
+  double unobserved_sigma_m2 = 0.0;    // UnobservedEstimate::sigma_m2
+  // Weak evidence: observed area where the views' own decisions contradict each other beyond
+  // what their poses explain (a one-class frame against a split one, two cameras deciding the
+  // same water differently), in regions of connected grid squares. The map took the
+  // majority; the minority (vote share q, each frame weighing by its reliability: 1, a one-class
+  // frame IceMapOptions.single_class_vote_weight) is right with probability q, so a square errs
+  // by its whole area with probability q: sigma sqrt(q) of its area, the squares of a region
+  // erring together (linear sum), regions independent (quadrature).
+  double contested_area_m2 = 0.0;
+  int contested_regions = 0;
+  double contested_sigma_m2 = 0.0;
+  double total_sigma_m2 = 0.0;  // the four in quadrature
+  nlohmann::json Json() const;  // every field, for the served diagnostics
 };
 
 // observations: the views that voted in the map (their error models, with an absolute pose's
 // smaller depression sigma); random_sigma_m2 and unobserved_sigma_m2 are passed through.
+//
+// The edge term: the fused edge sits where the views' weighted votes cross one half, so to
+// first order it is their edges' weighted mean (BuildIceMap's weights). A view's pointing errors
+// (bearing, depression, water level) and its mask's offset shift all of the boundary it carries
+// by one amount each: per view, each error's area coefficient is summed (signed: an azimuth
+// error turns a closed edge about the camera, which changes little of its area) over the
+// boundary with the view's weight share, and the views' terms add in quadrature.
 AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
                                         const std::vector<IceObservation>& observations,
                                         double surface_up_m, double random_sigma_m2,

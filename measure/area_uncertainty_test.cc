@@ -110,33 +110,86 @@ IceObservation ViewFrom(const Eigen::Vector3d& centre, double bearing_deg) {
   return o;
 }
 
-TEST(AreaUncertaintyTest, TheBoundaryIsMeasuredAndItsSigmaFollowsTheErrorModel) {
+// One error source at a time: only the bearing, only the depression or only the mask offset.
+IceObservation Only(IceObservation o, double bearing_deg, double depression_deg) {
+  o.error.bearing_deg = bearing_deg;
+  o.error.depression_deg = depression_deg;
+  o.error.height_m = 0.0;
+  return o;
+}
+
+EdgeUncertaintyOptions NoMaskOffset() {
+  EdgeUncertaintyOptions o;
+  o.segmentation_px = 0.0;
+  return o;
+}
+
+// The disc's boundary integral of f(n, u, r) dl, n its outward normal, u the horizontal unit
+// from the camera, r the range (numerically, independent of the raster).
+template <typename F>
+double DiscIntegral(const Eigen::Vector3d& cam, F f) {
+  const int n = 20000;
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) {
+    const double phi = 2.0 * M_PI * (i + 0.5) / n;
+    const Eigen::Vector2d normal(std::cos(phi), std::sin(phi));
+    const Eigen::Vector2d p = Eigen::Vector2d(0, 100) + 10.0 * normal;
+    const Eigen::Vector2d d = p - cam.head<2>();
+    sum += f(normal, d.normalized(), d.norm()) * (2.0 * M_PI * 10.0 / n);
+  }
+  return sum;
+}
+
+TEST(AreaUncertaintyTest, EachViewErrorMovesTheWholeBoundaryItCarries) {
   const IceMap map = DiscMap();
-  const std::vector<IceObservation> one = {ViewFrom({-60, 0, 10}, 0.01)};
-  EdgeUncertaintyOptions whole;
-  whole.correlation_length_m = 1000.0;  // one tile: sigmas add linearly
-  const AreaUncertainty u = EstimateAreaUncertainty(map, one, 0.0, 3.0, 4.0, whole);
-  EXPECT_NEAR(u.edge_length_m, 2 * M_PI * 10.0, 0.03 * 2 * M_PI * 10.0);
-  EXPECT_EQ(u.unseen_edge_cells, 0);
-  // One camera at ~120 m: its weak radial precision dominates where the edge faces it.
-  EXPECT_GT(u.median_normal_sigma_m, 0.02);
-  EXPECT_GT(u.edge_sigma_m2, 0.5 * u.median_normal_sigma_m * u.edge_length_m);
-  EXPECT_NEAR(u.total_sigma_m2,
-              std::sqrt(u.edge_sigma_m2 * u.edge_sigma_m2 + 3.0 * 3.0 + 4.0 * 4.0), 1e-9);
-  // A second camera from another side constrains the radial direction: smaller sigma.
-  const std::vector<IceObservation> two = {ViewFrom({-60, 0, 10}, 0.01),
-                                           ViewFrom({60, 0, 10}, 0.01)};
-  const AreaUncertainty u2 = EstimateAreaUncertainty(map, two, 0.0, 0.0, 0.0, whole);
-  EXPECT_LT(u2.edge_sigma_m2, 0.8 * u.edge_sigma_m2);
-  // Worse pointing, larger sigma; short correlation, errors average: smaller.
-  const AreaUncertainty worse =
-      EstimateAreaUncertainty(map, {ViewFrom({-60, 0, 10}, 0.1), ViewFrom({60, 0, 10}, 0.1)},
-                              0.0, 0.0, 0.0, whole);
-  EXPECT_GT(worse.edge_sigma_m2, 2.0 * u2.edge_sigma_m2);
-  EdgeUncertaintyOptions tiles;
-  tiles.correlation_length_m = 2.0;
-  EXPECT_LT(EstimateAreaUncertainty(map, two, 0.0, 0.0, 0.0, tiles).edge_sigma_m2,
-            0.5 * u2.edge_sigma_m2);
+  const Eigen::Vector3d cam(-60, 0, 10);
+  const IceObservation base = ViewFrom(cam, 0.0);
+  // A depression error moves every edge point along its line of sight by r^2 / H per radian:
+  // the disc's far side moves more than its near side, so its area changes by the integral.
+  const double depression = DegToRad(0.01);
+  const double along = DiscIntegral(cam, [](const Eigen::Vector2d& n, const Eigen::Vector2d& u,
+                                            double r) { return n.dot(u) * r * r / 10.0; });
+  const AreaUncertainty d =
+      EstimateAreaUncertainty(map, {Only(base, 0.0, 0.01)}, 0.0, 0.0, 0.0, NoMaskOffset());
+  EXPECT_NEAR(d.edge_length_m, 2 * M_PI * 10.0, 0.03 * 2 * M_PI * 10.0);
+  EXPECT_EQ(d.unseen_edge_cells, 0);
+  EXPECT_EQ(d.edge_views, 1);
+  EXPECT_NEAR(d.edge_sigma_m2, depression * std::abs(along), 0.05 * depression * std::abs(along));
+  // An azimuth error turns the disc about the camera: its area hardly changes, though each
+  // point moves r x 0.05 deg (0.1 m) across the line of sight.
+  const AreaUncertainty b =
+      EstimateAreaUncertainty(map, {Only(base, 0.05, 0.0)}, 0.0, 0.0, 0.0, NoMaskOffset());
+  EXPECT_LT(b.edge_sigma_m2, 0.05 * 0.1 * b.edge_length_m);
+  EXPECT_GT(b.median_normal_sigma_m, 0.02) << "each point still moves";
+  // The mask's offset grows the ice by its pixel footprint along the normal all round.
+  EdgeUncertaintyOptions seg;
+  seg.segmentation_px = 0.5;
+  const double footprint =
+      DiscIntegral(cam, [](const Eigen::Vector2d& n, const Eigen::Vector2d& u, double r) {
+        const Eigen::Vector2d across(-u.y(), u.x());
+        return std::hypot(n.dot(across) * r / 4000.0, n.dot(u) * r * r / (10.0 * 4000.0));
+      });
+  const AreaUncertainty s = EstimateAreaUncertainty(map, {Only(base, 0.0, 0.0)}, 0.0, 0.0, 0.0, seg);
+  EXPECT_NEAR(s.edge_sigma_m2, 0.5 * footprint, 0.05 * 0.5 * footprint);
+  // Two views of equal weight each carry half of the boundary, their errors independent:
+  // 1/sqrt(2) of one view's sigma.
+  const AreaUncertainty two = EstimateAreaUncertainty(
+      map, {Only(base, 0.0, 0.01), Only(base, 0.0, 0.01)}, 0.0, 0.0, 0.0, NoMaskOffset());
+  EXPECT_EQ(two.edge_views, 2);
+  EXPECT_NEAR(two.edge_sigma_m2, d.edge_sigma_m2 / std::sqrt(2.0), 1e-6 * d.edge_sigma_m2);
+  // A one-class view weighs less in the fusion, so it carries less of the boundary.
+  IceObservation one_class = Only(base, 0.0, 0.01);
+  one_class.single_class = true;
+  const AreaUncertainty mixed = EstimateAreaUncertainty(
+      map, {Only(base, 0.0, 0.01), one_class}, 0.0, 0.0, 0.0, NoMaskOffset());
+  EXPECT_LT(mixed.edge_sigma_m2, d.edge_sigma_m2);
+  EXPECT_GT(mixed.edge_sigma_m2, two.edge_sigma_m2);
+  // The parts add in quadrature.
+  const AreaUncertainty all = EstimateAreaUncertainty(map, {base}, 0.0, 3.0, 4.0);
+  EXPECT_NEAR(all.total_sigma_m2,
+              std::sqrt(all.edge_sigma_m2 * all.edge_sigma_m2 + 9.0 + 16.0 +
+                        all.contested_sigma_m2 * all.contested_sigma_m2),
+              1e-9);
 }
 
 TEST(AreaUncertaintyTest, BoundaryNoMaskCoversIsCountedAsUnseen) {
@@ -146,9 +199,70 @@ TEST(AreaUncertaintyTest, BoundaryNoMaskCoversIsCountedAsUnseen) {
   const AreaUncertainty u = EstimateAreaUncertainty(map, {o}, 0.0, 0.0, 0.0);
   EXPECT_GT(u.unseen_edge_cells, 100);
   EXPECT_DOUBLE_EQ(u.edge_sigma_m2, 0.0);
+  EXPECT_EQ(u.edge_views, 0);
   EdgeUncertaintyOptions bad;
-  bad.correlation_length_m = 0.0;
-  EXPECT_THROW(EstimateAreaUncertainty(map, {o}, 0.0, 0.0, 0.0, bad), std::invalid_argument);
+  bad.segmentation_px = -1.0;
+  try {
+    EstimateAreaUncertainty(map, {o}, 0.0, 0.0, 0.0, bad);
+    ADD_FAILURE() << "a negative segmentation_px was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("segmentation_px"), std::string::npos) << e.what();
+  }
+  EdgeUncertaintyOptions grid;
+  grid.evidence_grid_m = 0.0;
+  EXPECT_THROW(EstimateAreaUncertainty(map, {o}, 0.0, 0.0, 0.0, grid), std::invalid_argument);
+}
+
+// All water in the map; views from one place, each mask one class everywhere.
+IceMap WaterMap() {
+  IceMap map = DiscMap();
+  map.raster.setTo(kCellWater);
+  return map;
+}
+
+TEST(AreaUncertaintyTest, ViewsContradictingTheMapAwayFromItsEdgeAreWeakEvidence) {
+  const Eigen::Vector3d cam(-60, 0, 10);
+  const IceObservation water = ViewFrom(cam, 0.01);  // mask all 1 (water)
+  IceObservation ice = ViewFrom(cam, 0.01);
+  ice.mask.setTo(2);
+  // Agreeing views: nothing contested.
+  const AreaUncertainty agree = EstimateAreaUncertainty(WaterMap(), {water, water}, 0.0, 0.0, 0.0);
+  EXPECT_DOUBLE_EQ(agree.contested_area_m2, 0.0);
+  EXPECT_DOUBLE_EQ(agree.contested_sigma_m2, 0.0);
+  // A one-class ice frame (a quarter of the vote) against a split water frame of the same
+  // weight otherwise: all the area both see is contested, q = 0.2, one region.
+  ice.single_class = true;
+  const AreaUncertainty one = EstimateAreaUncertainty(WaterMap(), {water, ice}, 0.0, 0.0, 0.0);
+  EXPECT_GT(one.contested_area_m2, 0.5 * 40.0 * 40.0);
+  EXPECT_LE(one.contested_area_m2, 40.0 * 40.0 + 1e-6);
+  EXPECT_EQ(one.contested_regions, 1);
+  EXPECT_NEAR(one.contested_sigma_m2, std::sqrt(0.2) * one.contested_area_m2,
+              1e-3 * one.contested_area_m2);
+  // Two frames of equal weight that disagree: a coin toss, sqrt(1/2) of the area.
+  ice.single_class = false;
+  const AreaUncertainty even = EstimateAreaUncertainty(WaterMap(), {water, ice}, 0.0, 0.0, 0.0);
+  EXPECT_NEAR(even.contested_sigma_m2, std::sqrt(0.5) * even.contested_area_m2,
+              1e-3 * even.contested_area_m2);
+  EXPECT_NEAR(even.total_sigma_m2, even.contested_sigma_m2, 1e-6 * even.total_sigma_m2)
+      << "no boundary: no edge term";
+}
+
+TEST(AreaUncertaintyTest, AContradictionThePoseExplainsIsLeftToTheEdgeTerm) {
+  // The map's disc of ice, a frame that calls everything ice: the water near the disc (within
+  // three of the frame's pointing sigmas of the map's edge) is not contested, the far water is.
+  const IceMap map = DiscMap();
+  IceObservation ice = ViewFrom({-60, 0, 10}, 0.01);
+  ice.mask.setTo(2);
+  const AreaUncertainty u = EstimateAreaUncertainty(map, {ice}, 0.0, 0.0, 0.0);
+  const double water_seen = 40.0 * 40.0 - M_PI * 100.0;
+  EXPECT_GT(u.contested_area_m2, 0.3 * water_seen);
+  EXPECT_LT(u.contested_area_m2, water_seen - 2.0 * M_PI * 10.0 * 0.5)
+      << "a band round the edge is left out";
+  // Larger pointing sigmas explain more: the band widens.
+  IceObservation blunt = ice;
+  blunt.error.depression_deg = 0.2;
+  const AreaUncertainty wide = EstimateAreaUncertainty(map, {blunt}, 0.0, 0.0, 0.0);
+  EXPECT_LT(wide.contested_area_m2, u.contested_area_m2);
 }
 
 }  // namespace
