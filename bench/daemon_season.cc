@@ -164,7 +164,20 @@ void PrintRow(const DaemonEpochRow& row, std::FILE* out) {
   std::fprintf(out, "%s\n", RowLine(row).c_str());
   std::fprintf(out, "    where: %s\n", row.split.Line().c_str());
   if (!row.uncertainty.empty()) {
-    std::fprintf(out, "    sigma parts: %s\n", row.uncertainty.dump().c_str());
+    const Json& u = row.uncertainty;
+    const double listed2 = Num(u, "edge_sigma_m2") * Num(u, "edge_sigma_m2") +
+                           Num(u, "random_sigma_m2") * Num(u, "random_sigma_m2") +
+                           Num(u, "unobserved_sigma_m2") * Num(u, "unobserved_sigma_m2");
+    // Parts the daemon serves in full (contested_sigma_m2) or not: what the total holds beyond
+    // the three it lists.
+    const double rest = u.contains("contested_sigma_m2")
+                            ? Num(u, "contested_sigma_m2")
+                            : std::sqrt(std::max(0.0, row.sigma_m2 * row.sigma_m2 - listed2));
+    std::fprintf(out,
+                 "    sigma parts m2: edge %.0f (median s_n %.3f m), points %.0f, unobserved %.0f, "
+                 "weak evidence %.0f\n",
+                 Num(u, "edge_sigma_m2"), Num(u, "median_edge_normal_sigma_m"),
+                 Num(u, "random_sigma_m2"), Num(u, "unobserved_sigma_m2"), rest);
   }
   std::fflush(out);
 }
@@ -596,11 +609,14 @@ DaemonSeasonSummary Summarise(const std::vector<DaemonEpochRow>& rows) {
   s.sigma_ok = s.within_2_sigma >= 0.95 * n && s.rms_sigma_m2 <= 3.0 * s.rms_error_m2;
   s.patrol_ok = s.worst_patrol_ratio <= 1.3;
   s.rss_ok = s.peak_rss_mb <= 200.0 && s.max_between_rss_mb <= 200.0;
+  s.runtime_measured = s.peak_rss_mb > 0.0 && s.worst_patrol_ratio > 0.0;
+  if (!s.runtime_measured) s.patrol_ok = s.rss_ok = false;
   return s;
 }
 
 std::string SummaryText(const DaemonSeasonSummary& s) {
   auto ok = [](bool b) { return b ? "meets" : "MISSES"; };
+  const char* runtime = s.runtime_measured ? "" : " (not measured)";
   char buf[1024];
   std::snprintf(
       buf, sizeof buf,
@@ -609,12 +625,13 @@ std::string SummaryText(const DaemonSeasonSummary& s) {
       "(target 0.1 %%): %s\n"
       "  sigma: |error| <= 2 sigma in %d of %d (target 95 %%); RMS sigma %.0f m2 against an RMS "
       "error of %.0f m2 (%.2fx, target <= 3x): %s\n"
-      "  patrol: worst %.2fx its mechanical bound (target 1.3x): %s\n"
-      "  RSS: peak %.1f MB during a patrol, %.1f MB between patrols (target 200 MB): %s",
+      "  patrol: worst %.2fx its mechanical bound (target 1.3x): %s%s\n"
+      "  RSS: peak %.1f MB during a patrol, %.1f MB between patrols (target 200 MB): %s%s",
       s.cases, s.max_abs_error_pct, s.median_abs_error_pct, ok(s.accuracy_ok), s.within_2_sigma,
       s.cases, s.rms_sigma_m2, s.rms_error_m2,
       s.rms_error_m2 > 0 ? s.rms_sigma_m2 / s.rms_error_m2 : 0.0, ok(s.sigma_ok),
-      s.worst_patrol_ratio, ok(s.patrol_ok), s.peak_rss_mb, s.max_between_rss_mb, ok(s.rss_ok));
+      s.worst_patrol_ratio, ok(s.patrol_ok), runtime, s.peak_rss_mb, s.max_between_rss_mb,
+      ok(s.rss_ok), runtime);
   return buf;
 }
 

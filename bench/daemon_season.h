@@ -112,6 +112,7 @@ struct DaemonSeasonSummary {
   bool sigma_ok = false;     // >= 95 % within 2 sigma and RMS sigma <= 3x RMS error
   bool patrol_ok = false;    // every patrol <= 1.3x its bound
   bool rss_ok = false;       // <= 200 MB during and between patrols
+  bool runtime_measured = false;  // patrol times and RSS were measured (not --score-db)
 };
 DaemonSeasonSummary Summarise(const std::vector<DaemonEpochRow>& rows);
 std::string SummaryText(const DaemonSeasonSummary& s);

@@ -78,6 +78,12 @@ int main(int argc, char** argv) {
   // Two heaps instead of one per thread (13 threads): the frames and masks freed by one thread
   // and reused by another stay in fewer, less fragmented heaps that malloc_trim can empty.
   mallopt(M_ARENA_MAX, 2);
+  // Buffers of 256 KiB and more (1080p frames of 6 MB, masks of 2 MB, the soft masks and the
+  // map's rasters) each in their own mapping, returned to the system when freed. glibc's default
+  // threshold rises to the largest block freed (up to 32 MB), after which every frame and mask
+  // comes from the heaps: a patrol's short-lived frames then leave holes between its masks that
+  // stay resident until the next trim (bench/ACCURACY_NOTES.md finding 29).
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
 
   Config config;
   try {

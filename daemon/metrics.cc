@@ -23,6 +23,10 @@ Metrics::Metrics() {
       {"icewatch_store_errors_total", "counter", "Database write failures, by kind."},
       {"icewatch_http_requests_total", "counter", "REST requests, by status code."},
       {"icewatch_config_reloads_total", "counter", "SIGHUP reloads, by result."},
+      {"icewatch_process_resident_bytes", "gauge",
+       "Resident memory of the daemon (bytes), sampled every 10 s."},
+      {"icewatch_process_resident_peak_bytes", "gauge",
+       "Highest resident memory sampled since the start (bytes)."},
   };
   for (const auto& [name, type, help] : declared) families_[name] = Family{help, type, {}};
 }

@@ -1,6 +1,7 @@
 #include "daemon/runtime.h"
 
 #include <malloc.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
@@ -18,6 +19,15 @@ namespace icewatch::daemon {
 namespace {
 constexpr auto kTick = std::chrono::milliseconds(100);
 constexpr auto kPruneEvery = std::chrono::minutes(10);
+constexpr auto kMemoryEvery = std::chrono::seconds(10);
+
+// Resident set of this process (bytes), from /proc/self/statm; 0 where unreadable.
+double ResidentBytes() {
+  std::ifstream in("/proc/self/statm");
+  long pages = 0, resident = 0;
+  if (!(in >> pages >> resident)) return 0.0;
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE));
+}
 
 std::string ReadToken(const std::string& path) {
   if (path.empty()) return {};
@@ -251,11 +261,20 @@ int Runtime::Run() {
   spdlog::info("api listening on http://{}:{}", cfg->api.bind, port);
   notifier_.Ready("serving on " + cfg->api.bind + ":" + std::to_string(port));
   auto last_prune = std::chrono::steady_clock::now() - kPruneEvery;
+  auto last_memory = std::chrono::steady_clock::now() - kMemoryEvery;
+  double peak_resident = 0.0;
   while (!TerminateRequested()) {
     notifier_.WatchdogTick();
     if (TakeReloadRequest()) Reload();
     ScheduleTick();
     StartNextPatrol();
+    if (std::chrono::steady_clock::now() - last_memory >= kMemoryEvery) {
+      last_memory = std::chrono::steady_clock::now();
+      const double resident = ResidentBytes();
+      peak_resident = std::max(peak_resident, resident);
+      metrics_.Set("icewatch_process_resident_bytes", {}, resident);
+      metrics_.Set("icewatch_process_resident_peak_bytes", {}, peak_resident);
+    }
     if (std::chrono::steady_clock::now() - last_prune >= kPruneEvery) {
       last_prune = std::chrono::steady_clock::now();
       auto c = config();
