@@ -318,6 +318,7 @@ void RunOneSeason(const DaemonSeasonOptions& options, const SeasonRun& run,
 
 void DaemonSeasonOptions::Check() const {
   if (scenario.empty()) Bad("--scenario", "missing");
+  if (!std::filesystem::is_regular_file(scenario)) Bad("--scenario", scenario + ": no such file");
   if (fps < 1 || fps > 30) Bad("--fps", "must be in 1..30, got " + std::to_string(fps));
   if (!(between_patrols_s >= 0.0) || !std::isfinite(between_patrols_s)) {
     Bad("--between-s", "must be >= 0");

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -9,9 +10,16 @@
 namespace icewatch::bench {
 namespace {
 
+// A scenario file that exists (its content is not read by the parser).
+std::string ScenarioFile() {
+  const std::string path = ::testing::TempDir() + "/daemon_season_test_scenario.json";
+  std::ofstream(path) << "{}\n";
+  return path;
+}
+
 std::string ErrorOf(const std::vector<std::string>& args) {
   try {
-    ParseDaemonSeasonArgs(args, "reservoir.json");
+    ParseDaemonSeasonArgs(args, ScenarioFile());
   } catch (const std::invalid_argument& e) {
     return e.what();
   }
@@ -21,14 +29,16 @@ std::string ErrorOf(const std::vector<std::string>& args) {
 TEST(DaemonSeasonArgsTest, ParsesTheOptions) {
   const DaemonSeasonOptions o = ParseDaemonSeasonArgs(
       {"--epochs", "2-4", "--seeds", "1,3", "--fps", "5", "--json", "x.json", "--no-shore-pass"},
-      "reservoir.json");
-  EXPECT_EQ(o.scenario, "reservoir.json");
+      ScenarioFile());
+  EXPECT_EQ(o.scenario, ScenarioFile());
   EXPECT_EQ(o.epochs, "2-4");
   EXPECT_EQ(o.seeds, (std::vector<unsigned>{1, 3}));
   EXPECT_EQ(o.fps, 5);
   EXPECT_EQ(o.json_out, "x.json");
   EXPECT_FALSE(o.shore_pass);
-  EXPECT_EQ(ParseDaemonSeasonArgs({"--scenario", "b.json"}, "").scenario, "b.json");
+  EXPECT_EQ(ParseDaemonSeasonArgs({"--scenario", ScenarioFile()}, "").scenario, ScenarioFile());
+  EXPECT_EQ(ErrorOf({"--scenario", "/nonexistent/b.json"}),
+            "--scenario: /nonexistent/b.json: no such file");
 }
 
 TEST(DaemonSeasonArgsTest, EachErrorNamesItsOption) {

@@ -289,14 +289,21 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
   const char* op = "AbsoluteMove";
   const auto t_cmd = SteadyClock::now();
   const auto t_cmd_clock = Clock::now();  // the frames' clock
-  // The stream's view before the move: frames that still show it are not the station's.
-  const std::optional<drivers::Frame> pre_move = frames_ ? frames_->Latest() : std::nullopt;
+  // The stream's view before the move: frames that still show it are not the station's. Only
+  // its thumbnail is kept, made once the move is under way (the 1080p frame would otherwise stay
+  // resident through the move and the settle: 6 MB per camera).
+  std::optional<drivers::Frame> pre_move_frame = frames_ ? frames_->Latest() : std::nullopt;
+  cv::Mat1f pre_move;
   try {
     if (target.position) {
       ptz_->AbsoluteMove(*target.position, speed);
     } else {
       op = "GotoPreset";
       ptz_->GotoPreset(target.preset, speed);
+    }
+    if (pre_move_frame) {
+      pre_move = Thumbnail(pre_move_frame->image);
+      pre_move_frame.reset();
     }
     // Wait until idle and steady: idle now, and the reported position unchanged for steady_s,
     // counted from the first sample that showed it (not from the second one) even if the head
@@ -350,8 +357,8 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
     // The newest frame decoded since the command (during the move or the settle) is the first
     // view the fresh frames are compared with: if the head has held still since, the first
     // frame after the steady moment already agrees with it.
-    std::optional<drivers::Frame> before = frames_->Latest();
-    if (before && before->captured_at <= t_cmd_clock) before.reset();
+    cv::Mat1f before;  // its thumbnail (the frame itself is not needed)
+    if (auto f = frames_->Latest(); f && f->captured_at > t_cmd_clock) before = Thumbnail(f->image);
     // A stream that has not delivered its first frame yet (opened at connect, RTSP setup and
     // the first keyframe take seconds) also gets the connect timeout.
     const bool first_frame = stream_restarted_ || !frames_->Health().last_frame_at.has_value();
@@ -368,13 +375,13 @@ StationCapture CameraWorker::DoVisit(const std::string& station, const StationTa
       // agrees with the one before it (the view holds still) and, when the view before the
       // move is known, differs from that one (not the old view, delivered late).
       // (A head that did not move, already at the station's pose, still shows the old view.)
-      const cv::Mat1f old_view = pre_move && moved ? Thumbnail(pre_move->image) : cv::Mat1f();
+      const cv::Mat1f old_view = moved ? pre_move : cv::Mat1f();
       const auto differs = [](const cv::Mat1f& a, const cv::Mat1f& b) {
         return cv::mean(cv::abs(a - b))[0] > kSameViewMaxDiff;
       };
       cv::Mat1f thumb = Thumbnail(frame->image);
       const auto is_new = [&] { return old_view.empty() || differs(thumb, old_view); };
-      bool still = before && !differs(Thumbnail(before->image), thumb);
+      bool still = !before.empty() && !differs(before, thumb);
       bool accepted = still && is_new();
       for (int k = 0; k < kMaxFreshFrameTries && !accepted; ++k) {
         auto next = frames_->FrameAfter(frame->captured_at, Ms(config_.timeouts.frame_s));

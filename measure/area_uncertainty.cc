@@ -379,16 +379,19 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
         const unsigned char map_label = v == kCellIce ? 2 : 1;
         const Eigen::Vector2d g = map.CellCentre(r, c);
         const double d_edge = to_edge(r, c) * cell;
-        double w_agree = 0.0, w_against = 0.0;
+        // Pure decisions for and against the map's class, split frames and one-class frames
+        // apart: a one-class frame decided its whole ROI from its median, so it cannot show the
+        // minority class (finding 25) and says nothing against a split frame here; one-class
+        // frames count only where no split frame decides. Each frame counts once: its class is
+        // as likely right at any range (its pure pixels are not mixed), whatever its geometric
+        // precision.
+        int agree[2] = {0, 0}, against[2] = {0, 0};  // [0] split frames, [1] one-class frames
         for (const PreparedView& pv : views) {
           const ViewSample s = Sample(pv, g, surface_up_m, fusion.max_range_m);
           if (!s.ok || !Pure(pv.obs->mask, s.u, s.w, options.evidence_pure_px)) continue;
-          // A frame's class is as likely right at any range (its pure pixels are not mixed):
-          // the decisions weigh by their reliability only, a one-class frame's as the map
-          // weighs it (IceMapOptions.single_class_vote_weight), not by their geometric precision.
-          const double w = pv.vote_scale;
+          const int kind = pv.obs->single_class ? 1 : 0;
           if (s.label == map_label) {
-            w_agree += w;
+            ++agree[kind];
             continue;
           }
           const IceObservation& o = *pv.obs;
@@ -397,8 +400,10 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
           const double s_rad = RadialPrecision(s.range_m, pv.height_m, pv.depression_rad,
                                                o.view.intrinsics.fy, o.error.row_px,
                                                o.error.height_m);
-          if (d_edge > options.evidence_edge_sigmas * std::hypot(s_lat, s_rad)) w_against += w;
+          if (d_edge > options.evidence_edge_sigmas * std::hypot(s_lat, s_rad)) ++against[kind];
         }
+        const int kind = agree[0] + against[0] > 0 ? 0 : 1;
+        const double w_agree = agree[kind], w_against = against[kind];
         if (!(w_against > 0.0)) continue;
         contested(gr, gc) = 255;
         minority(gr, gc) = static_cast<float>(w_against / (w_agree + w_against));

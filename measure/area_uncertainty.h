@@ -59,7 +59,7 @@ struct EdgeUncertaintyOptions {
   // Weak evidence: the views' own decisions are compared on a grid of this spacing (m, > 0;
   // the area of a grid square stands for the cells around its sample).
   double evidence_grid_m = 1.0;
-  // A view's pure vote (its mask one class within evidence_pure_px of the sample) that
+  // A view's pure decision (its mask one class within evidence_pure_px of the sample) that
   // contradicts the map counts as evidence against it only farther from the map's ice edge than
   // this many of the view's own pointing sigmas (nearer, its pose explains it: the edge term).
   // > 0.
@@ -78,11 +78,11 @@ struct AreaUncertainty {
   double unobserved_sigma_m2 = 0.0;    // UnobservedEstimate::sigma_m2
   // Weak evidence: observed area where the views' own decisions contradict each other beyond
   // what their poses explain (a one-class frame against a split one, two cameras deciding the
-  // same water differently), in regions of connected grid squares. The map took the
-  // majority; the minority (vote share q, each frame weighing by its reliability: 1, a one-class
-  // frame IceMapOptions.single_class_vote_weight) is right with probability q, so a square errs
-  // by its whole area with probability q: sigma sqrt(q) of its area, the squares of a region
-  // erring together (linear sum), regions independent (quadrature).
+  // same water differently), in regions of connected grid squares. Each frame's pure decision
+  // counts once, split frames only where any decides, one-class frames (which cannot show a
+  // minority class) only where none does. The minority (share q) is right with probability q,
+  // so a square errs by its whole area with probability q: sigma sqrt(q) of its area, the
+  // squares of a region erring together (linear sum), regions independent (quadrature).
   double contested_area_m2 = 0.0;
   int contested_regions = 0;
   double contested_sigma_m2 = 0.0;

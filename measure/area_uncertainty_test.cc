@@ -229,17 +229,29 @@ TEST(AreaUncertaintyTest, ViewsContradictingTheMapAwayFromItsEdgeAreWeakEvidence
   const AreaUncertainty agree = EstimateAreaUncertainty(WaterMap(), {water, water}, 0.0, 0.0, 0.0);
   EXPECT_DOUBLE_EQ(agree.contested_area_m2, 0.0);
   EXPECT_DOUBLE_EQ(agree.contested_sigma_m2, 0.0);
-  // A one-class ice frame (a quarter of the vote) against a split water frame of the same
-  // weight otherwise: all the area both see is contested, q = 0.2, one region.
+  // A one-class ice frame against a split water frame: it cannot show a minority class, so it
+  // says nothing against the split frame: nothing contested.
   ice.single_class = true;
   const AreaUncertainty one = EstimateAreaUncertainty(WaterMap(), {water, ice}, 0.0, 0.0, 0.0);
-  EXPECT_GT(one.contested_area_m2, 0.5 * 40.0 * 40.0);
-  EXPECT_LE(one.contested_area_m2, 40.0 * 40.0 + 1e-6);
-  EXPECT_EQ(one.contested_regions, 1);
-  EXPECT_NEAR(one.contested_sigma_m2, std::sqrt(0.2) * one.contested_area_m2,
-              1e-3 * one.contested_area_m2);
-  // Two frames of equal weight that disagree: a coin toss, sqrt(1/2) of the area.
+  EXPECT_DOUBLE_EQ(one.contested_area_m2, 0.0);
+  // Two one-class frames that disagree, and no split frame: each counts, q = 1/2 (the map's
+  // class is the water one's), all the area both see in one region.
+  IceObservation water_one = water;
+  water_one.single_class = true;
+  const AreaUncertainty two_one =
+      EstimateAreaUncertainty(WaterMap(), {water_one, ice}, 0.0, 0.0, 0.0);
+  EXPECT_GT(two_one.contested_area_m2, 0.5 * 40.0 * 40.0);
+  EXPECT_LE(two_one.contested_area_m2, 40.0 * 40.0 + 1e-6);
+  EXPECT_EQ(two_one.contested_regions, 1);
+  EXPECT_NEAR(two_one.contested_sigma_m2, std::sqrt(0.5) * two_one.contested_area_m2,
+              1e-3 * two_one.contested_area_m2);
+  // Two split frames against one: q = 1/3.
   ice.single_class = false;
+  const AreaUncertainty third =
+      EstimateAreaUncertainty(WaterMap(), {water, water, ice}, 0.0, 0.0, 0.0);
+  EXPECT_NEAR(third.contested_sigma_m2, std::sqrt(1.0 / 3.0) * third.contested_area_m2,
+              1e-3 * third.contested_area_m2);
+  // Two frames of equal weight that disagree: a coin toss, sqrt(1/2) of the area.
   const AreaUncertainty even = EstimateAreaUncertainty(WaterMap(), {water, ice}, 0.0, 0.0, 0.0);
   EXPECT_NEAR(even.contested_sigma_m2, std::sqrt(0.5) * even.contested_area_m2,
               1e-3 * even.contested_area_m2);

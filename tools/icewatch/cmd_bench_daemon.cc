@@ -38,7 +38,7 @@ int RunBenchDaemon(const Argv& args) {
   try {
     options = bench::ParseDaemonSeasonArgs(args, "");
   } catch (const std::invalid_argument& e) {
-    throw tools::UsageError(std::string("bench daemon: ") + e.what());
+    throw tools::UsageError(std::string("daemon ") + e.what());
   }
   const bench::DaemonSeasonReport report = bench::RunDaemonSeason(options, stdout);
   const bench::DaemonSeasonSummary s = bench::Summarise(report.rows);
