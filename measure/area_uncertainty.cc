@@ -209,18 +209,8 @@ struct ViewCoefficients {
   bool used = false;
 };
 
-}  // namespace
-
-AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
-                                        const std::vector<IceObservation>& observations,
-                                        double surface_up_m, double random_sigma_m2,
-                                        double unobserved_sigma_m2,
-                                        const EdgeUncertaintyOptions& options) {
-  options.Check();
-  AreaUncertainty out;
-  out.random_sigma_m2 = random_sigma_m2;
-  out.unobserved_sigma_m2 = unobserved_sigma_m2;
-  const IceMapOptions& fusion = options.fusion;
+std::vector<PreparedView> PrepareViews(const std::vector<IceObservation>& observations,
+                                       double surface_up_m, const IceMapOptions& fusion) {
   std::vector<PreparedView> views;
   for (const IceObservation& o : observations) {
     if (o.mask.empty()) continue;
@@ -238,15 +228,23 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
     v.depression_rad = DegToRad(o.error.depression_deg);
     views.push_back(v);
   }
-  // BuildIceMap's weight of a view's vote at range r.
-  const auto vote_weight = [&](const PreparedView& v, double r) {
-    const IceObservation& o = *v.obs;
-    const double s_rad = RadialPrecision(r, v.height_m, v.depression_rad, o.view.intrinsics.fy,
-                                         v.vote_row_px, o.error.height_m);
-    return v.vote_scale / std::max(s_rad * s_rad, 1e-6);
-  };
+  return views;
+}
 
-  // 1. The boundary: each view's share of the fused edge and its errors' area coefficients.
+// BuildIceMap's weight of a view's vote at range r.
+double VoteWeight(const PreparedView& v, double r) {
+  const IceObservation& o = *v.obs;
+  const double s_rad = RadialPrecision(r, v.height_m, v.depression_rad, o.view.intrinsics.fy,
+                                       v.vote_row_px, o.error.height_m);
+  return v.vote_scale / std::max(s_rad * s_rad, 1e-6);
+}
+
+// The boundary: each view's share of the fused edge and its errors' area coefficients (fills
+// the edge_* fields and median_normal_sigma_m).
+void EdgeTerm(const IceMap& map, const std::vector<PreparedView>& views, double surface_up_m,
+              const EdgeUncertaintyOptions& options, AreaUncertainty* result) {
+  AreaUncertainty& out = *result;
+  const IceMapOptions& fusion = options.fusion;
   const double cell = map.cell_m;
   // A staircase of cell faces is 4/pi longer than the curve it follows (averaged over
   // directions).
@@ -294,7 +292,7 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
         const Eigen::Vector2d across(-s.los.y(), s.los.x());
         Vote vt;
         vt.view = i;
-        vt.w = vote_weight(v, rr);
+        vt.w = VoteWeight(v, rr);
         vt.c_bearing = face_sum.dot(across) * rr;
         vt.c_depression = face_sum.dot(s.los) * rr * rr / h;
         vt.c_height = face_sum.dot(s.los) * rr / h;
@@ -346,8 +344,17 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
     std::nth_element(normal_sigmas.begin(), mid, normal_sigmas.end());
     out.median_normal_sigma_m = *mid;
   }
+}
 
-  // 2. Weak evidence: the views' pure decisions against the map, away from its edge.
+// Weak evidence: the views' pure decisions against the map, away from its edge (fills the
+// contested_* fields).
+void WeakEvidenceTerm(const IceMap& map, const std::vector<PreparedView>& views,
+                      double surface_up_m, const EdgeUncertaintyOptions& options,
+                      AreaUncertainty* result) {
+  AreaUncertainty& out = *result;
+  const IceMapOptions& fusion = options.fusion;
+  const cv::Mat1b& raster = map.raster;
+  const double cell = map.cell_m;
   if (!raster.empty() && !views.empty()) {
     cv::Mat1b not_boundary(raster.size(), static_cast<unsigned char>(255));
     for (int r = 0; r < raster.rows; ++r) {
@@ -430,6 +437,22 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
     }
     out.contested_sigma_m2 = std::sqrt(v2);
   }
+}
+
+}  // namespace
+
+AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
+                                        const std::vector<IceObservation>& observations,
+                                        double surface_up_m, double random_sigma_m2,
+                                        double unobserved_sigma_m2,
+                                        const EdgeUncertaintyOptions& options) {
+  options.Check();
+  AreaUncertainty out;
+  out.random_sigma_m2 = random_sigma_m2;
+  out.unobserved_sigma_m2 = unobserved_sigma_m2;
+  const std::vector<PreparedView> views = PrepareViews(observations, surface_up_m, options.fusion);
+  EdgeTerm(map, views, surface_up_m, options, &out);
+  WeakEvidenceTerm(map, views, surface_up_m, options, &out);
   out.total_sigma_m2 = std::sqrt(out.edge_sigma_m2 * out.edge_sigma_m2 +
                                  random_sigma_m2 * random_sigma_m2 +
                                  unobserved_sigma_m2 * unobserved_sigma_m2 +
