@@ -65,6 +65,13 @@ int main(int argc, char** argv) {
     if (a == "--version") {
       std::printf("icewatchd %s\n", ICEWATCH_VERSION);
       return 0;
+    } else if (a == "--help" || a == "-h") {
+      std::printf(
+          "usage: icewatchd --config FILE | --check-config FILE | --version\n"
+          "  --config FILE        run the daemon (README.md, docs/api.md)\n"
+          "  --check-config FILE  parse and validate FILE, print ok or every error, exit\n"
+          "  --version            print the version\n");
+      return 0;
     } else if ((a == "--config" || a == "--check-config") && i + 1 < argc) {
       check_only = a == "--check-config";
       config_path = argv[++i];

@@ -182,14 +182,10 @@ class PipelinePatrol : public PatrolMeasurement {
     m.unobserved_area_m2 = unobserved.area_m2;
     m.estimated_ice_m2 = unobserved.ice_m2;
     m.estimated_ice_sigma_m2 = unobserved.sigma_m2;
-    m.uncertainty = {{"edge_length_m", u.edge_length_m},
-                     {"edge_sigma_m2", u.edge_sigma_m2},
-                     {"median_edge_normal_sigma_m", u.median_normal_sigma_m},
-                     {"unseen_edge_cells", u.unseen_edge_cells},
-                     {"random_sigma_m2", u.random_sigma_m2},
-                     {"unobserved_sigma_m2", u.unobserved_sigma_m2},
-                     {"unobserved_regions", unobserved.regions},
-                     {"unobserved_from_previous_m2", unobserved.from_previous_m2}};
+    // Every part of the sigma (AreaUncertainty::Json), and where the unobserved estimate came from.
+    m.uncertainty = u.Json();
+    m.uncertainty["unobserved_regions"] = unobserved.regions;
+    m.uncertainty["unobserved_from_previous_m2"] = unobserved.from_previous_m2;
     spdlog::info(
         "patrol map: observed ice {:.0f} m2 over {:.0f} m2; unobserved {:.0f} m2 in {} region(s) "
         "estimated {:.0f} m2 ice (sigma {:.0f}); sigma {:.0f} m2 = edge {:.0f} ({:.0f} m, "

@@ -53,12 +53,16 @@ constexpr const char* kUsage =
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "       icewatch bench real-images --manifest FILE [--json OUT] [--overlays DIR]\n"
     "                               [--overlay-width N]\n"
+    "       icewatch bench daemon --scenario FILE [--epochs all|N|I-J|I,J] [--json OUT] ...\n"
+    "                               (icewatch bench daemon --help for every option)\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
     "  measured with the simulated cameras and scored against the truth polygons.\n"
     "  speed: per-stage time of one station (two frames) and of a patrol's merge, one thread.\n"
     "  real-images: the segmentation on real frames listed in a manifest (bench/real_images.h\n"
     "  gives the format; bench/real_images/ice-images.json lists ../shared/ice-images): per\n"
-    "  frame the ice share of the ROI, the ice IoU against a label, and the target met or not.\n";
+    "  frame the ice share of the ROI, the ice IoU against a label, and the target met or not.\n"
+    "  daemon: icewatchd against icewatch-camsim (ONVIF + RTSP), one patrol per epoch: served\n"
+    "  area, truth, error, sigma, coverage, patrol time, RSS, and a summary against the targets.\n";
 
 sim::Scenario LoadScenarioArg(const tools::Args& args) {
   const std::string path = args.Str("scenario");
