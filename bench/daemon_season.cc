@@ -259,6 +259,18 @@ void RunOneSeason(const DaemonSeasonOptions& options, const SeasonRun& run,
       daemon::Store store(dir + "/state/icewatch.db");
       if (auto m = store.Latest()) before = m->id;
     }
+    if (options.declare_open_water && e == epochs.front() && epoch.polygons.empty()) {
+      httplib::Client c("127.0.0.1", d.port());
+      const auto r = c.Post("/api/v1/references/open-water",
+                            {{"Authorization", "Bearer " + token}},
+                            R"({"patrols": 1, "note": "bench daemon: the season starts open"})",
+                            "application/json");
+      if (!r || r->status != 202) {
+        throw std::runtime_error("epoch " + epoch.from_iso + ": the open-water declaration was " +
+                                 (r ? "answered " + std::to_string(r->status) + ": " + r->body
+                                    : std::string("not answered")));
+      }
+    }
     {
       httplib::Client c("127.0.0.1", d.port());
       c.Post("/api/v1/patrols/demo/run", {{"Authorization", "Bearer " + token}}, "",
@@ -373,6 +385,10 @@ DaemonSeasonOptions ParseDaemonSeasonArgs(const std::vector<std::string>& args,
     const std::string& a = args[i];
     if (a == "--no-shore-pass") {
       o.shore_pass = false;
+      continue;
+    }
+    if (a == "--no-open-water-declaration") {
+      o.declare_open_water = false;
       continue;
     }
     const bool takes_value = a == "--scenario" || a == "--epochs" || a == "--seeds" ||

@@ -31,6 +31,10 @@ struct DaemonSeasonOptions {
   std::vector<unsigned> seeds;
   int fps = 2;                // camsim's RTSP frame rate, frames/s, in [1, 30]
   bool shore_pass = true;     // config/demo.json's patrol with its shore pass
+  // As an installer in autumn: when the season's first epoch is open water, declare it before
+  // that patrol (POST /api/v1/references/open-water), so the daemon records each station's
+  // open-water reference (the later epochs are judged with it). --no-open-water-declaration: off.
+  bool declare_open_water = true;
   std::string json_out;       // "" : no JSON file
   std::string score_db;       // not "": score this stored season (ScoreStoredSeason), run nothing
   double between_patrols_s = 16.0;  // RSS "between patrols" this long after the patrol, s, >= 0
@@ -38,7 +42,8 @@ struct DaemonSeasonOptions {
 };
 
 // Parses the command line of `icewatch bench daemon` / `daemon_bench --epochs` (--scenario F
-// --epochs SPEC --seeds N,M --fps N --json OUT --no-shore-pass --between-s S --score-db DB); every error names
+// --epochs SPEC --seeds N,M --fps N --json OUT --no-shore-pass --no-open-water-declaration
+// --between-s S --score-db DB); every error names
 // its option. default_scenario fills --scenario when it is not given ("" : required).
 DaemonSeasonOptions ParseDaemonSeasonArgs(const std::vector<std::string>& args,
                                           const std::string& default_scenario);

@@ -36,6 +36,9 @@ TEST(DaemonSeasonArgsTest, ParsesTheOptions) {
   EXPECT_EQ(o.fps, 5);
   EXPECT_EQ(o.json_out, "x.json");
   EXPECT_FALSE(o.shore_pass);
+  EXPECT_TRUE(o.declare_open_water);
+  EXPECT_FALSE(
+      ParseDaemonSeasonArgs({"--no-open-water-declaration"}, ScenarioFile()).declare_open_water);
   EXPECT_EQ(ParseDaemonSeasonArgs({"--scenario", ScenarioFile()}, "").scenario, ScenarioFile());
   EXPECT_EQ(ErrorOf({"--scenario", "/nonexistent/b.json"}),
             "--scenario: /nonexistent/b.json: no such file");

@@ -14,7 +14,8 @@ namespace icewatch::cli {
 namespace {
 constexpr const char* kUsage =
     "usage: icewatch bench daemon --scenario FILE [--epochs all|N|I-J|I,J] [--seeds N,M,...]\n"
-    "                             [--fps N] [--json OUT] [--no-shore-pass] [--between-s S]\n"
+    "                             [--fps N] [--json OUT] [--no-shore-pass]\n"
+    "                             [--no-open-water-declaration] [--between-s S]\n"
     "  Starts icewatchd and icewatch-camsim (from the build's bin directory) and runs one patrol\n"
     "  per ice epoch of the scenario (all of them by default; N: the first N; I-J, I,J: 1-based),\n"
     "  restarting the daemon on one state directory between epochs as through a season.\n"
@@ -24,7 +25,9 @@ constexpr const char* kUsage =
     "  streams are paused), where the error lies (at the true edge, near it, far, on the shore\n"
     "  strip) and the sigma's parts; then a summary against issue 20's targets.\n"
     "  --seeds: one season per camera-noise seed (as bench accuracy --seeds); --fps: camsim's\n"
-    "  RTSP rate (default 2).\n";
+    "  RTSP rate (default 2). When the first epoch run is open water, it is declared so before\n"
+    "  its patrol (POST /api/v1/references/open-water), as an installer does in autumn, and the\n"
+    "  daemon records its open-water references; --no-open-water-declaration: not.\n";
 }  // namespace
 
 int RunBenchDaemon(const Argv& args) {
