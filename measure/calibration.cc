@@ -26,6 +26,8 @@ struct Model {
   int frame0 = -1;
   // Index of the first GCP correction (east, north, up per GCP), -1 if none.
   int gcp0 = -1;
+  // Index of the first zoom correction (one per distinct reported zoom), -1 if none.
+  int zoom0 = -1;
 
   int GroupOf(double zoom) const {
     int best = 0;
@@ -40,8 +42,9 @@ struct Model {
   // Predicted pixel, or nullopt if behind the camera.
   // frame: the observation's frame slot (for the per-frame pointing), ignored without them;
   // gcp: its GCP slot (for the position correction), ignored without them.
+  // zoom: its reported-zoom slot (for the zoom correction), ignored without them.
   std::optional<Eigen::Vector2d> Predict(const Eigen::VectorXd& p, const GcpObservation& o,
-                                         int frame = -1, int gcp = -1) const {
+                                         int frame = -1, int gcp = -1, int zoom = -1) const {
     CameraView view;
     view.center_in_enu = center;
     const bool pointing = frame0 >= 0 && frame >= 0;
@@ -53,7 +56,8 @@ struct Model {
     LensCalibration lc;
     lc.principal_offset_px = Eigen::Vector2d(p[kCx], p[kCy]);
     lc.focal_scale = p[kFocal0 + GroupOf(o.zoom)];
-    view.intrinsics = IntrinsicsAtZoom(*lens, lc, o.zoom);
+    const double true_zoom = o.zoom + (zoom0 >= 0 && zoom >= 0 ? p[zoom0 + zoom] : 0.0);
+    view.intrinsics = IntrinsicsAtZoom(*lens, lc, true_zoom);
     view.intrinsics.k1 += p[kK1];
     Eigen::Vector3d point = o.gcp_in_enu;
     if (gcp0 >= 0 && gcp >= 0) point += p.segment<3>(gcp0 + 3 * gcp);
@@ -97,6 +101,10 @@ void CalibrationOptions::Check() const {
   if (!(gcp_horizontal_sigma_m >= 0.0 && gcp_horizontal_sigma_m <= 1.0)) {
     throw std::invalid_argument("CalibrationOptions.gcp_horizontal_sigma_m: must be in [0, 1] m "
                                 "(0: fixed), got " + Num(gcp_horizontal_sigma_m));
+  }
+  if (!(zoom_report_sigma >= 0.0 && zoom_report_sigma <= 0.05)) {
+    throw std::invalid_argument("CalibrationOptions.zoom_report_sigma: must be in [0, 0.05] "
+                                "(0: reported zoom exact), got " + Num(zoom_report_sigma));
   }
   if (!(gcp_vertical_sigma_m >= 0.0 && gcp_vertical_sigma_m <= 1.0)) {
     throw std::invalid_argument("CalibrationOptions.gcp_vertical_sigma_m: must be in [0, 1] m "
@@ -214,8 +222,20 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     model.gcp0 = kFocal0 + n_groups;
   }
   const int n_gcps = static_cast<int>(gcp_ids.size());
-  if (n_frames > 0) model.frame0 = kFocal0 + n_groups + 3 * n_gcps;
-  const int n_params = kFocal0 + n_groups + 3 * n_gcps + 2 * n_frames;
+  // Zoom slots: one per distinct reported zoom.
+  std::vector<int> zoom_slot(obs.size(), -1);
+  int n_zooms = 0;
+  if (options.zoom_report_sigma > 0.0) {
+    std::map<double, int> by_zoom;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      auto [it, inserted] = by_zoom.emplace(obs[i].zoom, n_zooms);
+      if (inserted) ++n_zooms;
+      zoom_slot[i] = it->second;
+    }
+    model.zoom0 = kFocal0 + n_groups + 3 * n_gcps;
+  }
+  if (n_frames > 0) model.frame0 = kFocal0 + n_groups + 3 * n_gcps + n_zooms;
+  const int n_params = kFocal0 + n_groups + 3 * n_gcps + n_zooms + 2 * n_frames;
   Eigen::VectorXd p = Eigen::VectorXd::Zero(n_params);
   p[kPanZero] = DegToRad(options.initial_mount.pan_zero_azimuth_deg);
   p[kTiltOffset] = DegToRad(options.initial_mount.tilt_offset_deg);
@@ -270,11 +290,13 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   }
   const int gcp_free0 = static_cast<int>(free.size());
   free.insert(free.end(), gcp_free.begin(), gcp_free.end());
+  for (int z = 0; z < n_zooms; ++z) free.push_back(model.zoom0 + z);
   for (int f = 0; f < 2 * n_frames; ++f) free.push_back(model.frame0 + f);
   const int n_free = static_cast<int>(free.size());
   const int n_obs_res = 2 * static_cast<int>(obs.size());
   const int n_prior = (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0) +
-                      (solve_k1 ? 1 : 0) + static_cast<int>(gcp_free.size()) + 2 * n_frames;
+                      (solve_k1 ? 1 : 0) + static_cast<int>(gcp_free.size()) + n_zooms +
+                      2 * n_frames;
   const int n_res = n_obs_res + n_prior;
   if (n_obs_res < n_free_core) {
     throw std::invalid_argument("CalibrateCamera: " + std::to_string(obs.size()) +
@@ -286,7 +308,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   auto residuals = [&](const Eigen::VectorXd& q) {
     Eigen::VectorXd r(n_res);
     for (std::size_t i = 0; i < obs.size(); ++i) {
-      const auto px = model.Predict(q, obs[i], slot[i], gcp_slot[i]);
+      const auto px = model.Predict(q, obs[i], slot[i], gcp_slot[i], zoom_slot[i]);
       if (px) {
         r.segment<2>(2 * i) = (obs[i].pixel - *px) / options.pixel_sigma_px;
       } else {
@@ -303,6 +325,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     }
     if (solve_k1) r[k++] = q[kK1] / options.k1_prior_sigma;
     for (const int idx : gcp_free) r[k++] = q[idx] / gcp_sigma[(idx - model.gcp0) % 3];
+    for (int z = 0; z < n_zooms; ++z) r[k++] = q[model.zoom0 + z] / options.zoom_report_sigma;
     const double pointing_sigma_rad = DegToRad(options.frame_pointing_sigma_deg);
     for (int f = 0; f < 2 * n_frames; ++f) r[k++] = q[model.frame0 + f] / pointing_sigma_rad;
     return r;
@@ -312,7 +335,9 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     for (int c = 0; c < n_free; ++c) {
       const int idx = free[c];
       const bool is_gcp = model.gcp0 >= 0 && idx >= model.gcp0 && idx < model.gcp0 + 3 * n_gcps;
-      const double h = idx <= kRoll ? 1e-7 : (idx <= kCy ? 1e-4 : (is_gcp ? 1e-4 : 1e-7));
+      const bool is_zoom = model.zoom0 >= 0 && idx >= model.zoom0 && idx < model.zoom0 + n_zooms;
+      const double h =
+          idx <= kRoll ? 1e-7 : (idx <= kCy ? 1e-4 : (is_gcp ? 1e-4 : (is_zoom ? 1e-6 : 1e-7)));
       Eigen::VectorXd qp = q, qm = q;
       qp[idx] += h;
       qm[idx] -= h;
@@ -415,8 +440,8 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     CalibrationResidual res;
     res.gcp_id = obs[i].gcp_id;
     res.zoom = obs[i].zoom;
-    // Against the calibrated model alone (no per-frame pointing) and the solved GCP position:
-    // the head's pointing error stays in the residual, as in the frames the calibration will be
+    // Against the calibrated model alone (no per-frame pointing or zoom correction) and the
+    // solved GCP position: the head's pointing and zoom errors stay in the residual, as in the frames the calibration will be
     // used for.
     const auto px = model.Predict(p, obs[i], -1, gcp_slot[i]);
     res.residual_px = px ? Eigen::Vector2d(obs[i].pixel - *px)

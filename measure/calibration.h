@@ -67,6 +67,14 @@ struct CalibrationOptions {
   // 2 cm vertical.
   double gcp_horizontal_sigma_m = 0.015;
   double gcp_vertical_sigma_m = 0.02;
+  // > 0: the true zoom of the frames that report one zoom value is that value plus an unknown
+  // (a parameter per distinct reported zoom with this prior sigma, normalised zoom units, range
+  // [0, 0.05]); 0: the reported zoom is exact (the behaviour before finding 30). A head reports
+  // its zoom to a step (ONVIF normalised zoom to ~0.001, ISAPI in 0.1x): the true zoom is
+  // anywhere in that step, sigma = step / sqrt(12), 0.0003 for a 0.001 step. On a zoom curve
+  // rising 76 mm per unit at 16 mm that is 0.14 % of the focal length per zoom setting, several
+  // times the focal scale's standard error from the pair frames (finding 30).
+  double zoom_report_sigma = 0.0003;
   // Start values; the pan-zero azimuth and tilt offset are also estimated from the data when
   // initial_from_data is set (a user rarely knows the pan-zero azimuth).
   MountOffsets initial_mount;

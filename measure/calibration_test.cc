@@ -232,7 +232,9 @@ struct WideSurvey {
   std::vector<Eigen::Vector3d> true_gcps;
 };
 
-WideSurvey MakeWideSurvey(unsigned seed) {
+// zoom_step > 0: the head reports its zoom rounded to this step (the true zoom of each GCP's
+// look is drawn off the grid), as real heads and icewatch-camsim do.
+WideSurvey MakeWideSurvey(unsigned seed, double zoom_step = 0.0) {
   WideSurvey s;
   s.truth.mount = {41.0, 0.4, 0.12};
   s.truth.principal_offset_px = Eigen::Vector2d(2.5, -1.5);
@@ -247,7 +249,11 @@ WideSurvey MakeWideSurvey(unsigned seed) {
     s.true_gcps.push_back(gcps[i]);
     const Eigen::Vector3d surveyed =
         gcps[i] + Eigen::Vector3d(0.014 * unit(rng), 0.014 * unit(rng), 0.02 * unit(rng));
-    for (double zoom : {0.0, 0.1}) {
+    for (double reported_zoom : {0.0, 0.1}) {
+      double zoom = reported_zoom;
+      if (zoom_step > 0.0) {
+        zoom = reported_zoom + zoom_step * std::uniform_real_distribution<double>(0.0, 0.5)(rng);
+      }
       const AimResult aim =
           AimAtGroundPoint(s.center, s.truth.mount, s.lens, s.truth.LensAt(zoom), gcps[i], 1.0);
       const Intrinsics k = IntrinsicsAtZoom(s.lens, s.truth.LensAt(zoom), zoom);
@@ -260,7 +266,7 @@ WideSurvey MakeWideSurvey(unsigned seed) {
           GcpObservation o;
           o.gcp_id = std::string("g") + std::to_string(i);
           o.gcp_in_enu = surveyed;
-          o.zoom = zoom;
+          o.zoom = reported_zoom;
           o.pan_deg = aim.pan_deg + f * dir.x() * half_h;
           o.tilt_deg = aim.tilt_deg + 0.8 * f * dir.y() * half_v;
           o.frame = frame++;
@@ -282,6 +288,9 @@ CalibrationOptions WideSurveyOptions() {
   o.frame_pointing_sigma_deg = 0.05;
   o.pixel_sigma_px = 0.3;
   o.zoom_group_tolerance = 0.02;
+  // These frames report their true zoom (ZoomReportedToAStepIsAParameter rounds it): the
+  // default prior on the zoom would only widen the focal scale's errors (rms z 0.2-0.4).
+  o.zoom_report_sigma = 0.0;
   return o;
 }
 
@@ -313,6 +322,7 @@ TEST(CalibrationTest, SolvesTheLensK1AndTheGcpPositionsWithHonestErrors) {
   CalibrationOptions off = WideSurveyOptions();
   off.k1_prior_sigma = 0.0;
   off.gcp_horizontal_sigma_m = off.gcp_vertical_sigma_m = 0.0;
+  off.zoom_report_sigma = 0.0;
   for (int seed = 1; seed <= draws; ++seed) {
     SCOPED_TRACE(seed);
     const WideSurvey s = MakeWideSurvey(seed);
@@ -366,12 +376,38 @@ TEST(CalibrationTest, SolvesTheLensK1AndTheGcpPositionsWithHonestErrors) {
   EXPECT_GT(old_focal_abs_z, 5.0);
 }
 
+// The reported zoom rounded to 0.001: each GCP's looks share a zoom up to 0.0005 off the reported
+// one, a focal error of up to 0.4 % at zoom 0.1. With a correction per reported zoom (prior
+// 0.0003) the focal scale stays within its errors; with the reported zoom taken as exact it
+// does not.
+TEST(CalibrationTest, ZoomReportedToAStepIsAParameter) {
+  double sum_z2 = 0.0, sum_z2_exact = 0.0;
+  const int draws = 8;
+  for (int seed = 1; seed <= draws; ++seed) {
+    const WideSurvey s = MakeWideSurvey(seed, 0.001);
+    CalibrationOptions o = WideSurveyOptions();
+    o.zoom_report_sigma = CalibrationOptions().zoom_report_sigma;  // 0.0003: a 0.001 step
+    const CameraCalibration c = CalibrateCamera(s.center, s.lens, s.obs, o);
+    o.zoom_report_sigma = 0.0;
+    const CameraCalibration e = CalibrateCamera(s.center, s.lens, s.obs, o);
+    for (const char* name : {"focal_scale@zoom=0.000", "focal_scale@zoom=0.100"}) {
+      sum_z2 += std::pow(Z(c, name, 1.011), 2) / (2 * draws);
+      sum_z2_exact += std::pow(Z(e, name, 1.011), 2) / (2 * draws);
+    }
+  }
+  std::printf("focal rms z: zoom solved %.2f, reported zoom exact %.2f\n", std::sqrt(sum_z2),
+              std::sqrt(sum_z2_exact));
+  EXPECT_LT(std::sqrt(sum_z2), 1.6);
+  EXPECT_GT(std::sqrt(sum_z2_exact), 2.0);
+}
+
 TEST(CalibrationTest, WithThePriorsOffTheDatasheetK1AndSurveyedGcpsAreFixed) {
   const WideSurvey s = MakeWideSurvey(1);
   CalibrationOptions off = WideSurveyOptions();
   off.k1_prior_sigma = 0.0;
   off.gcp_horizontal_sigma_m = 0.0;
   off.gcp_vertical_sigma_m = 0.0;
+  off.zoom_report_sigma = 0.0;
   const CameraCalibration c = CalibrateCamera(s.center, s.lens, s.obs, off);
   EXPECT_EQ(c.k1_offset, 0.0);
   EXPECT_TRUE(std::isnan(c.StdError("k1_offset")));
@@ -422,6 +458,9 @@ TEST(CalibrationTest, OptionsCheckNamesTheField) {
   o = CalibrationOptions();
   o.gcp_vertical_sigma_m = std::nan("");
   EXPECT_NE(message(o).find("CalibrationOptions.gcp_vertical_sigma_m"), std::string::npos);
+  o = CalibrationOptions();
+  o.zoom_report_sigma = 0.1;
+  EXPECT_NE(message(o).find("CalibrationOptions.zoom_report_sigma"), std::string::npos);
   EXPECT_EQ(message(CalibrationOptions()), "");
 }
 

@@ -255,6 +255,7 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
   coarse_opts.k1_prior_sigma = 0.0;  // a few centred looks: the datasheet lens, surveyed GCPs
   coarse_opts.gcp_horizontal_sigma_m = 0.0;
   coarse_opts.gcp_vertical_sigma_m = 0.0;
+  coarse_opts.zoom_report_sigma = 0.0;
   coarse_opts.initial_mount = res.coarse.mount;
   const CameraCalibration first = CalibrateCamera(sc.center_in_enu, sc.lens, coarse, coarse_opts);
 
