@@ -162,10 +162,11 @@ INSTANTIATE_TEST_SUITE_P(Heads, ArbitraryPanZeroTest,
 
 
 // Generated sites (issue 19's imperfect survey: the lens's k1 off its datasheet by up to 0.02,
-// 2 cm RTK error on the GCPs): the survey's solution is within 3 standard errors of the truth,
-// k1 included. The same observations solved with the priors off (k1 and GCP positions fixed:
-// the solver before finding 30; the reported zoom taken as exact) are printed alongside. Seeds: ICEWATCH_SURVEY_SEEDS (comma
-// separated; default 303, not tuned on: see bench/ACCURACY_NOTES.md finding 30).
+// 2 cm RTK error on the GCPs, the zoom reported to 0.001): the survey's solution is within 3
+// standard errors of the truth, k1 included. The same observations solved with the priors off
+// (k1, GCP positions and reported zoom exact: the solver before finding 30) are printed
+// alongside. Seeds: ICEWATCH_SURVEY_SEEDS (comma separated; default 303, not tuned on: see
+// bench/ACCURACY_NOTES.md finding 30). About 2-4 minutes per site.
 std::vector<unsigned> SurveySeeds() {
   const char* env = std::getenv("ICEWATCH_SURVEY_SEEDS");
   std::vector<unsigned> seeds;
@@ -185,7 +186,9 @@ TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
     const sim::Renderer renderer(scenario, ro);
     std::vector<SimCamera> cams;
     for (std::size_t i = 0; i < scenario.cameras.size(); ++i) {
-      cams.emplace_back(scenario.cameras[i], renderer, 7919u + static_cast<unsigned>(i) * 104729u + 1u,
+      // As bench accuracy with --seed 1.
+      cams.emplace_back(scenario.cameras[i], renderer,
+                        7919u + static_cast<unsigned>(i) * 104729u + 1u,
                         sim::PtzMechanics::Options{}, scenario.ice.front().from);
     }
     const SimCalibrationOptions options;
@@ -224,6 +227,7 @@ TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
       }
       truths.emplace_back("k1_offset", t.k1_offset);
       double gcp_err2 = 0.0, gcp_left2 = 0.0;
+      const std::size_t n_gcps = c.gcp_corrections.size();
       for (const auto& g : c.gcp_corrections) {
         for (const auto& sg : scenario.gcps) {
           if (sg.id != g.gcp_id) continue;
@@ -234,8 +238,8 @@ TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
       std::printf("seed %u %s: k1_offset truth %+.4f solved %+.4f +- %.4f; focal truth %.5f; GCP "
                   "error RMS %.3f m -> %.3f m after correction; rms %.2f px sigma0 %.2f\n",
                   seed, cam.id.c_str(), t.k1_offset, c.k1_offset, c.StdError("k1_offset"),
-                  t.focal_scale, std::sqrt(gcp_err2 / std::max<std::size_t>(1, c.gcp_corrections.size())),
-                  std::sqrt(gcp_left2 / std::max<std::size_t>(1, c.gcp_corrections.size())),
+                  t.focal_scale, std::sqrt(gcp_err2 / std::max<std::size_t>(1, n_gcps)),
+                  std::sqrt(gcp_left2 / std::max<std::size_t>(1, n_gcps)),
                   c.rms_px, c.sigma0);
       for (const auto& [name, truth] : truths) {
         const bool angle = name == "pan_zero_azimuth_deg";

@@ -198,7 +198,8 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     }
   }
   // GCP slots: one per gcp_id, if any position axis is solved.
-  const bool solve_gcps = options.gcp_horizontal_sigma_m > 0.0 || options.gcp_vertical_sigma_m > 0.0;
+  const bool solve_gcps =
+      options.gcp_horizontal_sigma_m > 0.0 || options.gcp_vertical_sigma_m > 0.0;
   std::vector<int> gcp_slot(obs.size(), -1);
   std::vector<std::string> gcp_ids;
   if (solve_gcps) {
@@ -441,8 +442,8 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     res.gcp_id = obs[i].gcp_id;
     res.zoom = obs[i].zoom;
     // Against the calibrated model alone (no per-frame pointing or zoom correction) and the
-    // solved GCP position: the head's pointing and zoom errors stay in the residual, as in the frames the calibration will be
-    // used for.
+    // solved GCP position: the head's pointing and zoom errors stay in the residual, as in the
+    // frames the calibration will be used for.
     const auto px = model.Predict(p, obs[i], -1, gcp_slot[i]);
     res.residual_px = px ? Eigen::Vector2d(obs[i].pixel - *px)
                          : Eigen::Vector2d(r.segment<2>(2 * i) * options.pixel_sigma_px);
