@@ -200,11 +200,14 @@ ImageMotion EstimateImageMotion(const cv::Mat& keyframe, const cv::Mat& frame,
   if (!(da.ok && da.correlation >= options.min_correlation) && options.translation_search_retry) {
     internal::DirectAlignOptions from_shift = dao;
     from_shift.initial_shift_px = PhaseShift(keyframe(box), frame(box), mask(box));
-    internal::DirectAlignResult ds =
-        internal::AlignEuclidean(keyframe(box), frame(box), mask(box), from_shift);
-    if (ds.ok && ds.correlation >= options.min_correlation) {
-      da = ds;
-      searched = true;
+    // A start within a pixel of no motion is the alignment that just failed: not run again.
+    if (cv::norm(from_shift.initial_shift_px) >= 1.0) {
+      internal::DirectAlignResult ds =
+          internal::AlignEuclidean(keyframe(box), frame(box), mask(box), from_shift);
+      if (ds.ok && ds.correlation >= options.min_correlation) {
+        da = ds;
+        searched = true;
+      }
     }
   }
   double rho = da.correlation;
