@@ -495,6 +495,7 @@ AccuracyReport RunAccuracy(const sim::Scenario& scenario, const AccuracyOptions&
       cal.mount.roll_deg = t.roll_deg;
       cal.principal_offset_px = t.principal_offset_px;
       cal.focal_scale_by_zoom = {{0.0, t.focal_scale}};
+      cal.k1_offset = t.k1_offset;
     }
   }
   if (options.verbose) {

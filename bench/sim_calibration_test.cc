@@ -8,7 +8,13 @@
 #include <fstream>
 #include <map>
 
+#include <cstdlib>
+#include <limits>
+#include <sstream>
+
 #include <nlohmann/json.hpp>
+
+#include "sim/site_generator.h"
 
 namespace icewatch::bench {
 namespace {
@@ -153,6 +159,100 @@ INSTANTIATE_TEST_SUITE_P(Heads, ArbitraryPanZeroTest,
                          ::testing::Values(MountCase{{10.0, 348.0}, {1.2, -1.2}},
                                            MountCase{{95.0, 262.0}, {-1.2, 1.2}},
                                            MountCase{{200.0, 17.0}, {1.2, 1.2}}));
+
+
+// Generated sites (issue 19's imperfect survey: the lens's k1 off its datasheet by up to 0.02,
+// 2 cm RTK error on the GCPs, the zoom reported to 0.001): the survey's solution is within 3
+// standard errors of the truth, k1 included. The same observations solved with the priors off
+// (k1, GCP positions and reported zoom exact: the solver before finding 32) are printed
+// alongside. Seeds: ICEWATCH_SURVEY_SEEDS (comma separated; default 303, not tuned on: see
+// bench/ACCURACY_NOTES.md finding 32). About 2-4 minutes per site.
+std::vector<unsigned> SurveySeeds() {
+  const char* env = std::getenv("ICEWATCH_SURVEY_SEEDS");
+  std::vector<unsigned> seeds;
+  std::stringstream in(env != nullptr && *env != 0 ? env : "303");
+  for (std::string item; std::getline(in, item, ',');) seeds.push_back(std::stoul(item));
+  return seeds;
+}
+
+TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
+  for (const unsigned seed : SurveySeeds()) {
+    const sim::Scenario scenario =
+        sim::ParseScenario(sim::GenerateSite(seed).dump(), "generated-" + std::to_string(seed));
+    const SiteKnowledge site = SiteKnowledgeFromScenario(scenario);
+    sim::RenderOptions ro;
+    ro.truth_mask = false;
+    ro.noise_seed = 1;
+    const sim::Renderer renderer(scenario, ro);
+    std::vector<SimCamera> cams;
+    for (std::size_t i = 0; i < scenario.cameras.size(); ++i) {
+      // As bench accuracy with --seed 1.
+      cams.emplace_back(scenario.cameras[i], renderer,
+                        7919u + static_cast<unsigned>(i) * 104729u + 1u,
+                        sim::PtzMechanics::Options{}, scenario.ice.front().from);
+    }
+    const SimCalibrationOptions options;
+    const auto results = CalibrateSimCameras(site, cams, options);
+    ASSERT_EQ(results.size(), scenario.cameras.size());
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const sim::ScenarioCamera& cam = scenario.cameras[i];
+      const measure::CameraCalibration& c = results[i].calibration;
+      SCOPED_TRACE("seed " + std::to_string(seed) + " " + cam.id);
+      // The old solver on the same observations.
+      measure::CalibrationOptions off = options.solver;
+      off.k1_prior_sigma = 0.0;
+      off.gcp_horizontal_sigma_m = 0.0;
+      off.gcp_vertical_sigma_m = 0.0;
+      off.zoom_report_sigma = 0.0;
+      off.initial_mount = c.mount;
+      off.initial_from_data = false;
+      const measure::CameraCalibration old = measure::CalibrateCamera(
+          site.cameras[i].center_in_enu, site.cameras[i].lens, results[i].observations, off);
+      auto z = [&](const measure::CameraCalibration& k, const std::string& name, double truth,
+                   bool angle) {
+        double v = std::numeric_limits<double>::quiet_NaN();
+        for (std::size_t p = 0; p < k.parameter_names.size(); ++p) {
+          if (k.parameter_names[p] == name) v = k.values[p];
+        }
+        const double d = angle ? std::remainder(v - truth, 360.0) : v - truth;
+        return d / k.StdError(name);
+      };
+      const sim::CameraTruth& t = cam.truth;
+      std::vector<std::pair<std::string, double>> truths = {
+          {"pan_zero_azimuth_deg", t.pan_zero_azimuth_deg},
+          {"tilt_offset_deg", t.tilt_offset_deg},
+          {"roll_deg", t.roll_deg}};
+      for (const auto& name : c.parameter_names) {
+        if (name.rfind("focal_scale@", 0) == 0) truths.emplace_back(name, t.focal_scale);
+      }
+      truths.emplace_back("k1_offset", t.k1_offset);
+      double gcp_err2 = 0.0, gcp_left2 = 0.0;
+      const std::size_t n_gcps = c.gcp_corrections.size();
+      for (const auto& g : c.gcp_corrections) {
+        for (const auto& sg : scenario.gcps) {
+          if (sg.id != g.gcp_id) continue;
+          gcp_err2 += (sg.enu - sg.truth_enu).squaredNorm();
+          gcp_left2 += (sg.enu + g.correction_enu_m - sg.truth_enu).squaredNorm();
+        }
+      }
+      std::printf("seed %u %s: k1_offset truth %+.4f solved %+.4f +- %.4f; focal truth %.5f; GCP "
+                  "error RMS %.3f m -> %.3f m after correction; rms %.2f px sigma0 %.2f\n",
+                  seed, cam.id.c_str(), t.k1_offset, c.k1_offset, c.StdError("k1_offset"),
+                  t.focal_scale, std::sqrt(gcp_err2 / std::max<std::size_t>(1, n_gcps)),
+                  std::sqrt(gcp_left2 / std::max<std::size_t>(1, n_gcps)),
+                  c.rms_px, c.sigma0);
+      for (const auto& [name, truth] : truths) {
+        const bool angle = name == "pan_zero_azimuth_deg";
+        const double z_new = z(c, name, truth, angle);
+        const double z_old = name == "k1_offset" ? std::numeric_limits<double>::quiet_NaN()
+                                                 : z(old, name, truth, angle);
+        std::printf("  %-24s z before %+6.2f after %+6.2f (se before %.5f after %.5f)\n",
+                    name.c_str(), z_old, z_new, old.StdError(name), c.StdError(name));
+        EXPECT_LE(std::abs(z_new), 3.0) << name;
+      }
+    }
+  }
+}
 
 }  // namespace
 }  // namespace icewatch::bench

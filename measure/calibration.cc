@@ -11,17 +11,23 @@ namespace icewatch::measure {
 
 namespace {
 
-constexpr int kPanZero = 0, kTiltOffset = 1, kRoll = 2, kCx = 3, kCy = 4, kFocal0 = 5;
+constexpr int kPanZero = 0, kTiltOffset = 1, kRoll = 2, kCx = 3, kCy = 4, kK1 = 5, kFocal0 = 6;
 
 std::string Num(double v) { return std::to_string(v); }
 
-// Full parameter vector (angles in radians) -> calibration for one zoom group.
+// Full parameter vector (angles in radians) -> calibration for one zoom group. Layout: the
+// seven core entries, one focal scale per zoom group, then (if solved) 3 per GCP (its ENU
+// correction), then 2 per frame (its pointing error).
 struct Model {
   Eigen::Vector3d center;
   const LensDatasheet* lens;
   std::vector<double> group_zoom;  // representative zoom per focal group
   // Index of the first per-frame pointing parameter (pan, tilt per frame), -1 if none.
   int frame0 = -1;
+  // Index of the first GCP correction (east, north, up per GCP), -1 if none.
+  int gcp0 = -1;
+  // Index of the first zoom correction (one per distinct reported zoom), -1 if none.
+  int zoom0 = -1;
 
   int GroupOf(double zoom) const {
     int best = 0;
@@ -34,9 +40,11 @@ struct Model {
   }
 
   // Predicted pixel, or nullopt if behind the camera.
-  // frame: the observation's frame slot (for the per-frame pointing), ignored without them.
+  // frame: the observation's frame slot (for the per-frame pointing), ignored without them;
+  // gcp: its GCP slot (for the position correction), ignored without them.
+  // zoom: its reported-zoom slot (for the zoom correction), ignored without them.
   std::optional<Eigen::Vector2d> Predict(const Eigen::VectorXd& p, const GcpObservation& o,
-                                         int frame = -1) const {
+                                         int frame = -1, int gcp = -1, int zoom = -1) const {
     CameraView view;
     view.center_in_enu = center;
     const bool pointing = frame0 >= 0 && frame >= 0;
@@ -48,8 +56,12 @@ struct Model {
     LensCalibration lc;
     lc.principal_offset_px = Eigen::Vector2d(p[kCx], p[kCy]);
     lc.focal_scale = p[kFocal0 + GroupOf(o.zoom)];
-    view.intrinsics = IntrinsicsAtZoom(*lens, lc, o.zoom);
-    const Projection pr = PixelFromEnuPoint(view, o.gcp_in_enu);
+    const double true_zoom = o.zoom + (zoom0 >= 0 && zoom >= 0 ? p[zoom0 + zoom] : 0.0);
+    view.intrinsics = IntrinsicsAtZoom(*lens, lc, true_zoom);
+    view.intrinsics.k1 += p[kK1];
+    Eigen::Vector3d point = o.gcp_in_enu;
+    if (gcp0 >= 0 && gcp >= 0) point += p.segment<3>(gcp0 + 3 * gcp);
+    const Projection pr = PixelFromEnuPoint(view, point);
     if (pr.status == ProjectStatus::kBehindCamera) return std::nullopt;
     return pr.pixel;
   }
@@ -82,6 +94,22 @@ void CalibrationOptions::Check() const {
     throw std::invalid_argument("CalibrationOptions.focal_prior_sigma: must be > 0, got " +
                                 Num(focal_prior_sigma));
   }
+  if (!(k1_prior_sigma >= 0.0 && k1_prior_sigma <= 0.5)) {
+    throw std::invalid_argument("CalibrationOptions.k1_prior_sigma: must be in [0, 0.5] (0: k1 "
+                                "fixed at the datasheet), got " + Num(k1_prior_sigma));
+  }
+  if (!(gcp_horizontal_sigma_m >= 0.0 && gcp_horizontal_sigma_m <= 1.0)) {
+    throw std::invalid_argument("CalibrationOptions.gcp_horizontal_sigma_m: must be in [0, 1] m "
+                                "(0: fixed), got " + Num(gcp_horizontal_sigma_m));
+  }
+  if (!(zoom_report_sigma >= 0.0 && zoom_report_sigma <= 0.05)) {
+    throw std::invalid_argument("CalibrationOptions.zoom_report_sigma: must be in [0, 0.05] "
+                                "(0: reported zoom exact), got " + Num(zoom_report_sigma));
+  }
+  if (!(gcp_vertical_sigma_m >= 0.0 && gcp_vertical_sigma_m <= 1.0)) {
+    throw std::invalid_argument("CalibrationOptions.gcp_vertical_sigma_m: must be in [0, 1] m "
+                                "(0: fixed), got " + Num(gcp_vertical_sigma_m));
+  }
 }
 
 LensCalibration CameraCalibration::LensAt(double zoom) const {
@@ -105,6 +133,7 @@ CameraView ViewFromCalibration(const Eigen::Vector3d& center_in_enu, const LensD
   view.center_in_enu = center_in_enu;
   view.angles = ViewAnglesFromPtz(calibration.mount, pan_deg, tilt_deg);
   view.intrinsics = IntrinsicsAtZoom(lens, calibration.LensAt(zoom), zoom);
+  view.intrinsics.k1 += calibration.k1_offset;
   return view;
 }
 
@@ -167,9 +196,47 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
         slot[i] = it->second;
       }
     }
-    model.frame0 = kFocal0 + n_groups;
   }
-  const int n_params = kFocal0 + n_groups + 2 * n_frames;
+  // GCP slots: one per gcp_id, if any position axis is solved.
+  const bool solve_gcps =
+      options.gcp_horizontal_sigma_m > 0.0 || options.gcp_vertical_sigma_m > 0.0;
+  std::vector<int> gcp_slot(obs.size(), -1);
+  std::vector<std::string> gcp_ids;
+  if (solve_gcps) {
+    std::map<std::string, int> by_id;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      auto [it, inserted] = by_id.emplace(obs[i].gcp_id, static_cast<int>(gcp_ids.size()));
+      if (inserted) {
+        gcp_ids.push_back(obs[i].gcp_id);
+      } else {
+        const GcpObservation& first = *std::find_if(
+            obs.begin(), obs.end(), [&](const GcpObservation& o) { return o.gcp_id == it->first; });
+        if ((first.gcp_in_enu - obs[i].gcp_in_enu).norm() > 1e-3) {
+          throw std::invalid_argument("CalibrateCamera: observation " + std::to_string(i) +
+                                      " of GCP " + obs[i].gcp_id +
+                                      ": gcp_in_enu differs from an earlier observation of it "
+                                      "(one position per GCP is solved)");
+        }
+      }
+      gcp_slot[i] = it->second;
+    }
+    model.gcp0 = kFocal0 + n_groups;
+  }
+  const int n_gcps = static_cast<int>(gcp_ids.size());
+  // Zoom slots: one per distinct reported zoom.
+  std::vector<int> zoom_slot(obs.size(), -1);
+  int n_zooms = 0;
+  if (options.zoom_report_sigma > 0.0) {
+    std::map<double, int> by_zoom;
+    for (std::size_t i = 0; i < obs.size(); ++i) {
+      auto [it, inserted] = by_zoom.emplace(obs[i].zoom, n_zooms);
+      if (inserted) ++n_zooms;
+      zoom_slot[i] = it->second;
+    }
+    model.zoom0 = kFocal0 + n_groups + 3 * n_gcps;
+  }
+  if (n_frames > 0) model.frame0 = kFocal0 + n_groups + 3 * n_gcps + n_zooms;
+  const int n_params = kFocal0 + n_groups + 3 * n_gcps + n_zooms + 2 * n_frames;
   Eigen::VectorXd p = Eigen::VectorXd::Zero(n_params);
   p[kPanZero] = DegToRad(options.initial_mount.pan_zero_azimuth_deg);
   p[kTiltOffset] = DegToRad(options.initial_mount.tilt_offset_deg);
@@ -208,12 +275,29 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   if (options.solve_focal) {
     for (int g = 0; g < n_groups; ++g) free.push_back(kFocal0 + g);
   }
+  // Determined by the data alone (k1 and the GCP positions have informative priors).
   const int n_free_core = static_cast<int>(free.size());
+  const bool solve_k1 = options.k1_prior_sigma > 0.0;
+  if (solve_k1) free.push_back(kK1);
+  const int n_free_reported = static_cast<int>(free.size());
+  // GCP axes: east, north (horizontal sigma), up (vertical sigma).
+  const double gcp_sigma[3] = {options.gcp_horizontal_sigma_m, options.gcp_horizontal_sigma_m,
+                               options.gcp_vertical_sigma_m};
+  std::vector<int> gcp_free;  // parameter indices of the solved GCP axes
+  for (int g = 0; g < n_gcps; ++g) {
+    for (int a = 0; a < 3; ++a) {
+      if (gcp_sigma[a] > 0.0) gcp_free.push_back(model.gcp0 + 3 * g + a);
+    }
+  }
+  const int gcp_free0 = static_cast<int>(free.size());
+  free.insert(free.end(), gcp_free.begin(), gcp_free.end());
+  for (int z = 0; z < n_zooms; ++z) free.push_back(model.zoom0 + z);
   for (int f = 0; f < 2 * n_frames; ++f) free.push_back(model.frame0 + f);
   const int n_free = static_cast<int>(free.size());
   const int n_obs_res = 2 * static_cast<int>(obs.size());
-  const int n_prior =
-      (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0) + 2 * n_frames;
+  const int n_prior = (options.solve_principal ? 2 : 0) + (options.solve_focal ? n_groups : 0) +
+                      (solve_k1 ? 1 : 0) + static_cast<int>(gcp_free.size()) + n_zooms +
+                      2 * n_frames;
   const int n_res = n_obs_res + n_prior;
   if (n_obs_res < n_free_core) {
     throw std::invalid_argument("CalibrateCamera: " + std::to_string(obs.size()) +
@@ -225,7 +309,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   auto residuals = [&](const Eigen::VectorXd& q) {
     Eigen::VectorXd r(n_res);
     for (std::size_t i = 0; i < obs.size(); ++i) {
-      const auto px = model.Predict(q, obs[i], slot[i]);
+      const auto px = model.Predict(q, obs[i], slot[i], gcp_slot[i], zoom_slot[i]);
       if (px) {
         r.segment<2>(2 * i) = (obs[i].pixel - *px) / options.pixel_sigma_px;
       } else {
@@ -240,6 +324,9 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     if (options.solve_focal) {
       for (int g = 0; g < n_groups; ++g) r[k++] = (q[kFocal0 + g] - 1.0) / options.focal_prior_sigma;
     }
+    if (solve_k1) r[k++] = q[kK1] / options.k1_prior_sigma;
+    for (const int idx : gcp_free) r[k++] = q[idx] / gcp_sigma[(idx - model.gcp0) % 3];
+    for (int z = 0; z < n_zooms; ++z) r[k++] = q[model.zoom0 + z] / options.zoom_report_sigma;
     const double pointing_sigma_rad = DegToRad(options.frame_pointing_sigma_deg);
     for (int f = 0; f < 2 * n_frames; ++f) r[k++] = q[model.frame0 + f] / pointing_sigma_rad;
     return r;
@@ -248,7 +335,10 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     Eigen::MatrixXd jac(n_res, n_free);
     for (int c = 0; c < n_free; ++c) {
       const int idx = free[c];
-      const double h = idx <= kRoll ? 1e-7 : (idx <= kCy ? 1e-4 : 1e-7);
+      const bool is_gcp = model.gcp0 >= 0 && idx >= model.gcp0 && idx < model.gcp0 + 3 * n_gcps;
+      const bool is_zoom = model.zoom0 >= 0 && idx >= model.zoom0 && idx < model.zoom0 + n_zooms;
+      const double h =
+          idx <= kRoll ? 1e-7 : (idx <= kCy ? 1e-4 : (is_gcp ? 1e-4 : (is_zoom ? 1e-6 : 1e-7)));
       Eigen::VectorXd qp = q, qm = q;
       qp[idx] += h;
       qm[idx] -= h;
@@ -312,7 +402,8 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   out.sigma0 = dof > 0 ? std::sqrt(chi2 / dof) : 1.0;
   const Eigen::MatrixXd cov =
       jtj.ldlt().solve(Eigen::MatrixXd::Identity(n_free, n_free)) * out.sigma0 * out.sigma0;
-  for (int c = 0; c < n_free_core; ++c) {  // the per-frame pointing is not reported
+  out.k1_offset = p[kK1];
+  for (int c = 0; c < n_free_reported; ++c) {  // the per-frame pointing is not reported
     const int idx = free[c];
     std::string name;
     double value = p[idx], se = std::sqrt(std::max(0.0, cov(c, c)));
@@ -323,6 +414,7 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
       case kRoll: name = "roll_deg"; value = RadToDeg(value); se = RadToDeg(se); break;
       case kCx: name = "principal_offset_x_px"; break;
       case kCy: name = "principal_offset_y_px"; break;
+      case kK1: name = "k1_offset"; break;
       default: {
         char buf[64];
         std::snprintf(buf, sizeof(buf), "focal_scale@zoom=%.3f", model.group_zoom[idx - kFocal0]);
@@ -333,14 +425,26 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
     out.values.push_back(value);
     out.std_errors.push_back(se);
   }
+  for (int g = 0; g < n_gcps; ++g) {
+    GcpCorrection gc;
+    gc.gcp_id = gcp_ids[g];
+    gc.correction_enu_m = p.segment<3>(model.gcp0 + 3 * g);
+    out.gcp_corrections.push_back(gc);
+  }
+  for (std::size_t c = 0; c < gcp_free.size(); ++c) {
+    const int rel = gcp_free[c] - model.gcp0;
+    out.gcp_corrections[rel / 3].std_error_m[rel % 3] =
+        std::sqrt(std::max(0.0, cov(gcp_free0 + c, gcp_free0 + c)));
+  }
   double sum_px2 = 0.0, sum_m2 = 0.0;
   for (std::size_t i = 0; i < obs.size(); ++i) {
     CalibrationResidual res;
     res.gcp_id = obs[i].gcp_id;
     res.zoom = obs[i].zoom;
-    // Against the calibrated model alone (no per-frame pointing): the head's pointing error stays
-    // in the residual, as in the frames the calibration will be used for.
-    const auto px = model.Predict(p, obs[i]);
+    // Against the calibrated model alone (no per-frame pointing or zoom correction) and the
+    // solved GCP position: the head's pointing and zoom errors stay in the residual, as in the
+    // frames the calibration will be used for.
+    const auto px = model.Predict(p, obs[i], -1, gcp_slot[i]);
     res.residual_px = px ? Eigen::Vector2d(obs[i].pixel - *px)
                          : Eigen::Vector2d(r.segment<2>(2 * i) * options.pixel_sigma_px);
     res.residual_px_norm = res.residual_px.norm();
@@ -365,6 +469,17 @@ nlohmann::json CalibrationToJson(const CameraCalibration& c) {
   nlohmann::json fs = nlohmann::json::array();
   for (const auto& [z, s] : c.focal_scale_by_zoom) fs.push_back({z, s});
   j["focal_scale_by_zoom"] = fs;
+  j["k1_offset"] = c.k1_offset;
+  if (!c.gcp_corrections.empty()) {
+    nlohmann::json gcs = nlohmann::json::array();
+    for (const auto& g : c.gcp_corrections) {
+      gcs.push_back({{"gcp", g.gcp_id},
+                     {"correction_enu_m",
+                      {g.correction_enu_m.x(), g.correction_enu_m.y(), g.correction_enu_m.z()}},
+                     {"std_error_m", {g.std_error_m.x(), g.std_error_m.y(), g.std_error_m.z()}}});
+    }
+    j["gcp_corrections"] = gcs;
+  }
   nlohmann::json params = nlohmann::json::array();
   for (std::size_t i = 0; i < c.parameter_names.size(); ++i) {
     params.push_back({{"name", c.parameter_names[i]},
@@ -419,6 +534,13 @@ CameraCalibration CalibrationFromJson(const nlohmann::json& j, const std::string
                                   "]: must be [zoom, scale > 0] with zoom increasing");
     }
     c.focal_scale_by_zoom.emplace_back(e[0].get<double>(), e[1].get<double>());
+  }
+  if (j.contains("k1_offset")) {
+    const auto& k = j["k1_offset"];
+    if (!k.is_number() || !(std::abs(k.get<double>()) <= 1.0)) {
+      throw std::invalid_argument(where + ".k1_offset: must be a number in [-1, 1]");
+    }
+    c.k1_offset = k.get<double>();
   }
   c.rms_px = j.value("rms_px", 0.0);
   c.rms_m = j.value("rms_m", 0.0);

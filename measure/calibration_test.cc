@@ -1,5 +1,9 @@
 #include "measure/calibration.h"
 
+#include <cmath>
+#include <limits>
+#include <algorithm>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -158,7 +162,9 @@ TEST(CalibrationTest, MarkersSeenTogetherMeasureTheFocalScaleDespitePointingNois
   EXPECT_NEAR(c.sigma0, 1.0, 0.4);
   // The reported residuals keep the head's pointing error (0.05 deg is ~8 px at this zoom).
   EXPECT_GT(c.rms_px, 3.0);
-  EXPECT_EQ(c.parameter_names.size(), 6u);  // the per-frame pointing is not reported
+  // pan, tilt, roll, principal x/y, focal scale, k1 offset: the per-frame pointing and the GCP
+  // positions are not reported in the table
+  EXPECT_EQ(c.parameter_names.size(), 7u);
 
   // The same frames with the pointing error left in the pixel noise: the scale is off by more.
   CalibrationOptions old_model;
@@ -211,6 +217,285 @@ TEST(CalibrationTest, JsonRoundTripAndErrorsNameThePath) {
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("cameras[1].roll_deg"), std::string::npos);
+  }
+}
+
+
+// A lens 0.015 off its datasheet k1 and GCPs surveyed with 2 cm RTK error, seen at wide zooms at
+// several distances from the frame centre (k1 moves a pixel by k1 r^3, the focal scale by
+// (s - 1) r: only different radii tell them apart), each frame with its own pointing error.
+struct WideSurvey {
+  LensDatasheet lens = TestLens();
+  Eigen::Vector3d center = Eigen::Vector3d(0, 0, 9.0);
+  CameraCalibration truth;
+  std::vector<GcpObservation> obs;
+  std::vector<Eigen::Vector3d> true_gcps;
+};
+
+// zoom_step > 0: the head reports its zoom rounded to this step (the true zoom of each GCP's
+// look is drawn off the grid), as real heads and icewatch-camsim do.
+WideSurvey MakeWideSurvey(unsigned seed, double zoom_step = 0.0) {
+  WideSurvey s;
+  s.truth.mount = {41.0, 0.4, 0.12};
+  s.truth.principal_offset_px = Eigen::Vector2d(2.5, -1.5);
+  s.truth.focal_scale_by_zoom = {{0.0, 1.011}, {0.1, 1.011}};
+  s.truth.k1_offset = 0.015;
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  const std::vector<Eigen::Vector3d> gcps = {{-70, 40, 0.6}, {-50, 90, 0.5}, {-10, 120, 0.8},
+                                             {35, 100, 0.7}, {80, 60, 0.6},  {20, 45, 0.4}};
+  int frame = 0;
+  for (std::size_t i = 0; i < gcps.size(); ++i) {
+    s.true_gcps.push_back(gcps[i]);
+    const Eigen::Vector3d surveyed =
+        gcps[i] + Eigen::Vector3d(0.014 * unit(rng), 0.014 * unit(rng), 0.02 * unit(rng));
+    for (double reported_zoom : {0.0, 0.1}) {
+      double zoom = reported_zoom;
+      if (zoom_step > 0.0) {
+        zoom = reported_zoom + zoom_step * std::uniform_real_distribution<double>(0.0, 0.5)(rng);
+      }
+      const AimResult aim =
+          AimAtGroundPoint(s.center, s.truth.mount, s.lens, s.truth.LensAt(zoom), gcps[i], 1.0);
+      const Intrinsics k = IntrinsicsAtZoom(s.lens, s.truth.LensAt(zoom), zoom);
+      const double half_h = RadToDeg(std::atan(0.5 * k.width / k.fx));
+      const double half_v = RadToDeg(std::atan(0.5 * k.height / k.fy));
+      for (double f : {0.0, 0.3, 0.6, 0.85}) {
+        for (const auto& dir : {Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1),
+                                Eigen::Vector2d(1, -1), Eigen::Vector2d(-1, -1)}) {
+          if (f == 0.0 && dir != Eigen::Vector2d(1, 1)) continue;
+          GcpObservation o;
+          o.gcp_id = std::string("g") + std::to_string(i);
+          o.gcp_in_enu = surveyed;
+          o.zoom = reported_zoom;
+          o.pan_deg = aim.pan_deg + f * dir.x() * half_h;
+          o.tilt_deg = aim.tilt_deg + 0.8 * f * dir.y() * half_v;
+          o.frame = frame++;
+          const Projection pr =
+              PredictPixel(s.center, s.lens, s.truth, o.pan_deg + 0.05 * unit(rng),
+                           o.tilt_deg + 0.05 * unit(rng), zoom, gcps[i]);
+          if (!pr.ok()) continue;
+          o.pixel = pr.pixel + 0.3 * Eigen::Vector2d(unit(rng), unit(rng));
+          s.obs.push_back(o);
+        }
+      }
+    }
+  }
+  return s;
+}
+
+CalibrationOptions WideSurveyOptions() {
+  CalibrationOptions o;
+  o.frame_pointing_sigma_deg = 0.05;
+  o.pixel_sigma_px = 0.3;
+  o.zoom_group_tolerance = 0.02;
+  // These frames report their true zoom (ZoomReportedToAStepIsAParameter rounds it): the
+  // default prior on the zoom would only widen the focal scale's errors (rms z 0.2-0.4).
+  o.zoom_report_sigma = 0.0;
+  return o;
+}
+
+double Z(const CameraCalibration& c, const std::string& name, double truth) {
+  for (std::size_t p = 0; p < c.parameter_names.size(); ++p) {
+    if (c.parameter_names[p] == name) {
+      const double d = name == "pan_zero_azimuth_deg" ? std::remainder(c.values[p] - truth, 360.0)
+                                                      : c.values[p] - truth;
+      return d / c.std_errors[p];
+    }
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+// Over 20 draws of the noise and the survey errors: with k1 and the GCP positions solved the
+// z = (solved - truth) / SE of every parameter has an RMS near 1 (40 draws while writing the
+// test: 0.95-1.27); with them fixed (the old solver) the unmodelled k1 pulls the widest focal
+// scale off by ~11 SE on every draw, as on the generated sites of finding 29.
+TEST(CalibrationTest, SolvesTheLensK1AndTheGcpPositionsWithHonestErrors) {
+  const std::vector<std::pair<std::string, double>> truths = {
+      {"pan_zero_azimuth_deg", 41.0},  {"tilt_offset_deg", 0.4},
+      {"roll_deg", 0.12},              {"principal_offset_x_px", 2.5},
+      {"principal_offset_y_px", -1.5}, {"focal_scale@zoom=0.000", 1.011},
+      {"focal_scale@zoom=0.100", 1.011}, {"k1_offset", 0.015}};
+  std::map<std::string, double> sum_z2, beyond3;
+  double old_focal_abs_z = 0.0;
+  int k1_within_1se = 0, gcp_improved = 0;
+  const int draws = 20;
+  CalibrationOptions off = WideSurveyOptions();
+  off.k1_prior_sigma = 0.0;
+  off.gcp_horizontal_sigma_m = off.gcp_vertical_sigma_m = 0.0;
+  off.zoom_report_sigma = 0.0;
+  for (int seed = 1; seed <= draws; ++seed) {
+    SCOPED_TRACE(seed);
+    const WideSurvey s = MakeWideSurvey(seed);
+    ASSERT_GE(s.obs.size(), 100u);
+    const CameraCalibration c = CalibrateCamera(s.center, s.lens, s.obs, WideSurveyOptions());
+    EXPECT_TRUE(c.converged);
+    const double se_k1 = c.StdError("k1_offset");
+    ASSERT_TRUE(std::isfinite(se_k1));
+    // Measured well inside its prior (0.02): the data, not the prior, decide it.
+    EXPECT_LT(se_k1, 0.004);
+    k1_within_1se += std::abs(c.k1_offset - 0.015) <= se_k1 ? 1 : 0;
+    for (const auto& [name, truth] : truths) {
+      const double z = Z(c, name, truth);
+      ASSERT_TRUE(std::isfinite(z)) << name;
+      sum_z2[name] += z * z;
+      beyond3[name] += std::abs(z) > 3.0 ? 1 : 0;
+    }
+    // One correction per GCP, standard errors on every axis within the prior; the corrected
+    // positions are closer to the truth than the surveyed ones.
+    ASSERT_EQ(c.gcp_corrections.size(), s.true_gcps.size());
+    double before2 = 0.0, after2 = 0.0;
+    for (std::size_t g = 0; g < c.gcp_corrections.size(); ++g) {
+      const GcpCorrection& gc = c.gcp_corrections[g];
+      ASSERT_EQ(gc.gcp_id, std::string("g") + std::to_string(g));
+      EXPECT_GT(gc.std_error_m.minCoeff(), 0.0) << gc.gcp_id;
+      EXPECT_LE(gc.std_error_m.maxCoeff(), 0.02 + 1e-9) << gc.gcp_id;
+      const Eigen::Vector3d surveyed =
+          std::find_if(s.obs.begin(), s.obs.end(), [&](const GcpObservation& o) {
+            return o.gcp_id == gc.gcp_id;
+          })->gcp_in_enu;
+      before2 += (surveyed - s.true_gcps[g]).squaredNorm();
+      after2 += (surveyed + gc.correction_enu_m - s.true_gcps[g]).squaredNorm();
+    }
+    gcp_improved += after2 < before2 ? 1 : 0;
+    const CameraCalibration old = CalibrateCamera(s.center, s.lens, s.obs, off);
+    old_focal_abs_z += std::abs(Z(old, "focal_scale@zoom=0.000", 1.011)) / draws;
+  }
+  for (const auto& [name, truth] : truths) {
+    const double rms = std::sqrt(sum_z2[name] / draws);
+    std::printf("%-24s rms z %.2f, beyond 3: %.0f of %d\n", name.c_str(), rms, beyond3[name],
+                draws);
+    EXPECT_GT(rms, 0.5) << name;  // not inflated
+    EXPECT_LT(rms, 1.6) << name;  // not overconfident
+    EXPECT_LE(beyond3[name], 1) << name;
+  }
+  std::printf("k1 within 1 se in %d of %d; GCPs closer to the truth in %d; old solver's "
+              "focal_scale@zoom=0 mean |z| %.1f\n",
+              k1_within_1se, draws, gcp_improved, old_focal_abs_z);
+  EXPECT_GE(k1_within_1se, draws / 2);  // 68 % expected
+  EXPECT_GE(gcp_improved, draws * 3 / 4);
+  EXPECT_GT(old_focal_abs_z, 5.0);
+}
+
+// The reported zoom rounded to 0.001: each GCP's looks share a zoom up to 0.0005 off the reported
+// one, a focal error of up to 0.4 % at zoom 0.1. With a correction per reported zoom (prior
+// 0.0003) the focal scale stays within its errors; with the reported zoom taken as exact it
+// does not.
+TEST(CalibrationTest, ZoomReportedToAStepIsAParameter) {
+  double sum_z2 = 0.0, sum_z2_exact = 0.0;
+  const int draws = 8;
+  for (int seed = 1; seed <= draws; ++seed) {
+    const WideSurvey s = MakeWideSurvey(seed, 0.001);
+    CalibrationOptions o = WideSurveyOptions();
+    o.zoom_report_sigma = CalibrationOptions().zoom_report_sigma;  // 0.0003: a 0.001 step
+    const CameraCalibration c = CalibrateCamera(s.center, s.lens, s.obs, o);
+    o.zoom_report_sigma = 0.0;
+    const CameraCalibration e = CalibrateCamera(s.center, s.lens, s.obs, o);
+    for (const char* name : {"focal_scale@zoom=0.000", "focal_scale@zoom=0.100"}) {
+      sum_z2 += std::pow(Z(c, name, 1.011), 2) / (2 * draws);
+      sum_z2_exact += std::pow(Z(e, name, 1.011), 2) / (2 * draws);
+    }
+  }
+  std::printf("focal rms z: zoom solved %.2f, reported zoom exact %.2f\n", std::sqrt(sum_z2),
+              std::sqrt(sum_z2_exact));
+  EXPECT_LT(std::sqrt(sum_z2), 1.6);
+  EXPECT_GT(std::sqrt(sum_z2_exact), 2.0);
+}
+
+TEST(CalibrationTest, WithThePriorsOffTheDatasheetK1AndSurveyedGcpsAreFixed) {
+  const WideSurvey s = MakeWideSurvey(1);
+  CalibrationOptions off = WideSurveyOptions();
+  off.k1_prior_sigma = 0.0;
+  off.gcp_horizontal_sigma_m = 0.0;
+  off.gcp_vertical_sigma_m = 0.0;
+  off.zoom_report_sigma = 0.0;
+  const CameraCalibration c = CalibrateCamera(s.center, s.lens, s.obs, off);
+  EXPECT_EQ(c.k1_offset, 0.0);
+  EXPECT_TRUE(std::isnan(c.StdError("k1_offset")));
+  EXPECT_TRUE(c.gcp_corrections.empty());
+  EXPECT_EQ(c.parameter_names.size(), 7u);  // pan, tilt, roll, cx, cy, two focal scales
+  // The unmodelled k1 (0.015) pulls the focal scale off by many of its standard errors, as on
+  // the generated sites of finding 29.
+  const double z0 = Z(c, "focal_scale@zoom=0.000", 1.011);
+  const double z1 = Z(c, "focal_scale@zoom=0.100", 1.011);
+  EXPECT_GT(std::max(std::abs(z0), std::abs(z1)), 3.0) << z0 << " " << z1;
+  // Only the horizontal GCP axes solved: the up corrections stay 0 with no standard error.
+  CalibrationOptions horizontal = WideSurveyOptions();
+  horizontal.gcp_vertical_sigma_m = 0.0;
+  const CameraCalibration h = CalibrateCamera(s.center, s.lens, s.obs, horizontal);
+  ASSERT_EQ(h.gcp_corrections.size(), 6u);
+  for (const auto& g : h.gcp_corrections) {
+    EXPECT_EQ(g.correction_enu_m.z(), 0.0);
+    EXPECT_EQ(g.std_error_m.z(), 0.0);
+    EXPECT_GT(g.std_error_m.x(), 0.0);
+  }
+}
+
+TEST(CalibrationTest, ViewFromCalibrationAppliesTheSolvedK1) {
+  const LensDatasheet lens = TestLens();
+  CameraCalibration c;
+  c.focal_scale_by_zoom = {{0.0, 1.0}};
+  const CameraView v0 = ViewFromCalibration(Eigen::Vector3d::Zero(), lens, c, 0, 0, 0.0);
+  c.k1_offset = 0.02;
+  const CameraView v1 = ViewFromCalibration(Eigen::Vector3d::Zero(), lens, c, 0, 0, 0.0);
+  EXPECT_DOUBLE_EQ(v1.intrinsics.k1, v0.intrinsics.k1 + 0.02);
+}
+
+TEST(CalibrationTest, OptionsCheckNamesTheField) {
+  auto message = [](const CalibrationOptions& o) {
+    try {
+      o.Check();
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  CalibrationOptions o;
+  o.k1_prior_sigma = -0.01;
+  EXPECT_NE(message(o).find("CalibrationOptions.k1_prior_sigma"), std::string::npos);
+  o = CalibrationOptions();
+  o.gcp_horizontal_sigma_m = 2.0;
+  EXPECT_NE(message(o).find("CalibrationOptions.gcp_horizontal_sigma_m"), std::string::npos);
+  o = CalibrationOptions();
+  o.gcp_vertical_sigma_m = std::nan("");
+  EXPECT_NE(message(o).find("CalibrationOptions.gcp_vertical_sigma_m"), std::string::npos);
+  o = CalibrationOptions();
+  o.zoom_report_sigma = 0.1;
+  EXPECT_NE(message(o).find("CalibrationOptions.zoom_report_sigma"), std::string::npos);
+  EXPECT_EQ(message(CalibrationOptions()), "");
+}
+
+TEST(CalibrationTest, RejectsOneGcpAtTwoPositions) {
+  WideSurvey s = MakeWideSurvey(1);
+  s.obs[3].gcp_in_enu.x() += 0.5;
+  try {
+    CalibrateCamera(s.center, s.lens, s.obs, WideSurveyOptions());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("GCP g0"), std::string::npos) << e.what();
+  }
+  // With the positions fixed each observation keeps its own (the old behaviour).
+  CalibrationOptions fixed = WideSurveyOptions();
+  fixed.gcp_horizontal_sigma_m = fixed.gcp_vertical_sigma_m = 0.0;
+  EXPECT_NO_THROW(CalibrateCamera(s.center, s.lens, s.obs, fixed));
+}
+
+TEST(CalibrationTest, K1OffsetInTheCalibrationFileIsOptional) {
+  CameraCalibration c;
+  c.focal_scale_by_zoom = {{0.2, 1.01}};
+  c.k1_offset = -0.0123;
+  c.gcp_corrections.push_back({"gcp-1", Eigen::Vector3d(0.01, -0.02, 0.03),
+                               Eigen::Vector3d(0.01, 0.01, 0.02)});
+  nlohmann::json j = CalibrationToJson(c);
+  EXPECT_EQ(j["gcp_corrections"][0]["gcp"], "gcp-1");
+  EXPECT_DOUBLE_EQ(CalibrationFromJson(j, "cal").k1_offset, -0.0123);
+  j.erase("k1_offset");  // a file written before the field
+  EXPECT_EQ(CalibrationFromJson(j, "cal").k1_offset, 0.0);
+  j["k1_offset"] = "x";
+  try {
+    CalibrationFromJson(j, "cameras.cam-a");
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("cameras.cam-a.k1_offset"), std::string::npos);
   }
 }
 

@@ -252,6 +252,10 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
   coarse_opts.solve_roll = false;
   coarse_opts.solve_principal = false;
   coarse_opts.solve_focal = false;
+  coarse_opts.k1_prior_sigma = 0.0;  // a few centred looks: the datasheet lens, surveyed GCPs
+  coarse_opts.gcp_horizontal_sigma_m = 0.0;
+  coarse_opts.gcp_vertical_sigma_m = 0.0;
+  coarse_opts.zoom_report_sigma = 0.0;
   coarse_opts.initial_mount = res.coarse.mount;
   const CameraCalibration first = CalibrateCamera(sc.center_in_enu, sc.lens, coarse, coarse_opts);
 
@@ -337,7 +341,8 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
   if (progress) {
     progress("solved: pan zero " + Fixed(res.calibration.mount.pan_zero_azimuth_deg, 3) +
              " deg, tilt offset " + Fixed(res.calibration.mount.tilt_offset_deg, 3) +
-             " deg, roll " + Fixed(res.calibration.mount.roll_deg, 3) + " deg, rms " +
+             " deg, roll " + Fixed(res.calibration.mount.roll_deg, 3) + " deg, k1 offset " +
+             Fixed(res.calibration.k1_offset, 4) + ", rms " +
              Fixed(res.calibration.rms_px, 2) + " px / " + Fixed(res.calibration.rms_m, 3) +
              " m over " + std::to_string(res.observations.size()) + " observations");
   }
