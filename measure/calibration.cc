@@ -94,6 +94,10 @@ void CalibrationOptions::Check() const {
     throw std::invalid_argument("CalibrationOptions.focal_prior_sigma: must be > 0, got " +
                                 Num(focal_prior_sigma));
   }
+  if (!(k1_max_se_share > 0.0 && k1_max_se_share <= 1.0)) {
+    throw std::invalid_argument("CalibrationOptions.k1_max_se_share: must be in (0, 1], got " +
+                                Num(k1_max_se_share));
+  }
   if (!(k1_prior_sigma >= 0.0 && k1_prior_sigma <= 0.5)) {
     throw std::invalid_argument("CalibrationOptions.k1_prior_sigma: must be in [0, 0.5] (0: k1 "
                                 "fixed at the datasheet), got " + Num(k1_prior_sigma));
@@ -145,11 +149,13 @@ Projection PredictPixel(const Eigen::Vector3d& center_in_enu, const LensDatashee
       point_in_enu);
 }
 
-CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const LensDatasheet& lens,
-                                  const std::vector<GcpObservation>& obs,
-                                  const CalibrationOptions& options) {
-  options.Check();
-  lens.Check();
+namespace {
+
+// The LM solve of CalibrateCamera with the options as given (k1 solved if its prior is > 0).
+CameraCalibration SolveCalibration(const Eigen::Vector3d& center_in_enu,
+                                   const LensDatasheet& lens,
+                                   const std::vector<GcpObservation>& obs,
+                                   const CalibrationOptions& options) {
   if (obs.size() < 3) {
     throw std::invalid_argument("CalibrateCamera: needs at least 3 GCP observations, got " +
                                 std::to_string(obs.size()));
@@ -457,6 +463,33 @@ CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const Le
   }
   out.rms_px = std::sqrt(sum_px2 / obs.size());
   out.rms_m = std::sqrt(sum_m2 / obs.size());
+  if (options.k1_prior_sigma > 0.0) out.k1_status = "solved";
+  return out;
+}
+
+}  // namespace
+
+CameraCalibration CalibrateCamera(const Eigen::Vector3d& center_in_enu, const LensDatasheet& lens,
+                                  const std::vector<GcpObservation>& obs,
+                                  const CalibrationOptions& options) {
+  options.Check();
+  lens.Check();
+  CameraCalibration out = SolveCalibration(center_in_enu, lens, obs, options);
+  // The data's share of k1's information: the standard error before the a-posteriori scaling
+  // (sigma0 scales the data and the prior alike), against the prior alone.
+  const double se = out.sigma0 > 0.0 ? out.StdError("k1_offset") / out.sigma0 : 0.0;
+  if (options.k1_prior_sigma <= 0.0 || !(se > options.k1_max_se_share * options.k1_prior_sigma)) {
+    return out;
+  }
+  CalibrationOptions datasheet = options;
+  datasheet.k1_prior_sigma = 0.0;
+  out = SolveCalibration(center_in_enu, lens, obs, datasheet);
+  char why[128];
+  std::snprintf(why, sizeof(why),
+                "datasheet: not determined by the frames (standard error %.4f of prior %.4f, "
+                "before the a-posteriori scaling)", se,
+                options.k1_prior_sigma);
+  out.k1_status = why;
   return out;
 }
 
@@ -470,6 +503,7 @@ nlohmann::json CalibrationToJson(const CameraCalibration& c) {
   for (const auto& [z, s] : c.focal_scale_by_zoom) fs.push_back({z, s});
   j["focal_scale_by_zoom"] = fs;
   j["k1_offset"] = c.k1_offset;
+  j["k1_status"] = c.k1_status;
   if (!c.gcp_corrections.empty()) {
     nlohmann::json gcs = nlohmann::json::array();
     for (const auto& g : c.gcp_corrections) {
@@ -541,6 +575,13 @@ CameraCalibration CalibrationFromJson(const nlohmann::json& j, const std::string
       throw std::invalid_argument(where + ".k1_offset: must be a number in [-1, 1]");
     }
     c.k1_offset = k.get<double>();
+    c.k1_status = "solved";
+  }
+  if (j.contains("k1_status")) {
+    if (!j["k1_status"].is_string()) {
+      throw std::invalid_argument(where + ".k1_status: must be a string");
+    }
+    c.k1_status = j["k1_status"].get<std::string>();
   }
   c.rms_px = j.value("rms_px", 0.0);
   c.rms_m = j.value("rms_m", 0.0);

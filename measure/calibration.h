@@ -59,6 +59,12 @@ struct CalibrationOptions {
   // k1 moves a pixel by k1 r^3, so it is measured by off-centre markers at wide zooms only; at
   // long focal lengths it trades with the focal scale, which the prior then keeps honest.
   double k1_prior_sigma = 0.02;
+  // The solved k1_offset is kept only when the frames determine it: its standard error (before
+  // the a-posteriori sigma0 scaling) at most this share of k1_prior_sigma (range (0, 1]; 0.5:
+  // the data carry at least 3x the prior's weight). Else the camera is solved again with the datasheet k1 (k1_offset 0, k1_status says
+  // why): an offset the prior and the focal scale settle between them is extrapolated to wide
+  // zooms, where k1 r^3 is 10-30x larger than at the fine passes' zoom (finding 36).
+  double k1_max_se_share = 0.5;
   // Prior sigma (metres, per axis, range [0, 1]) of each GCP's surveyed position: the positions
   // are parameters (corrections to gcp_in_enu, one per gcp_id) with these priors. 0 on both:
   // the positions are fixed (the behaviour before finding 32); 0 on one: that axis is fixed.
@@ -104,6 +110,9 @@ struct CameraCalibration {
   Curve focal_scale_by_zoom;  // [[zoom, focal_scale], ...]; one point if one zoom was observed
   // Added to the datasheet k1 at every zoom (ViewFromCalibration applies it); 0 if not solved.
   double k1_offset = 0.0;
+  // "solved", "datasheet: not solved" (k1_prior_sigma 0) or "datasheet: not determined by the
+  // frames (standard error S of prior P)".
+  std::string k1_status = "datasheet: not solved";
   // Solved GCP positions (empty if fixed); the residuals are against these.
   std::vector<GcpCorrection> gcp_corrections;
   // Parameter table (angles in degrees): names, values and 1-sigma standard errors from the

@@ -162,9 +162,11 @@ TEST(CalibrationTest, MarkersSeenTogetherMeasureTheFocalScaleDespitePointingNois
   EXPECT_NEAR(c.sigma0, 1.0, 0.4);
   // The reported residuals keep the head's pointing error (0.05 deg is ~8 px at this zoom).
   EXPECT_GT(c.rms_px, 3.0);
-  // pan, tilt, roll, principal x/y, focal scale, k1 offset: the per-frame pointing and the GCP
-  // positions are not reported in the table
-  EXPECT_EQ(c.parameter_names.size(), 7u);
+  // pan, tilt, roll, principal x/y, focal scale: the per-frame pointing and the GCP positions
+  // are not reported in the table, and k1 (markers within 0.6 of the half width at zoom 0.3)
+  // is not determined by these frames, so the datasheet's is kept.
+  EXPECT_EQ(c.parameter_names.size(), 6u);
+  EXPECT_NE(c.k1_status.find("not determined"), std::string::npos) << c.k1_status;
 
   // The same frames with the pointing error left in the pixel noise: the scale is off by more.
   CalibrationOptions old_model;
@@ -430,6 +432,46 @@ TEST(CalibrationTest, WithThePriorsOffTheDatasheetK1AndSurveyedGcpsAreFixed) {
   }
 }
 
+// Markers seen only near the frame centre at a long zoom: k1 r^3 is too small there to tell k1
+// from the focal scale, so the solved offset would be the prior's and the focal scale's trade
+// and is dropped for the datasheet k1; the same lens seen off-centre at wide zooms keeps it.
+TEST(CalibrationTest, K1IsKeptOnlyWhereTheFramesDetermineIt) {
+  const WideSurvey s = MakeWideSurvey(3);
+  std::vector<GcpObservation> narrow;
+  for (GcpObservation o : s.obs) {
+    o.zoom = 0.3;  // reported and true zoom (the pixel is re-predicted below)
+    const AimResult aim =
+        AimAtGroundPoint(s.center, s.truth.mount, s.lens, s.truth.LensAt(o.zoom),
+                         o.gcp_in_enu, 1.0);
+    o.pan_deg = aim.pan_deg + 0.2 * (narrow.size() % 3 == 0 ? 1.0 : -1.0);
+    o.tilt_deg = aim.tilt_deg + 0.1 * (narrow.size() % 2 == 0 ? 1.0 : -1.0);
+    const Projection pr =
+        PredictPixel(s.center, s.lens, s.truth, o.pan_deg, o.tilt_deg, o.zoom, o.gcp_in_enu);
+    if (!pr.ok()) continue;
+    o.pixel = pr.pixel + 0.3 * Eigen::Vector2d(std::cos(7.0 * narrow.size()),
+                                               std::sin(11.0 * narrow.size()));
+    narrow.push_back(o);
+  }
+  ASSERT_GT(narrow.size(), 20u);
+  const CalibrationOptions o = WideSurveyOptions();
+  const CameraCalibration weak = CalibrateCamera(s.center, s.lens, narrow, o);
+  EXPECT_EQ(weak.k1_offset, 0.0);
+  EXPECT_NE(weak.k1_status.find("not determined by the frames"), std::string::npos)
+      << weak.k1_status;
+  EXPECT_TRUE(std::isnan(weak.StdError("k1_offset")));
+  EXPECT_EQ(CalibrationFromJson(CalibrationToJson(weak), "cal").k1_status, weak.k1_status);
+  // With a share of 1 the prior-dominated offset is kept (the solver's raw answer).
+  CalibrationOptions keep = o;
+  keep.k1_max_se_share = 1.0;
+  const CameraCalibration raw = CalibrateCamera(s.center, s.lens, narrow, keep);
+  EXPECT_EQ(raw.k1_status, "solved");
+  EXPECT_GT(raw.StdError("k1_offset") / raw.sigma0, o.k1_max_se_share * o.k1_prior_sigma);
+  // The wide survey determines it.
+  const CameraCalibration wide = CalibrateCamera(s.center, s.lens, s.obs, o);
+  EXPECT_EQ(wide.k1_status, "solved");
+  EXPECT_NEAR(wide.k1_offset, 0.015, 4.0 * wide.StdError("k1_offset"));
+}
+
 TEST(CalibrationTest, ViewFromCalibrationAppliesTheSolvedK1) {
   const LensDatasheet lens = TestLens();
   CameraCalibration c;
@@ -452,6 +494,9 @@ TEST(CalibrationTest, OptionsCheckNamesTheField) {
   CalibrationOptions o;
   o.k1_prior_sigma = -0.01;
   EXPECT_NE(message(o).find("CalibrationOptions.k1_prior_sigma"), std::string::npos);
+  o = CalibrationOptions();
+  o.k1_max_se_share = 0.0;
+  EXPECT_NE(message(o).find("CalibrationOptions.k1_max_se_share"), std::string::npos);
   o = CalibrationOptions();
   o.gcp_horizontal_sigma_m = 2.0;
   EXPECT_NE(message(o).find("CalibrationOptions.gcp_horizontal_sigma_m"), std::string::npos);

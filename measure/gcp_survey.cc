@@ -342,7 +342,7 @@ GcpSurveyResult SurveyGcps(const SurveyCamera& sc, const std::vector<SurveyGcp>&
     progress("solved: pan zero " + Fixed(res.calibration.mount.pan_zero_azimuth_deg, 3) +
              " deg, tilt offset " + Fixed(res.calibration.mount.tilt_offset_deg, 3) +
              " deg, roll " + Fixed(res.calibration.mount.roll_deg, 3) + " deg, k1 offset " +
-             Fixed(res.calibration.k1_offset, 4) + ", rms " +
+             Fixed(res.calibration.k1_offset, 4) + " (" + res.calibration.k1_status + "), rms " +
              Fixed(res.calibration.rms_px, 2) + " px / " + Fixed(res.calibration.rms_m, 3) +
              " m over " + std::to_string(res.observations.size()) + " observations");
   }
