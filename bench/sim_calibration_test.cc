@@ -225,7 +225,15 @@ TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
       for (const auto& name : c.parameter_names) {
         if (name.rfind("focal_scale@", 0) == 0) truths.emplace_back(name, t.focal_scale);
       }
-      truths.emplace_back("k1_offset", t.k1_offset);
+      // k1 is solved only where the frames determine it (CalibrationOptions.k1_max_se_share);
+      // else the datasheet's is kept and said so, and the other parameters must still hold.
+      if (c.k1_status == "solved") {
+        truths.emplace_back("k1_offset", t.k1_offset);
+      } else {
+        EXPECT_EQ(c.k1_offset, 0.0);
+        EXPECT_NE(c.k1_status.find("not determined by the frames"), std::string::npos)
+            << c.k1_status;
+      }
       double gcp_err2 = 0.0, gcp_left2 = 0.0;
       const std::size_t n_gcps = c.gcp_corrections.size();
       for (const auto& g : c.gcp_corrections) {
@@ -235,9 +243,10 @@ TEST(GeneratedSiteCalibrationTest, SolvedOffsetsWithinThreeStandardErrors) {
           gcp_left2 += (sg.enu + g.correction_enu_m - sg.truth_enu).squaredNorm();
         }
       }
-      std::printf("seed %u %s: k1_offset truth %+.4f solved %+.4f +- %.4f; focal truth %.5f; GCP "
-                  "error RMS %.3f m -> %.3f m after correction; rms %.2f px sigma0 %.2f\n",
+      std::printf("seed %u %s: k1_offset truth %+.4f solved %+.4f +- %.4f (%s); focal truth %.5f; "
+                  "GCP error RMS %.3f m -> %.3f m after correction; rms %.2f px sigma0 %.2f\n",
                   seed, cam.id.c_str(), t.k1_offset, c.k1_offset, c.StdError("k1_offset"),
+                  c.k1_status.c_str(),
                   t.focal_scale, std::sqrt(gcp_err2 / std::max<std::size_t>(1, n_gcps)),
                   std::sqrt(gcp_left2 / std::max<std::size_t>(1, n_gcps)),
                   c.rms_px, c.sigma0);
