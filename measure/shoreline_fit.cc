@@ -188,6 +188,25 @@ bool MeasureBoundary(const cv::Mat& image, const ShorePoint& sp, double search_p
   return true;
 }
 
+// Huber weight of a residual: 1 within huber_px, huber_px / |e| beyond, 0 beyond 4 huber_px.
+double HuberWeight(double e, double huber_px) {
+  e = std::abs(e);
+  return e > 4 * huber_px ? 0.0 : (e <= huber_px ? 1.0 : huber_px / e);
+}
+
+// The first weights of the robust fit: each sample's offset against the median offset (a shift
+// of the whole line, with a 50 % breakdown point). Started from plain least squares instead, a
+// quarter of false steps on the surface side (ripples, reflections, a wake) drags the first
+// solution several pixels off the true shore, and the Huber cut then drops the true samples.
+std::vector<double> RobustStartWeights(const std::vector<double>& offsets, double huber_px) {
+  std::vector<double> sorted = offsets;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::vector<double> w(offsets.size());
+  for (std::size_t i = 0; i < offsets.size(); ++i) w[i] = HuberWeight(offsets[i] - median, huber_px);
+  return w;
+}
+
 }  // namespace
 
 ShorelineFitResult FitViewToShoreline(const cv::Mat& image, const CameraView& view,
@@ -241,9 +260,10 @@ ShorelineFitResult FitViewToShoreline(const cv::Mat& image, const CameraView& vi
                    std::to_string(options.min_samples) + ")";
       return res;
     }
-    // Robust (Huber) least squares with the prior on the total correction.
+    // Robust (Huber) least squares with the prior on the total correction, started from
+    // weights against the median offset (RobustStartWeights).
     Eigen::Vector3d delta = Eigen::Vector3d::Zero();
-    std::vector<double> w(obs.size(), 1.0);
+    std::vector<double> w = RobustStartWeights(obs, options.huber_px);
     Eigen::Matrix3d a;
     for (int it = 0; it < 6; ++it) {
       a = prior_info;
@@ -254,9 +274,7 @@ ShorelineFitResult FitViewToShoreline(const cv::Mat& image, const CameraView& vi
       }
       delta = a.ldlt().solve(rhs);
       for (std::size_t i = 0; i < obs.size(); ++i) {
-        const double e = std::abs(obs[i] - jac[i].dot(delta));
-        w[i] =
-            e > 4 * options.huber_px ? 0.0 : (e <= options.huber_px ? 1.0 : options.huber_px / e);
+        w[i] = HuberWeight(obs[i] - jac[i].dot(delta), options.huber_px);
       }
     }
     double ss = 0.0, sw = 0.0;

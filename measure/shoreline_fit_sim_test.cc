@@ -7,6 +7,8 @@
 #include <cstdio>
 #include <string>
 
+#include <opencv2/imgproc.hpp>
+
 #include "measure/shoreline_fit.h"
 #include "measure/sim_camera_testing.h"
 #include "sim/renderer.h"
@@ -114,6 +116,53 @@ INSTANTIATE_TEST_SUITE_P(
         Case{0, 20, 95, 0.05, 3, 0.03, 0.05, 0.03, 0.6},
         Case{1, -60, 95, 0.05, 3, -0.04, -0.05, 0.03, 0.75}),
     [](const ::testing::TestParamInfo<Case>& i) { return "case" + std::to_string(i.index); });
+
+// False steps on the water side of a quarter of the samples (dark streaks 30-40 px below the
+// true shore, as ripples or a wake give at a long zoom: 18 px per 0.05 deg here) with the start
+// 0.05 deg off in depression: the fit must still land on the shore (it did not, 0 of 3 such
+// placements accepted, before the robust start). Started from plain least squares, the
+// false steps pulled the first solution between the two and the Huber cut kept 4 of 147 samples
+// (reservoir-a seed 2, 2026-11-25, the far north shore at zoom 0.62; finding 36).
+TEST(ShorelineFit, FalseStepsOnTheWaterSideDoNotCarryTheFit) {
+  const Case k{0, 20, 95, 0.012, 0, 0.0, -0.05, 0.0, 0.5};
+  const Fixture& fx = Shared();
+  const auto& cam = fx.scenario.cameras.at(0);
+  sim::TruePointing truth;
+  const CameraView true_view = TrueView(cam, k, fx.scenario.surface_up_m, &truth);
+  sim::RenderOptions ro;
+  ro.noise_seed = 11;
+  ro.truth_mask = false;
+  const sim::Renderer renderer(fx.scenario, ro);
+  cv::Mat image = renderer.Render(cam, truth, fx.scenario.ice.at(0).from + std::chrono::hours(6))
+                      .image.clone();
+  // A dark streak below the true shore in every fourth 24-px block of columns.
+  int streaked = 0;
+  for (int x0 = 0; x0 + 24 <= image.cols; x0 += 96) {
+    // The shore row at this block: the first strong step up the column from the water.
+    int shore_row = -1;
+    const int x = x0 + 12;
+    for (int y = image.rows - 2; y > 0 && shore_row < 0; --y) {
+      const cv::Vec3b a = image.at<cv::Vec3b>(y, x), b = image.at<cv::Vec3b>(y - 1, x);
+      if (cv::norm(cv::Vec3d(a[0], a[1], a[2]) - cv::Vec3d(b[0], b[1], b[2])) > 40.0) {
+        shore_row = y;
+      }
+    }
+    if (shore_row < 40) continue;
+    cv::rectangle(image, cv::Rect(x0, shore_row + 30, 24, 10), cv::Scalar(40, 50, 45), cv::FILLED);
+    ++streaked;
+  }
+  ASSERT_GT(streaked, 10);
+  CameraView start = true_view;
+  start.angles.depression_rad += DegToRad(k.ddep);
+  const ShorelineFitResult fit =
+      FitViewToShoreline(image, start, fx.shoreline, fx.scenario.surface_up_m);
+  ASSERT_TRUE(fit.accepted) << fit.reason;
+  const double dep_err = RadToDeg(fit.angles.depression_rad - true_view.angles.depression_rad);
+  const double px_deg = RadToDeg(1.0 / true_view.intrinsics.fy);
+  std::printf("false steps in %d blocks: %d samples, depression error %.2f px\n", streaked,
+              fit.samples, dep_err / px_deg);
+  EXPECT_LT(std::abs(dep_err), k.tolerance_px * px_deg);
+}
 
 TEST(ShorelineFit, NoShoreInTheFrameIsNotAccepted) {
   const Fixture& fx = Shared();
