@@ -183,20 +183,21 @@ ViewSample Sample(const PreparedView& v, const Eigen::Vector2d& g, double surfac
   const Eigen::Vector2d d = Distort(in, {x, y});
   s.u = static_cast<int>(std::lround(in.fx * d.x() + in.cx));
   s.w = static_cast<int>(std::lround(in.fy * d.y() + in.cy));
-  if (s.u < 0 || s.w < 0 || s.u >= v.obs->mask.cols || s.w >= v.obs->mask.rows) return s;
-  s.label = v.obs->mask(s.w, s.u);
+  if (s.u < 0 || s.w < 0 || s.u >= v.obs->MaskCols() || s.w >= v.obs->MaskRows()) return s;
+  s.label = v.obs->Label(s.w, s.u);
   s.los = d2 / s.range_m;
   s.ok = s.label == 1 || s.label == 2;
   return s;
 }
 
 // The view's label is the same on every pixel within r of (u, w).
-bool Pure(const cv::Mat1b& mask, int u, int w, int r) {
-  const unsigned char l = mask(w, u);
+bool Pure(const IceObservation& mask, int u, int w, int r) {
+  const unsigned char l = mask.Label(w, u);
   for (int dw = -r; dw <= r; dw += r) {
     for (int du = -r; du <= r; du += r) {
-      const int uu = std::clamp(u + du, 0, mask.cols - 1), ww = std::clamp(w + dw, 0, mask.rows - 1);
-      if (mask(ww, uu) != l) return false;
+      const int uu = std::clamp(u + du, 0, mask.MaskCols() - 1),
+                ww = std::clamp(w + dw, 0, mask.MaskRows() - 1);
+      if (mask.Label(ww, uu) != l) return false;
     }
   }
   return true;
@@ -213,7 +214,7 @@ std::vector<PreparedView> PrepareViews(const std::vector<IceObservation>& observ
                                        double surface_up_m, const IceMapOptions& fusion) {
   std::vector<PreparedView> views;
   for (const IceObservation& o : observations) {
-    if (o.mask.empty()) continue;
+    if (!o.HasMask()) continue;
     o.error.Check();
     PreparedView v;
     v.obs = &o;
@@ -395,7 +396,7 @@ void WeakEvidenceTerm(const IceMap& map, const std::vector<PreparedView>& views,
         int agree[2] = {0, 0}, against[2] = {0, 0};  // [0] split frames, [1] one-class frames
         for (const PreparedView& pv : views) {
           const ViewSample s = Sample(pv, g, surface_up_m, fusion.max_range_m);
-          if (!s.ok || !Pure(pv.obs->mask, s.u, s.w, options.evidence_pure_px)) continue;
+          if (!s.ok || !Pure(*pv.obs, s.u, s.w, options.evidence_pure_px)) continue;
           const int kind = pv.obs->single_class ? 1 : 0;
           if (s.label == map_label) {
             ++agree[kind];
@@ -468,6 +469,7 @@ std::vector<IceObservation> PatrolObservations(const std::vector<StationResult>&
       IceObservation o;
       o.view = c.view;
       o.mask = c.mask;
+      o.packed_mask = c.packed_mask;
       o.error = ErrorOf(cameras.at(c.camera), c);
       o.single_class = !c.segmentation.split;
       obs.push_back(std::move(o));

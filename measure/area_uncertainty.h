@@ -105,7 +105,7 @@ AreaUncertainty EstimateAreaUncertainty(const IceMap& map,
                                         double unobserved_sigma_m2,
                                         const EdgeUncertaintyOptions& options = {});
 
-// The views of a patrol's stations as MergePatrol fuses them (masks shared, not copied).
+// The views of a patrol's stations as MergePatrol fuses them (masks, packed or not, shared).
 std::vector<IceObservation> PatrolObservations(const std::vector<StationResult>& stations,
                                                const std::vector<PipelineCamera>& cameras);
 

@@ -259,6 +259,30 @@ TEST(AreaUncertaintyTest, ViewsContradictingTheMapAwayFromItsEdgeAreWeakEvidence
       << "no boundary: no edge term";
 }
 
+// The packed masks a daemon patrol holds give the same figures as the full ones.
+TEST(AreaUncertaintyTest, PackedMasksGiveTheSameSigma) {
+  const Eigen::Vector3d cam(-60, 0, 10);
+  IceObservation water = ViewFrom(cam, 0.01);
+  IceObservation ice = ViewFrom(cam, 0.01);
+  ice.mask.setTo(2);
+  ice.mask(cv::Rect(600, 400, 500, 200)).setTo(1);  // some water in the ice frame
+  auto pack = [](IceObservation o) {
+    o.packed_mask = std::make_shared<const RunLengthMask>(o.mask);
+    o.mask.release();
+    return o;
+  };
+  const AreaUncertainty full = EstimateAreaUncertainty(DiscMap(), {water, ice}, 0.0, 1.0, 2.0);
+  const AreaUncertainty packed =
+      EstimateAreaUncertainty(DiscMap(), {pack(water), pack(ice)}, 0.0, 1.0, 2.0);
+  EXPECT_GT(full.contested_sigma_m2, 0.0);
+  EXPECT_GT(full.edge_sigma_m2, 0.0);
+  EXPECT_EQ(packed.edge_sigma_m2, full.edge_sigma_m2);
+  EXPECT_EQ(packed.contested_area_m2, full.contested_area_m2);
+  EXPECT_EQ(packed.contested_sigma_m2, full.contested_sigma_m2);
+  EXPECT_EQ(packed.total_sigma_m2, full.total_sigma_m2);
+  EXPECT_EQ(packed.edge_views, full.edge_views);
+}
+
 TEST(AreaUncertaintyTest, AContradictionThePoseExplainsIsLeftToTheEdgeTerm) {
   // The map's disc of ice, a frame that calls everything ice: the water near the disc (within
   // three of the frame's pointing sigmas of the map's edge) is not contested, the far water is.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -50,6 +51,56 @@ void IceMapOptions::Check() const {
   if (!(min_polygon_area_m2 >= 0.0)) {
     throw std::invalid_argument("IceMapOptions.min_polygon_area_m2: must be >= 0");
   }
+}
+
+RunLengthMask::RunLengthMask(const cv::Mat1b& mask) {
+  if (mask.cols > 65535) {
+    throw std::invalid_argument("RunLengthMask: mask of " + std::to_string(mask.cols) +
+                                " columns is wider than 65535");
+  }
+  rows_ = mask.rows;
+  cols_ = mask.cols;
+  row_begin_.reserve(static_cast<std::size_t>(rows_) + 1);
+  for (int r = 0; r < rows_; ++r) {
+    row_begin_.push_back(static_cast<std::uint32_t>(run_end_.size()));
+    const unsigned char* p = mask.ptr(r);
+    for (int c = 0; c < cols_;) {
+      const unsigned char v = p[c];
+      int e = c + 1;
+      while (e < cols_ && p[e] == v) ++e;
+      run_end_.push_back(static_cast<std::uint16_t>(e));
+      run_value_.push_back(v);
+      c = e;
+    }
+  }
+  row_begin_.push_back(static_cast<std::uint32_t>(run_end_.size()));
+  run_end_.shrink_to_fit();
+  run_value_.shrink_to_fit();
+}
+
+unsigned char RunLengthMask::At(int row, int col) const {
+  const auto b = run_end_.begin() + row_begin_[static_cast<std::size_t>(row)];
+  const auto e = run_end_.begin() + row_begin_[static_cast<std::size_t>(row) + 1];
+  const auto it = std::upper_bound(b, e, static_cast<std::uint16_t>(col));
+  return run_value_[static_cast<std::size_t>(it - run_end_.begin())];
+}
+
+cv::Mat1b RunLengthMask::Decode() const {
+  cv::Mat1b out(rows_, cols_);
+  for (int r = 0; r < rows_; ++r) {
+    unsigned char* p = out.ptr(r);
+    int c = 0;
+    for (std::uint32_t i = row_begin_[r]; i < row_begin_[r + 1]; ++i) {
+      std::memset(p + c, run_value_[i], static_cast<std::size_t>(run_end_[i] - c));
+      c = run_end_[i];
+    }
+  }
+  return out;
+}
+
+std::size_t RunLengthMask::bytes() const {
+  return row_begin_.capacity() * sizeof(std::uint32_t) +
+         run_end_.capacity() * sizeof(std::uint16_t) + run_value_.capacity();
 }
 
 Eigen::Vector2d IceMap::CellCentre(int row, int col) const {
@@ -264,17 +315,19 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   for (size_t k = 0; k < observations.size(); ++k) {
     const IceObservation& obs = observations[k];
     const Intrinsics& in = obs.view.intrinsics;
-    if (obs.mask.empty()) continue;
-    if (obs.mask.cols != in.width || obs.mask.rows != in.height) {
+    if (!obs.HasMask()) continue;
+    if (obs.MaskCols() != in.width || obs.MaskRows() != in.height) {
       throw std::invalid_argument("BuildIceMap: observation " + std::to_string(k) + " mask is " +
-                                  std::to_string(obs.mask.cols) + "x" +
-                                  std::to_string(obs.mask.rows) + ", its image is " +
+                                  std::to_string(obs.MaskCols()) + "x" +
+                                  std::to_string(obs.MaskRows()) + ", its image is " +
                                   std::to_string(in.width) + "x" + std::to_string(in.height));
     }
     obs.error.Check();
     const double height = obs.view.center_in_enu.z() - surface_up_m;
     if (!(height > 0.0)) continue;
-    const SoftMask soft = MakeSoftMask(obs.mask, options.mask_sigma_px);
+    // A packed mask is decoded for this view only (one frame's worth at a time).
+    const SoftMask soft = MakeSoftMask(obs.mask.empty() ? obs.packed_mask->Decode() : obs.mask,
+                                       options.mask_sigma_px);
     ViewAngles angles = obs.view.angles;
     angles.depression_rad += obs.depression_correction_rad;
     const Eigen::Matrix3d cam_from_enu = EnuFromCam(angles).transpose();

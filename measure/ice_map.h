@@ -5,6 +5,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <vector>
@@ -50,10 +52,42 @@ struct IceMapOptions {
   void Check() const;
 };
 
+// A label image held as runs along each row (lossless): a 1080p segmentation mask of a few
+// regions takes tens of kB instead of 2 MB, so a patrol's views can be kept until the merge
+// (bench/ACCURACY_NOTES.md finding 35). Random access costs a binary search in the row's runs.
+class RunLengthMask {
+ public:
+  RunLengthMask() = default;
+  // Throws std::invalid_argument if the mask is wider than 65535 columns.
+  explicit RunLengthMask(const cv::Mat1b& mask);
+  bool empty() const { return rows_ == 0 || cols_ == 0; }
+  int rows() const { return rows_; }
+  int cols() const { return cols_; }
+  unsigned char At(int row, int col) const;  // row in [0, rows), col in [0, cols)
+  cv::Mat1b Decode() const;                  // the mask, exactly
+  std::size_t bytes() const;                 // held, for the logs
+
+ private:
+  int rows_ = 0, cols_ = 0;
+  std::vector<std::uint32_t> row_begin_;  // rows_ + 1 indices into the runs
+  std::vector<std::uint16_t> run_end_;    // a run's exclusive end column
+  std::vector<unsigned char> run_value_;
+};
+
 // One camera at one station: where it was, how it pointed (refined), and its ice mask.
 struct IceObservation {
   CameraView view;
   cv::Mat1b mask;        // 0 undecided/outside, 1 water, 2 ice; size = image size
+  // The mask held compactly instead (used when `mask` is empty): BuildIceMap decodes one view
+  // at a time, the area uncertainty reads its pixels in place.
+  std::shared_ptr<const RunLengthMask> packed_mask;
+  bool HasMask() const { return !mask.empty() || (packed_mask && !packed_mask->empty()); }
+  int MaskRows() const { return !mask.empty() ? mask.rows : packed_mask ? packed_mask->rows() : 0; }
+  int MaskCols() const { return !mask.empty() ? mask.cols : packed_mask ? packed_mask->cols() : 0; }
+  // The label at (row, col), inside the mask; HasMask() must hold.
+  unsigned char Label(int row, int col) const {
+    return !mask.empty() ? mask(row, col) : packed_mask->At(row, col);
+  }
   ViewErrorModel error;  // weights the vote by the inverse monocular range variance
   double depression_correction_rad = 0.0;  // e.g. TriangulatedEdge::depression_correction_a_rad
   bool single_class = false;  // the mask is one class by decision (no split), not by content

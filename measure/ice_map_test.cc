@@ -299,6 +299,51 @@ TEST(IceMap, EdgeAreaSigmaOfAStraightEdge) {
   EXPECT_NEAR(EdgeAreaSigma({e}), expected, 1e-12);
 }
 
+// Run-length packing is lossless: every pixel reads back, the decoded mask is the mask, and the
+// map fused from packed masks is the map fused from full ones, cell for cell.
+TEST(IceMap, APackedMaskIsTheMaskExactlyAndFusesTheSame) {
+  cv::Mat1b speckled(37, 301);
+  cv::RNG rng(7);
+  for (int r = 0; r < speckled.rows; ++r) {
+    for (int c = 0; c < speckled.cols; ++c) {
+      // Long runs on some rows, a label change every pixel on others, the row ends included.
+      speckled(r, c) = static_cast<unsigned char>(r % 3 == 0 ? rng.uniform(0, 3) : (c / 50) % 3);
+    }
+  }
+  const RunLengthMask packed(speckled);
+  ASSERT_EQ(packed.rows(), speckled.rows);
+  ASSERT_EQ(packed.cols(), speckled.cols);
+  for (int r = 0; r < speckled.rows; ++r) {
+    for (int c = 0; c < speckled.cols; ++c) {
+      ASSERT_EQ(packed.At(r, c), speckled(r, c)) << r << ", " << c;
+    }
+  }
+  EXPECT_EQ(cv::countNonZero(packed.Decode() != speckled), 0);
+  EXPECT_TRUE(RunLengthMask().empty());
+  EXPECT_THROW(RunLengthMask(cv::Mat1b(1, 70000, static_cast<unsigned char>(1))),
+               std::invalid_argument);
+
+  const IceObservation full = Observe(TopDownView(), DiscAndBand);
+  IceObservation compact = full;
+  compact.packed_mask = std::make_shared<const RunLengthMask>(full.mask);
+  compact.mask.release();
+  EXPECT_LT(compact.packed_mask->bytes(), full.mask.total() / 20)
+      << "a mask of a few regions packs to a few percent of its pixels";
+  const IceMap a = BuildIceMap(kReservoir, 0.0, {full}, {});
+  const IceMap b = BuildIceMap(kReservoir, 0.0, {compact}, {});
+  EXPECT_EQ(a.ice_area_m2, b.ice_area_m2);
+  EXPECT_EQ(a.coverage, b.coverage);
+  ASSERT_EQ(a.raster.size(), b.raster.size());
+  EXPECT_EQ(cv::countNonZero(a.raster != b.raster), 0);
+  EXPECT_EQ(cv::countNonZero(a.ice_probability != b.ice_probability), 0);
+  // A packed mask of the wrong size is refused as a full one is.
+  IceObservation small;
+  small.view = TopDownView();
+  small.packed_mask =
+      std::make_shared<const RunLengthMask>(cv::Mat1b(10, 10, static_cast<unsigned char>(1)));
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {small}, {}), std::invalid_argument);
+}
+
 TEST(IceMap, BadInputs) {
   EXPECT_THROW(BuildIceMap({{0, 0}, {1, 1}}, 0.0, {}, {}), std::invalid_argument);
   IceObservation o;

@@ -262,7 +262,7 @@ void CorrectDepressionFromStereo(const std::vector<PipelineCamera>& cameras, dou
   std::vector<MaskIndicator> indicators;
   indicators.reserve(station->cameras.size());
   for (const StationCameraResult& c : station->cameras) {
-    indicators.emplace_back(c.mask, options.triangulation);
+    indicators.emplace_back(MaskOf(c), options.triangulation);
   }
   for (int it = 0; it < options.stereo_iterations; ++it) {
     std::vector<double> corrections(station->cameras.size(), 0.0);
@@ -523,6 +523,19 @@ void RecordOpenWater(const StationResult& station, const std::vector<PipelineCam
   }
 }
 
+void PackMasks(StationResult* station) {
+  for (StationCameraResult& c : station->cameras) {
+    if (c.mask.empty()) continue;
+    c.packed_mask = std::make_shared<const RunLengthMask>(c.mask);
+    c.mask.release();
+  }
+}
+
+cv::Mat1b MaskOf(const StationCameraResult& camera) {
+  if (!camera.mask.empty() || !camera.packed_mask) return camera.mask;
+  return camera.packed_mask->Decode();
+}
+
 IceMap MergePatrol(const std::vector<StationResult>& stations,
                    const std::vector<PipelineCamera>& cameras, const Ring2& shoreline,
                    double surface_up_m, const IceMapOptions& options) {
@@ -533,6 +546,7 @@ IceMap MergePatrol(const std::vector<StationResult>& stations,
       IceObservation o;
       o.view = c.view;  // already depression-corrected
       o.mask = c.mask;
+      o.packed_mask = c.packed_mask;  // BuildIceMap decodes one view at a time
       o.error = ErrorOf(cameras[c.camera], c);
       o.single_class = !c.segmentation.split;
       obs.push_back(std::move(o));

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <memory>
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -135,7 +136,8 @@ struct StationCameraResult {
   CameraView reported_view;  // from the reported pose and the calibration
   CameraView view;           // after refinement and depression correction
   cv::Mat1b roi;             // 255 = reservoir surface
-  cv::Mat1b mask;            // SegLabel
+  cv::Mat1b mask;            // SegLabel (empty once PackMasks held it in packed_mask)
+  std::shared_ptr<const RunLengthMask> packed_mask;  // the mask, lossless (PackMasks), or null
   SegmentationStats segmentation;
   std::vector<EdgePolyline> edges;
   std::optional<PoseCorrection> refinement;
@@ -199,6 +201,13 @@ std::optional<KeyframeStore::Keyframe> BuildKeyframe(const std::vector<StationFr
                                                      const StationPipelineOptions& options,
                                                      ShorelineFitResult* fit = nullptr,
                                                      MarkerAnchorResult* anchor = nullptr);
+
+// Holds every camera's mask of the station run-length encoded (packed_mask) and releases the
+// full-size one: what the patrol keeps until its merge (a daemon patrol of 60 views held 120 MB
+// of 1080p masks). Lossless; the stereo step, MergePatrol and the area uncertainty read either.
+void PackMasks(StationResult* station);
+// The camera's mask, decoded when packed (a fresh full-size image then).
+cv::Mat1b MaskOf(const StationCameraResult& camera);
 
 // Fuses all stations on the BEV ice map.
 IceMap MergePatrol(const std::vector<StationResult>& stations,
