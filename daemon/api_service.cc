@@ -44,6 +44,17 @@ std::optional<Clock::time_point> ParseTimeParam(const std::optional<std::string>
   return t;
 }
 
+// A patrol served as open water because the operator declared it: which declaration, and
+// this patrol's number among its patrols; null for a measured patrol.
+Json OpenWaterProvenance(const MeasurementRecord& m) {
+  if (!m.open_water_declaration_id) return nullptr;
+  return {{"id", *m.open_water_declaration_id},
+          {"declared", OptTime(m.open_water_declared)},
+          {"note", m.open_water_note},
+          {"patrol", m.open_water_patrol},
+          {"patrols", m.open_water_patrols}};
+}
+
 }  // namespace
 
 HistoryQuery ValidateHistoryQuery(const RawHistoryQuery& raw) {
@@ -160,6 +171,7 @@ Json ApiService::MeasurementJson(const MeasurementRecord& m) {
           {"patrol", m.patrol},
           {"stations_ok", m.stations_ok},
           {"stations_total", m.stations_total},
+          {"open_water_declaration", OpenWaterProvenance(m)},
           {"boundary_url", "/api/v1/ice/" + std::to_string(m.id) + "/boundary.geojson"}};
 }
 

@@ -94,6 +94,12 @@ Json OpenApiDocument() {
           {"patrol", {{"type", "string"}}},
           {"stations_ok", {{"type", "integer"}}},
           {"stations_total", {{"type", "integer"}}},
+          {"open_water_declaration",
+           {{"type", "object"}, {"nullable", true},
+            {"description", "set when the patrol ran under the operator's open-water "
+                            "declaration and is served as open water (ice 0): the "
+                            "declaration's id, declared, note, and this patrol's number "
+                            "(patrol) among its patrols"}}},
           {"boundary_url", {{"type", "string"}}}}}}},
       {"History",
        {{"type", "object"},

@@ -52,6 +52,47 @@ std::vector<MeasuredCapture> MeasureStation(PatrolMeasurement* measuring,
 
 }  // namespace
 
+MeasurementRecord MeasurementRecordOf(const IceMeasurement& m, const Config& config,
+                                      const std::string& patrol, std::int64_t run_id,
+                                      Clock::time_point time) {
+  MeasurementRecord rec;
+  rec.time = time;
+  rec.patrol = patrol;
+  rec.patrol_run_id = run_id;
+  rec.area_m2 = m.area_m2;
+  rec.area_sigma_m2 = m.area_sigma_m2;
+  rec.ice_fraction = m.ice_fraction;
+  rec.reservoir_area_m2 = config.site.reservoir_area_m2;
+  rec.coverage = m.coverage;
+  rec.observed_ice_m2 = m.observed_ice_m2;
+  rec.unobserved_area_m2 = m.unobserved_area_m2;
+  rec.estimated_ice_m2 = m.estimated_ice_m2;
+  rec.estimated_ice_sigma_m2 = m.estimated_ice_sigma_m2;
+  rec.method = m.method;
+  rec.open_water_declaration_id = m.open_water_declaration_id;
+  rec.open_water_patrol = m.open_water_patrol;
+  rec.quality = m.area_m2 ? "ok" : "failed";
+  return rec;
+}
+
+std::string MeasurementGeoJson(const IceMeasurement& m, const Config& config,
+                               const std::string& patrol, Clock::time_point time) {
+  nlohmann::json props = {
+      {"patrol", patrol}, {"method", m.method}, {"coverage", m.coverage}, {"time", FormatIso(time)}};
+  if (m.area_m2) props["area_m2"] = *m.area_m2;
+  if (m.area_sigma_m2) props["area_sigma_m2"] = *m.area_sigma_m2;
+  if (m.observed_ice_m2) props["observed_ice_m2"] = *m.observed_ice_m2;
+  if (m.unobserved_area_m2) props["unobserved_area_m2"] = *m.unobserved_area_m2;
+  if (m.estimated_ice_m2) props["estimated_ice_m2"] = *m.estimated_ice_m2;
+  if (m.estimated_ice_sigma_m2) props["estimated_ice_sigma_m2"] = *m.estimated_ice_sigma_m2;
+  if (m.open_water_declaration_id) {
+    props["open_water_declaration"] = {{"id", *m.open_water_declaration_id},
+                                       {"patrol", m.open_water_patrol}};
+  }
+  if (!m.uncertainty.empty()) props["uncertainty"] = m.uncertainty;
+  return BoundaryFeatureCollection(m.polygons, config.site, props).dump();
+}
+
 std::vector<StationConfig> PatrolStations(const Config& config, const PatrolConfig& patrol) {
   if (patrol.generate_gsd_m) {
     return GenerateStations(config.site, config.cameras, *patrol.generate_gsd_m,
@@ -152,23 +193,10 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
 
   IceMeasurement m = measuring->Finish();
   const auto t_measured = std::chrono::steady_clock::now();
-  MeasurementRecord rec;
-  rec.time = Clock::now();
-  rec.patrol = patrol.name;
-  rec.patrol_run_id = out.run_id;
-  rec.area_m2 = m.area_m2;
-  rec.area_sigma_m2 = m.area_sigma_m2;
-  rec.ice_fraction = m.ice_fraction;
-  rec.reservoir_area_m2 = config.site.reservoir_area_m2;
-  rec.coverage = m.coverage;
-  rec.observed_ice_m2 = m.observed_ice_m2;
-  rec.unobserved_area_m2 = m.unobserved_area_m2;
-  rec.estimated_ice_m2 = m.estimated_ice_m2;
-  rec.estimated_ice_sigma_m2 = m.estimated_ice_sigma_m2;
-  rec.method = m.method;
+  MeasurementRecord rec = MeasurementRecordOf(m, config, patrol.name, out.run_id, Clock::now());
   rec.stations_ok = out.stations_ok;
   rec.stations_total = static_cast<int>(stations.size());
-  rec.quality = !m.area_m2 ? "failed" : (out.stations_failed > 0 || aborted ? "partial" : "ok");
+  if (rec.quality == "ok" && (out.stations_failed > 0 || aborted)) rec.quality = "partial";
 
   // Observations: one per camera per station, with the overlay already beside the database.
   std::vector<ObservationRecord> records;
@@ -199,18 +227,7 @@ PatrolOutcome PatrolRunner::Run(const Config& config, const PatrolConfig& patrol
                                          : "ok";
   out.detail = m.note;
   if (!observed.empty()) {
-    nlohmann::json props = {{"patrol", patrol.name},
-                            {"method", m.method},
-                            {"coverage", m.coverage},
-                            {"time", FormatIso(rec.time)}};
-    if (m.area_m2) props["area_m2"] = *m.area_m2;
-    if (m.area_sigma_m2) props["area_sigma_m2"] = *m.area_sigma_m2;
-    if (m.observed_ice_m2) props["observed_ice_m2"] = *m.observed_ice_m2;
-    if (m.unobserved_area_m2) props["unobserved_area_m2"] = *m.unobserved_area_m2;
-    if (m.estimated_ice_m2) props["estimated_ice_m2"] = *m.estimated_ice_m2;
-    if (m.estimated_ice_sigma_m2) props["estimated_ice_sigma_m2"] = *m.estimated_ice_sigma_m2;
-    if (!m.uncertainty.empty()) props["uncertainty"] = m.uncertainty;
-    std::string geojson = BoundaryFeatureCollection(m.polygons, config.site, props).dump();
+    const std::string geojson = MeasurementGeoJson(m, config, patrol.name, rec.time);
     try {
       out.measurement_id = store_->InsertMeasurement(rec, geojson, records);
       metrics_->Add("icewatch_measurements_total", {});

@@ -48,6 +48,15 @@ class PatrolRunner {
   StationMeasurer* measurer_;
 };
 
+// The stored row of a patrol's measurement (stations_ok / stations_total left 0; quality "ok",
+// or "failed" without an area; the runner lowers it to "partial"), and its boundary GeoJSON
+// (RFC 7946, the figures and the open-water declaration, if any, in the properties).
+MeasurementRecord MeasurementRecordOf(const IceMeasurement& m, const Config& config,
+                                      const std::string& patrol, std::int64_t run_id,
+                                      Clock::time_point time);
+std::string MeasurementGeoJson(const IceMeasurement& m, const Config& config,
+                               const std::string& patrol, Clock::time_point time);
+
 // The patrol's stations: explicit, or generated from the shoreline.
 std::vector<StationConfig> PatrolStations(const Config& config, const PatrolConfig& patrol);
 

@@ -3,7 +3,9 @@
 // (the store opened again, a new measurer) registers the next patrol's frames to the same
 // keyframe, and forgetting them makes the next patrol build them again. The open-water
 // appearance references (issue 18): their serialisation, and against the simulator that only a
-// declared patrol records them and that they decide a dull one-class frame after a restart.
+// declared patrol records them and that they decide a dull one-class frame after a restart; and,
+// through the REST API and SQLite, that a declared patrol is served as open water with the
+// declaration's provenance while the next one is measured with the references.
 #include "daemon/reference_keyframes.h"
 
 #include <gtest/gtest.h>
@@ -14,6 +16,15 @@
 #include <functional>
 #include <iostream>
 
+// Eigen before httplib: <resolv.h> (via httplib) defines _res, an Eigen parameter name.
+// clang-format off
+#include <Eigen/Core>
+#include <httplib.h>
+// clang-format on
+
+#include "daemon/api_service.h"
+#include "daemon/patrol_runner.h"
+#include "daemon/rest_server.h"
 #include "daemon/station_measurer.h"
 #include "measure/calibration.h"
 #include "measure/ptz_pose.h"
@@ -373,6 +384,123 @@ TEST_F(DaemonReferenceSimTest, OpenWaterReferencesAreRecordedOnlyWhenDeclaredAnd
     EXPECT_FALSE(s.at("open_water_reference").get<bool>()) << c.id;
     EXPECT_NE(Decision(s).find("undecided"), std::string::npos) << c.id << ": " << s.dump();
   }
+}
+
+// The REST routes this test uses need no running daemon: no cameras, no patrols.
+class IdleRuntime : public RuntimeView {
+ public:
+  std::vector<CameraView> Cameras() override { return {}; }
+  std::vector<PatrolView> Patrols() override { return {}; }
+  TriggerResult TriggerPatrol(const std::string&) override { return TriggerResult::kUnknown; }
+  ForgetResult ForgetLearnt() override { return {}; }
+};
+
+// What the patrol runner does with a patrol's measurement: its run, its row and boundary.
+std::int64_t StorePatrol(Store* store, const Config& cfg, const IceMeasurement& m,
+                         std::int64_t run) {
+  MeasurementRecord rec = MeasurementRecordOf(m, cfg, "autumn", run, Clock::now());
+  rec.stations_ok = rec.stations_total = 1;
+  const std::int64_t id =
+      store->InsertMeasurement(rec, MeasurementGeoJson(m, cfg, "autumn", rec.time), {});
+  store->FinishPatrolRun({run, "autumn", "api", {}, Clock::now(), "ok", 1, 0, 1.0, ""});
+  return id;
+}
+
+nlohmann::json GetJson(httplib::Client* c, const std::string& path) {
+  const auto r = c->Get(path);
+  if (!r || r->status != 200) {
+    throw std::runtime_error("GET " + path + ": " + (r ? std::to_string(r->status) : "no answer"));
+  }
+  return nlohmann::json::parse(r->body);
+}
+
+// Issue 20: the operator declares open water over HTTP; the patrol that records the references
+// is served as open water (0 m2, sigma 0, no polygons, the declaration's id, note and patrol
+// number), though its frames judged without references read ice (kept as measured_area_m2);
+// the next patrol, after the declaration's one patrol, is measured, its frames judged with the
+// references just recorded; both rows keep their provenance in the history.
+// Open water as bright and neutral as grey ice under an overcast sky: without a reference the
+// segmentation reads the one-class frames as ice (as cam-east's open-water frames of
+// reservoir-a's first epoch in the daemon's season, bench/ACCURACY_NOTES.md finding 31).
+void IceGreyOpenWater(sim::Appearance& a) {
+  a.sky = sim::SkyKind::kOvercast;
+  a.water_bgr = Eigen::Vector3f(150, 152, 148);
+}
+
+TEST_F(DaemonReferenceSimTest, ADeclaredPatrolIsServedAsOpenWaterWithItsProvenance) {
+  Restyle(0, IceGreyOpenWater, 5);
+  Store store(cfg_.storage.database);
+  Metrics metrics;
+  IdleRuntime runtime;
+  ApiService service(&store, &runtime, &metrics);
+  service.SetToken("decl-token");
+  RestServer server(&service, &metrics);
+  httplib::Client http("127.0.0.1", server.Start("127.0.0.1", 0));
+  const auto posted = http.Post("/api/v1/references/open-water",
+                                {{"Authorization", "Bearer decl-token"}},
+                                R"({"patrols": 1, "note": "autumn: open, calm"})",
+                                "application/json");
+  ASSERT_TRUE(posted);
+  ASSERT_EQ(posted->status, 202) << posted->body;
+  const std::int64_t declaration =
+      nlohmann::json::parse(posted->body).at("declaration").at("id").get<std::int64_t>();
+
+  auto measurer = MakeStationMeasurer(cfg_, &store);
+  const std::int64_t first = StorePatrol(
+      &store, cfg_, measurer->Measure({Station(0, 0.01, -0.01)}, cfg_),
+      store.BeginPatrolRun("autumn", "api", Clock::now()));
+  const nlohmann::json latest = GetJson(&http, "/api/v1/ice/latest");
+  EXPECT_EQ(latest.at("id").get<std::int64_t>(), first);
+  EXPECT_EQ(latest.at("area_m2").get<double>(), 0.0) << latest.dump();
+  EXPECT_EQ(latest.at("area_sigma_m2").get<double>(), 0.0);
+  EXPECT_EQ(latest.at("ice_fraction").get<double>(), 0.0);
+  EXPECT_EQ(latest.at("observed_ice_m2").get<double>(), 0.0);
+  EXPECT_EQ(latest.at("estimated_ice_m2").get<double>(), 0.0);
+  EXPECT_EQ(latest.at("method"), "declared-open-water");
+  EXPECT_GT(latest.at("coverage").get<double>(), 0.0) << "coverage is still what was seen";
+  const nlohmann::json& provenance = latest.at("open_water_declaration");
+  ASSERT_TRUE(provenance.is_object()) << latest.dump();
+  EXPECT_EQ(provenance.at("id").get<std::int64_t>(), declaration);
+  EXPECT_EQ(provenance.at("note"), "autumn: open, calm");
+  EXPECT_EQ(provenance.at("patrol").get<int>(), 1);
+  EXPECT_EQ(provenance.at("patrols").get<int>(), 1);
+  EXPECT_TRUE(provenance.at("declared").is_string());
+  const nlohmann::json boundary =
+      GetJson(&http, latest.at("boundary_url").get<std::string>());
+  EXPECT_TRUE(boundary.at("features").empty()) << "no ice polygons";
+  const nlohmann::json& props = boundary.at("properties");
+  EXPECT_EQ(props.at("open_water_declaration").at("id").get<std::int64_t>(), declaration);
+  // The premise: without references this open water reads as ice (a camera's bright, neutral
+  // one-class frame), which is what the declaration must not serve.
+  const double measured = props.at("uncertainty").at("measured_area_m2").get<double>();
+  EXPECT_GT(measured, 100.0) << props.dump();
+  EXPECT_EQ(store.AppearanceList().size(), 2u) << "the declared patrol recorded the references";
+  EXPECT_FALSE(store.ActiveOpenWater(Clock::now()).has_value());
+
+  // The next patrol is measured: its one-class frames judged with the references.
+  Restyle(0, [](sim::Appearance&) {}, 9);  // another patrol's noise
+  const IceMeasurement next = measurer->Measure({Station(0, -0.02, 0.01)}, cfg_);
+  for (const auto& c : cfg_.cameras) {
+    EXPECT_TRUE(Stats(next, c.id).at("open_water_reference").get<bool>()) << c.id;
+  }
+  const std::int64_t second =
+      StorePatrol(&store, cfg_, next, store.BeginPatrolRun("autumn", "api", Clock::now()));
+  const nlohmann::json measured_row = GetJson(&http, "/api/v1/ice/latest");
+  EXPECT_EQ(measured_row.at("id").get<std::int64_t>(), second);
+  EXPECT_EQ(measured_row.at("method"), "stereo");
+  EXPECT_TRUE(measured_row.at("open_water_declaration").is_null());
+  EXPECT_LT(measured_row.at("area_m2").get<double>(), 0.1 * measured)
+      << "judged with the references: " << measured_row.dump();
+
+  // The history keeps each row's provenance (schema 5), after a restart of the store too.
+  server.Stop();
+  Store reopened(cfg_.storage.database);
+  const auto rows = reopened.History(std::nullopt, std::nullopt, 10);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_FALSE(rows[0].open_water_declaration_id.has_value());
+  ASSERT_TRUE(rows[1].open_water_declaration_id.has_value());
+  EXPECT_EQ(*rows[1].open_water_declaration_id, declaration);
+  EXPECT_EQ(rows[1].open_water_note, "autumn: open, calm");
 }
 
 }  // namespace

@@ -61,6 +61,12 @@ struct IceMeasurement {
   std::vector<EnuPolygon> polygons;
   std::vector<CameraObservationStats> stats;
   std::string note;  // why a value is missing, if one is
+  // Set when the patrol ran under the operator's open-water declaration (it recorded the
+  // open-water references): the patrol is served as open water, ice 0 with sigma 0 and no
+  // polygons, and method "declared-open-water"; what the pipeline measured stays in
+  // uncertainty.measured_*. open_water_patrol: its number among the declaration's patrols.
+  std::optional<std::int64_t> open_water_declaration_id;
+  int open_water_patrol = 0;
 };
 
 // One patrol's measurement, fed station by station in patrol order. The patrol runner hands a

@@ -111,6 +111,9 @@ class PipelinePatrol : public PatrolMeasurement {
     // The ROI is not read after the station (the merge and the roll fit take the masks): a 1080p
     // frame's worth per view less to hold through a 36-station patrol.
     for (auto& c : results_.back().cameras) c.roi.release();
+    // The masks are held run-length encoded until the merge (tens of kB a view, not 2 MB); the
+    // stereo re-runs, the merge and the area uncertainty read them packed or decode one at a time.
+    measure::PackMasks(&results_.back());
     for (const auto& r : results_.back().cameras) {
       CameraObservationStats s;
       s.camera_id = cameras_[r.camera].id;
@@ -161,7 +164,7 @@ class PipelinePatrol : public PatrolMeasurement {
       m.note = "no station gave frames to measure";
       return m;
     }
-    RecordDeclaredOpenWater();
+    const std::optional<std::pair<std::int64_t, int>> declared = RecordDeclaredOpenWater();
     std::vector<measure::StationResult> as_measured = results_;  // the images are shared
     roll_->Apply(cameras_, config_.site.surface_up_m, options_, &results_);
     measure::IceMap map = measure::MergePatrol(results_, cameras_, config_.site.shoreline_enu,
@@ -198,8 +201,9 @@ class PipelinePatrol : public PatrolMeasurement {
     keep->raster = map.raster;
     keep->raster_origin_en = map.raster_origin_en;
     keep->cell_m = map.cell_m;
-    *previous_ = std::move(keep);
     m.polygons = map.ice_polygons;
+    if (declared) ServeDeclaredOpenWater(declared->first, declared->second, &m, &keep->raster);
+    *previous_ = std::move(keep);
     return m;
   }
 
@@ -262,14 +266,47 @@ class PipelinePatrol : public PatrolMeasurement {
     return loaded;
   }
 
+  // The operator declared the reservoir open water for this patrol: that is what it serves
+  // (ice 0, sigma 0, no polygons), with the declaration's provenance; the pipeline's own figures
+  // (its frames judged before their references existed) stay in the uncertainty as measured_*.
+  // The raster kept for the next patrol's unobserved estimate is water everywhere inside.
+  static void ServeDeclaredOpenWater(std::int64_t declaration_id, int patrol, IceMeasurement* m,
+                                     cv::Mat1b* raster) {
+    m->uncertainty["measured_area_m2"] = m->area_m2 ? nlohmann::json(*m->area_m2) : nullptr;
+    m->uncertainty["measured_area_sigma_m2"] =
+        m->area_sigma_m2 ? nlohmann::json(*m->area_sigma_m2) : nullptr;
+    m->uncertainty["measured_observed_ice_m2"] =
+        m->observed_ice_m2 ? nlohmann::json(*m->observed_ice_m2) : nullptr;
+    m->method = "declared-open-water";
+    m->area_m2 = 0.0;
+    m->area_sigma_m2 = 0.0;
+    m->ice_fraction = 0.0;
+    m->observed_ice_m2 = 0.0;
+    m->estimated_ice_m2 = 0.0;
+    m->estimated_ice_sigma_m2 = 0.0;
+    m->polygons.clear();
+    m->open_water_declaration_id = declaration_id;
+    m->open_water_patrol = patrol;
+    for (int r = 0; r < raster->rows; ++r) {
+      unsigned char* p = raster->ptr(r);
+      for (int c = 0; c < raster->cols; ++c) {
+        if (p[c] != measure::kCellOutside) p[c] = measure::kCellWater;
+      }
+    }
+    spdlog::info("open water declared ({}): patrol {} served as open water (the pipeline measured "
+                 "{} m2 of ice)",
+                 declaration_id, patrol, m->uncertainty["measured_area_m2"].dump());
+  }
+
   // While the operator's open-water declaration is active: every station's surface of this
   // patrol folded into its camera's reference (measure::RecordOpenWater, AddToReference; a
   // reference at another pose, or unreadable, is started afresh), stored with the patrol counted
-  // against the declaration.
-  void RecordDeclaredOpenWater() {
+  // against the declaration. Returns the declaration and this patrol's number in it when the
+  // patrol was counted (the declaration did not end meanwhile).
+  std::optional<std::pair<std::int64_t, int>> RecordDeclaredOpenWater() {
     const Clock::time_point now = Clock::now();
     const std::optional<OpenWaterDeclaration> declared = appearance_->Active(now);
-    if (!declared) return;
+    if (!declared) return std::nullopt;
     measure::AppearanceStore seen;  // this patrol's surfaces, one frame each
     for (const auto& r : results_) measure::RecordOpenWater(r, cameras_, &seen);
     std::vector<AppearanceRecord> records;
@@ -307,12 +344,13 @@ class PipelinePatrol : public PatrolMeasurement {
     if (!appearance_->Record(declared->id, now, records)) {
       spdlog::warn("open-water declaration {} ended during the patrol: nothing recorded",
                    declared->id);
-      return;
+      return std::nullopt;
     }
     spdlog::info(
         "open water declared ({}): {} station view(s) recorded as open-water references "
         "(patrol {} of {})",
         declared->id, records.size(), declared->patrols_done + 1, declared->patrols);
+    return std::make_pair(declared->id, declared->patrols_done + 1);
   }
 
   // Keyframes for the cameras that had none (or a poor one for refresh_patrols patrols), from

@@ -96,7 +96,13 @@ class Stmt {
 constexpr const char* kMeasurementColumns =
     "id, time_ms, patrol, patrol_run_id, area_m2, area_sigma_m2, ice_fraction, reservoir_area_m2, "
     "coverage, method, quality, stations_ok, stations_total, observed_ice_m2, unobserved_area_m2, "
-    "estimated_ice_m2, estimated_ice_sigma_m2";
+    "estimated_ice_m2, estimated_ice_sigma_m2, open_water_declaration_id, open_water_patrol, "
+    "(SELECT note FROM open_water_declarations d WHERE d.id = "
+    "measurements.open_water_declaration_id), "
+    "(SELECT declared_ms FROM open_water_declarations d WHERE d.id = "
+    "measurements.open_water_declaration_id), "
+    "(SELECT patrols FROM open_water_declarations d WHERE d.id = "
+    "measurements.open_water_declaration_id)";
 
 MeasurementRecord ReadMeasurement(const Stmt& s) {
   MeasurementRecord m;
@@ -117,6 +123,11 @@ MeasurementRecord ReadMeasurement(const Stmt& s) {
   m.unobserved_area_m2 = s.OptReal(14);
   m.estimated_ice_m2 = s.OptReal(15);
   m.estimated_ice_sigma_m2 = s.OptReal(16);
+  m.open_water_declaration_id = s.OptInt(17);
+  m.open_water_patrol = static_cast<int>(s.OptInt(18).value_or(0));
+  m.open_water_note = s.Text(19);
+  if (auto ms = s.OptInt(20)) m.open_water_declared = FromUnixMs(*ms);
+  m.open_water_patrols = static_cast<int>(s.OptInt(21).value_or(0));
   return m;
 }
 
@@ -241,14 +252,16 @@ std::int64_t Store::InsertMeasurement(const MeasurementRecord& m,
            "INSERT INTO measurements(time, time_ms, patrol, patrol_run_id, area_m2, area_sigma_m2, "
            "ice_fraction, reservoir_area_m2, coverage, method, quality, stations_ok, "
            "stations_total, observed_ice_m2, unobserved_area_m2, estimated_ice_m2, "
-           "estimated_ice_sigma_m2) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+           "estimated_ice_sigma_m2, open_water_declaration_id, open_water_patrol) "
+           "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
     s.Bind(1, FormatIso(m.time)).Bind(2, ToUnixMs(m.time)).Bind(3, m.patrol);
     if (m.patrol_run_id > 0) s.Bind(4, m.patrol_run_id);
     s.Bind(5, m.area_m2).Bind(6, m.area_sigma_m2).Bind(7, m.ice_fraction);
     s.Bind(8, m.reservoir_area_m2).Bind(9, m.coverage).Bind(10, m.method).Bind(11, m.quality);
     s.Bind(12, m.stations_ok).Bind(13, m.stations_total);
     s.Bind(14, m.observed_ice_m2).Bind(15, m.unobserved_area_m2).Bind(16, m.estimated_ice_m2);
-    s.Bind(17, m.estimated_ice_sigma_m2);
+    s.Bind(17, m.estimated_ice_sigma_m2).Bind(18, m.open_water_declaration_id);
+    if (m.open_water_declaration_id) s.Bind(19, m.open_water_patrol);
     s.Step();
     std::int64_t id = sqlite3_last_insert_rowid(db_);
     Stmt b(db_, "INSERT INTO boundaries(measurement_id, geojson) VALUES(?, ?)");

@@ -38,6 +38,14 @@ struct MeasurementRecord {
   std::string quality;  // "ok", "partial", "failed"
   int stations_ok = 0;
   int stations_total = 0;
+  // Served as open water under this declaration (schema 5; absent otherwise): the operator's
+  // word, not a measurement. open_water_patrol: this patrol's number among the declaration's
+  // patrols (1-based). Read back with the declaration's note, time and patrol count.
+  std::optional<std::int64_t> open_water_declaration_id;
+  int open_water_patrol = 0;
+  std::string open_water_note;                       // read only
+  std::optional<Clock::time_point> open_water_declared;  // read only
+  int open_water_patrols = 0;                        // read only
 };
 
 struct ObservationRecord {

@@ -136,6 +136,13 @@ CREATE TABLE appearance_references (
   PRIMARY KEY (station, camera_id)
 );
 )sql",
+      // 5: a patrol run under an open-water declaration is served as open water (issue 20): the
+      // declaration it was served under and its number among the declaration's patrols (1-based).
+      R"sql(
+ALTER TABLE measurements ADD COLUMN open_water_declaration_id INTEGER
+  REFERENCES open_water_declarations(id) ON DELETE SET NULL;
+ALTER TABLE measurements ADD COLUMN open_water_patrol INTEGER;
+)sql",
   };
   return migrations;
 }
