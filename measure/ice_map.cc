@@ -39,6 +39,10 @@ void IceMapOptions::Check() const {
     throw std::invalid_argument("IceMapOptions.area_ramp: must be in (0, 1], got " +
                                 std::to_string(area_ramp));
   }
+  if (area_ramp_cells < -1 || area_ramp_cells > 64) {
+    throw std::invalid_argument("IceMapOptions.area_ramp_cells: must be in -1..64, got " +
+                                std::to_string(area_ramp_cells));
+  }
   if (shoreline_supersample < 1 || shoreline_supersample > 16) {
     throw std::invalid_argument("IceMapOptions.shoreline_supersample: must be in 1..16, got " +
                                 std::to_string(shoreline_supersample));
@@ -487,9 +491,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   double inside_area = 0.0, observed = 0.0, ice = 0.0;
   for (int r = 0; r < rows; ++r) {
     for (int col = 0; col < cols; ++col) {
-      const double f = inside(r, col);
-      if (f <= 0.0) continue;
-      inside_area += f * cell_area;
+      if (inside(r, col) <= 0.0f) continue;
       if (sum_w(r, col) <= 0.0f) {
         map.raster(r, col) = kCellUnobserved;
         continue;
@@ -497,8 +499,32 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
       const double p = std::clamp(sum_ice(r, col) / sum_w(r, col), 0.0f, 1.0f);
       map.ice_probability(r, col) = static_cast<float>(p);
       map.raster(r, col) = p >= 0.5 ? kCellIce : kCellWater;
+    }
+  }
+  // The cells across the map's ice/water boundary (within area_ramp_cells of both classes):
+  // only there is a fused share between the classes an edge's sub-cell position.
+  cv::Mat1b across_edge;
+  if (options.area_ramp_cells >= 0) {
+    const cv::Mat kernel = cv::getStructuringElement(
+        cv::MORPH_RECT, cv::Size(2 * options.area_ramp_cells + 1, 2 * options.area_ramp_cells + 1));
+    cv::Mat1b near_ice, near_water;
+    cv::dilate(map.raster == kCellIce, near_ice, kernel);
+    cv::dilate(map.raster == kCellWater, near_water, kernel);
+    across_edge = near_ice & near_water;
+  }
+  for (int r = 0; r < rows; ++r) {
+    for (int col = 0; col < cols; ++col) {
+      const double f = inside(r, col);
+      if (f <= 0.0) continue;
+      inside_area += f * cell_area;
+      const unsigned char code = map.raster(r, col);
+      if (code != kCellIce && code != kCellWater) continue;
       observed += f * cell_area;
-      ice += f * std::clamp((p - 0.5) / options.area_ramp + 0.5, 0.0, 1.0) * cell_area;
+      const double p = map.ice_probability(r, col);
+      const bool ramp = across_edge.empty() || across_edge(r, col) != 0;
+      const double share = ramp ? std::clamp((p - 0.5) / options.area_ramp + 0.5, 0.0, 1.0)
+                                : (code == kCellIce ? 1.0 : 0.0);
+      ice += f * share * cell_area;
     }
   }
   // The supersampled fill and the shoelace differ by the fill's edge rule; scale to the

@@ -47,6 +47,12 @@ struct IceMapOptions {
   // lost area everywhere (2026-12-05: -1213 m2 against -216 m2 from the hard decision); the ramp
   // keeps the sub-cell interpolation only across the edge, where p is the smoothed masks' mix.
   double area_ramp = 0.5;
+  // ... and only across the map's ice/water boundary: a cell farther than this many cells
+  // (Chebyshev) from either class counts by its class. Inside a sheet, p between the classes is
+  // views that disagree (a wide split frame's false ice under zoomed one-class frames' water),
+  // not an edge's mix: on 2027-03-10's open water 330 of 477 m2 of served ice were such cells,
+  // outside every polygon (bench/ACCURACY_NOTES.md finding 35). Cells, -1..64; -1: everywhere.
+  int area_ramp_cells = 2;
   // Unobserved cells this close to the outside (cells) take their observed neighbours' value.
   int shore_fill_cells = 2;
   void Check() const;

@@ -344,6 +344,35 @@ TEST(IceMap, APackedMaskIsTheMaskExactlyAndFusesTheSame) {
   EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {small}, {}), std::invalid_argument);
 }
 
+// Inside a sheet of water, one view's ice outvoted by two others (p = 1/3 there) is water: the
+// ramp's sub-cell share applies across the map's edge only (area_ramp_cells), not to a plateau
+// of disagreeing votes, which the whole-map ramp (-1) counted as a sixth of the patch.
+TEST(IceMap, DisagreeingViewsInsideASheetCountByTheirClassNotTheRamp) {
+  const auto water = [](const Eigen::Vector2d&) { return false; };
+  const auto patch = [](const Eigen::Vector2d& g) {
+    return (g - Eigen::Vector2d(0, 125)).norm() < 30.0;
+  };
+  const std::vector<IceObservation> obs = {Observe(TopDownView(), water),
+                                           Observe(TopDownView(), water),
+                                           Observe(TopDownView(), patch)};
+  const IceMap map = BuildIceMap(kReservoir, 0.0, obs, {});
+  EXPECT_LT(map.ice_area_m2, 1.0);
+  EXPECT_EQ(cv::countNonZero(map.raster == kCellIce), 0);
+  IceMapOptions everywhere;
+  everywhere.area_ramp_cells = -1;
+  const IceMap old = BuildIceMap(kReservoir, 0.0, obs, {}, everywhere);
+  const double patch_area = M_PI * 30.0 * 30.0;
+  EXPECT_NEAR(old.ice_area_m2, patch_area / 6.0, 0.03 * patch_area / 6.0);
+  // Across a real edge the ramp still places it: one view of the floe, with and without.
+  const IceMap edge = BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {});
+  const IceMap edge_all =
+      BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {}, everywhere);
+  EXPECT_NEAR(edge.ice_area_m2, edge_all.ice_area_m2, 1e-6 * kDiscAndBandArea);
+  IceMapOptions bad;
+  bad.area_ramp_cells = -2;
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {}, {}, bad), std::invalid_argument);
+}
+
 TEST(IceMap, BadInputs) {
   EXPECT_THROW(BuildIceMap({{0, 0}, {1, 1}}, 0.0, {}, {}), std::invalid_argument);
   IceObservation o;
