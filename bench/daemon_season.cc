@@ -150,10 +150,15 @@ void FillFromStore(daemon::Store& store, std::int64_t id, const sim::Scenario& s
   row->estimated_ice_m2 = m->estimated_ice_m2.value_or(0.0);
   row->unobserved_area_m2 = m->unobserved_area_m2.value_or(0.0);
   row->stations = m->stations_total;
+  row->declared = m->open_water_declaration_id.has_value();
   if (auto b = store.Boundary(id)) {
     const Json fc = Json::parse(*b);
     if (fc.contains("properties") && fc["properties"].contains("uncertainty")) {
       row->uncertainty = fc["properties"]["uncertainty"];
+      const Json& u = row->uncertainty;
+      if (row->declared && u.contains("measured_area_m2") && u["measured_area_m2"].is_number()) {
+        row->measured_m2 = u["measured_area_m2"].get<double>();
+      }
     }
     row->split = CompareWithTruth(ServedPolygons(fc, scenario), epoch.polygons, scenario.reservoir);
   }
@@ -163,6 +168,12 @@ void PrintRow(const DaemonEpochRow& row, std::FILE* out) {
   if (out == nullptr) return;
   std::fprintf(out, "%s\n", RowLine(row).c_str());
   std::fprintf(out, "    where: %s\n", row.split.Line().c_str());
+  if (row.declared) {
+    std::fprintf(out,
+                 "    declared open water: served 0 m2 on the operator's word; the pipeline "
+                 "measured %.0f m2 (sigma %.0f) of that patrol\n",
+                 row.measured_m2, Num(row.uncertainty, "measured_area_sigma_m2"));
+  }
   if (!row.uncertainty.empty()) {
     const Json& u = row.uncertainty;
     const double listed2 = Num(u, "edge_sigma_m2") * Num(u, "edge_sigma_m2") +
@@ -605,10 +616,13 @@ DaemonSeasonSummary Summarise(const std::vector<DaemonEpochRow>& rows) {
   double sq = 0.0, sig = 0.0;
   std::vector<double> abs_pct;
   for (const auto& r : rows) {
-    s.within_2_sigma += std::abs(r.error_m2) <= 2.0 * r.sigma_m2;
-    sq += r.error_m2 * r.error_m2;
-    sig += r.sigma_m2 * r.sigma_m2;
     abs_pct.push_back(std::abs(r.error_pct));
+    if (!r.declared) {  // a declared patrol's sigma 0 is the operator's word, not an estimate
+      ++s.sigma_cases;
+      s.within_2_sigma += std::abs(r.error_m2) <= 2.0 * r.sigma_m2;
+      sq += r.error_m2 * r.error_m2;
+      sig += r.sigma_m2 * r.sigma_m2;
+    }
     s.max_abs_error_pct = std::max(s.max_abs_error_pct, std::abs(r.error_pct));
     if (r.bound_s > 0) s.worst_patrol_ratio = std::max(s.worst_patrol_ratio, r.patrol_s / r.bound_s);
     s.peak_rss_mb = std::max(s.peak_rss_mb, r.rss_peak_mb);
@@ -619,11 +633,11 @@ DaemonSeasonSummary Summarise(const std::vector<DaemonEpochRow>& rows) {
   if (abs_pct.size() % 2 == 0) {
     s.median_abs_error_pct = 0.5 * (abs_pct[abs_pct.size() / 2 - 1] + abs_pct[abs_pct.size() / 2]);
   }
-  const double n = static_cast<double>(rows.size());
-  s.rms_error_m2 = std::sqrt(sq / n);
-  s.rms_sigma_m2 = std::sqrt(sig / n);
+  const double n = static_cast<double>(s.sigma_cases);
+  s.rms_error_m2 = n > 0 ? std::sqrt(sq / n) : 0.0;
+  s.rms_sigma_m2 = n > 0 ? std::sqrt(sig / n) : 0.0;
   s.accuracy_ok = s.max_abs_error_pct <= 0.3 && s.median_abs_error_pct <= 0.1;
-  s.sigma_ok = s.within_2_sigma >= 0.95 * n && s.rms_sigma_m2 <= 3.0 * s.rms_error_m2;
+  s.sigma_ok = n > 0 && s.within_2_sigma >= 0.95 * n && s.rms_sigma_m2 <= 3.0 * s.rms_error_m2;
   s.patrol_ok = s.worst_patrol_ratio <= 1.3;
   s.rss_ok = s.peak_rss_mb <= 200.0 && s.max_between_rss_mb <= 200.0;
   s.runtime_measured = s.peak_rss_mb > 0.0 && s.worst_patrol_ratio > 0.0;
@@ -640,12 +654,12 @@ std::string SummaryText(const DaemonSeasonSummary& s) {
       "summary over %d patrols:\n"
       "  accuracy: max |error| %.3f %% of the reservoir (target 0.3 %%), median %.3f %% "
       "(target 0.1 %%): %s\n"
-      "  sigma: |error| <= 2 sigma in %d of %d (target 95 %%); RMS sigma %.0f m2 against an RMS "
-      "error of %.0f m2 (%.2fx, target <= 3x): %s\n"
+      "  sigma: |error| <= 2 sigma in %d of %d measured patrols (target 95 %%); RMS sigma %.0f "
+      "m2 against an RMS error of %.0f m2 (%.2fx, target <= 3x): %s\n"
       "  patrol: worst %.2fx its mechanical bound (target 1.3x): %s%s\n"
       "  RSS: peak %.1f MB during a patrol, %.1f MB between patrols (target 200 MB): %s%s",
       s.cases, s.max_abs_error_pct, s.median_abs_error_pct, ok(s.accuracy_ok), s.within_2_sigma,
-      s.cases, s.rms_sigma_m2, s.rms_error_m2,
+      s.sigma_cases, s.rms_sigma_m2, s.rms_error_m2,
       s.rms_error_m2 > 0 ? s.rms_sigma_m2 / s.rms_error_m2 : 0.0, ok(s.sigma_ok),
       s.worst_patrol_ratio, ok(s.patrol_ok), runtime, s.peak_rss_mb, s.max_between_rss_mb,
       ok(s.rss_ok), runtime);
@@ -661,13 +675,19 @@ std::string RowHeader() {
 }
 
 std::string RowLine(const DaemonEpochRow& r) {
+  char ratio[32];
+  if (r.declared) {
+    std::snprintf(ratio, sizeof ratio, "%6s", "decl");
+  } else {
+    std::snprintf(ratio, sizeof ratio, "%6.2f",
+                  r.sigma_m2 > 0 ? std::abs(r.error_m2) / r.sigma_m2 : INFINITY);
+  }
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "%-5s %-11s %8.0f %8.0f %+7.0f %+7.3f %6.0f %6.2f %7.4f %7.1f %6.2f %6.0f %6.0f "
+                "%-5s %-11s %8.0f %8.0f %+7.0f %+7.3f %6.0f %s %7.4f %7.1f %6.2f %6.0f %6.0f "
                 "%6.0f",
                 r.seeded ? std::to_string(r.seed).c_str() : "-", r.epoch.substr(0, 10).c_str(),
-                r.served_m2, r.truth_m2, r.error_m2, r.error_pct, r.sigma_m2,
-                r.sigma_m2 > 0 ? std::abs(r.error_m2) / r.sigma_m2 : INFINITY, r.coverage,
+                r.served_m2, r.truth_m2, r.error_m2, r.error_pct, r.sigma_m2, ratio, r.coverage,
                 r.patrol_s, r.bound_s > 0 ? r.patrol_s / r.bound_s : 0.0, r.rss_peak_mb,
                 r.rss_after_mb, r.rss_between_mb);
   return buf;
@@ -694,7 +714,9 @@ nlohmann::json DaemonSeasonJson(const DaemonSeasonReport& report) {
               {"rss_after_mb", r.rss_after_mb},
               {"rss_between_mb", r.rss_between_mb},
               {"uncertainty", r.uncertainty},
-              {"truth_split", r.split.Json()}};
+              {"truth_split", r.split.Json()},
+              {"declared_open_water", r.declared}};
+    if (r.declared) j["measured_m2"] = r.measured_m2;
     if (r.seeded) j["seed"] = r.seed;
     rows.push_back(j);
   }

@@ -87,6 +87,11 @@ struct DaemonEpochRow {
   double rss_peak_mb = 0.0, rss_after_mb = 0.0, rss_between_mb = 0.0;
   nlohmann::json uncertainty;  // the sigma's parts as the daemon serves them
   TruthSplit split;
+  // Served as open water under the operator's declaration (method "declared-open-water"): the
+  // operator's word, not a measurement; it counts for the accuracy, not for the sigma check.
+  // measured_m2: what the pipeline measured of that patrol (uncertainty.measured_area_m2).
+  bool declared = false;
+  double measured_m2 = 0.0;
 };
 
 struct DaemonSeasonReport {
@@ -109,6 +114,7 @@ std::vector<DaemonEpochRow> ScoreStoredSeason(const std::string& db_path,
 struct DaemonSeasonSummary {
   double max_abs_error_pct = 0.0, median_abs_error_pct = 0.0;
   int within_2_sigma = 0, cases = 0;
+  int sigma_cases = 0;  // the measured patrols (declared ones left out of the sigma check)
   double rms_error_m2 = 0.0, rms_sigma_m2 = 0.0;
   double worst_patrol_ratio = 0.0;
   double peak_rss_mb = 0.0, max_between_rss_mb = 0.0;

@@ -134,5 +134,22 @@ TEST(DaemonSeasonSummaryTest, ChecksTheIssuesTargets) {
   EXPECT_FALSE(Summarise(rows).accuracy_ok);
 }
 
+// A patrol served as open water on the operator's word (sigma 0) counts for the accuracy but
+// not for the sigma check, which is about the estimated sigmas.
+TEST(DaemonSeasonSummaryTest, ADeclaredPatrolIsLeftOutOfTheSigmaCheck) {
+  std::vector<DaemonEpochRow> rows = {Row(10, 10), Row(-20, 15), Row(300, 100)};
+  DaemonEpochRow declared = Row(0, 0);
+  declared.declared = true;
+  rows.push_back(declared);
+  const DaemonSeasonSummary s = Summarise(rows);
+  EXPECT_EQ(s.cases, 4);
+  EXPECT_EQ(s.sigma_cases, 3);
+  EXPECT_EQ(s.within_2_sigma, 2);
+  EXPECT_NEAR(s.rms_error_m2, std::sqrt((100.0 + 400.0 + 90000.0) / 3.0), 1e-9);
+  EXPECT_NEAR(s.median_abs_error_pct, 0.015, 1e-12) << "the declared 0 % is in the accuracy";
+  EXPECT_NE(RowLine(declared).find("decl"), std::string::npos);
+  EXPECT_FALSE(Summarise({declared}).sigma_ok) << "nothing measured: nothing to check";
+}
+
 }  // namespace
 }  // namespace icewatch::bench
