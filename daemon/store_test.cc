@@ -340,6 +340,26 @@ TEST(DaemonStoreTest, MigratesASchemaThreeFile) {
   const std::int64_t id = store.DeclareOpenWater(Declaration(t0, 1));
   ASSERT_TRUE(store.PutOpenWaterPatrol(id, t0, {SampleAppearance("s02", "cam-east", id)}));
   EXPECT_EQ(store.AppearanceList().size(), 1u);
+  // Schema 5: the migrated row was measured (no declaration); a patrol served as open water
+  // under the declaration reads back with its provenance.
+  EXPECT_FALSE(m->open_water_declaration_id.has_value());
+  EXPECT_EQ(m->open_water_patrol, 0);
+  MeasurementRecord declared = *m;
+  declared.time = t0 + std::chrono::hours(1);
+  declared.area_m2 = 0.0;
+  declared.method = "declared-open-water";
+  declared.open_water_declaration_id = id;
+  declared.open_water_patrol = 1;
+  const std::int64_t mid = store.InsertMeasurement(declared, "{}", {});
+  const auto back = store.Measurement(mid);
+  ASSERT_TRUE(back.has_value());
+  ASSERT_TRUE(back->open_water_declaration_id.has_value());
+  EXPECT_EQ(*back->open_water_declaration_id, id);
+  EXPECT_EQ(back->open_water_patrol, 1);
+  EXPECT_EQ(back->open_water_patrols, 1);
+  EXPECT_EQ(back->open_water_note, Declaration(t0, 1).note);
+  ASSERT_TRUE(back->open_water_declared.has_value());
+  EXPECT_EQ(ToUnixMs(*back->open_water_declared), ToUnixMs(t0));
   EXPECT_EQ(store.IntegrityCheck(), "ok");
 }
 
