@@ -77,8 +77,10 @@ MeasurementRecord MeasurementRecordOf(const IceMeasurement& m, const Config& con
 
 std::string MeasurementGeoJson(const IceMeasurement& m, const Config& config,
                                const std::string& patrol, Clock::time_point time) {
-  nlohmann::json props = {
-      {"patrol", patrol}, {"method", m.method}, {"coverage", m.coverage}, {"time", FormatIso(time)}};
+  nlohmann::json props = {{"patrol", patrol},
+                          {"method", m.method},
+                          {"coverage", m.coverage},
+                          {"time", FormatIso(time)}};
   if (m.area_m2) props["area_m2"] = *m.area_m2;
   if (m.area_sigma_m2) props["area_sigma_m2"] = *m.area_sigma_m2;
   if (m.observed_ice_m2) props["observed_ice_m2"] = *m.observed_ice_m2;

@@ -436,19 +436,18 @@ TEST_F(DaemonReferenceSimTest, ADeclaredPatrolIsServedAsOpenWaterWithItsProvenan
   service.SetToken("decl-token");
   RestServer server(&service, &metrics);
   httplib::Client http("127.0.0.1", server.Start("127.0.0.1", 0));
-  const auto posted = http.Post("/api/v1/references/open-water",
-                                {{"Authorization", "Bearer decl-token"}},
-                                R"({"patrols": 1, "note": "autumn: open, calm"})",
-                                "application/json");
+  const auto posted =
+      http.Post("/api/v1/references/open-water", {{"Authorization", "Bearer decl-token"}},
+                R"({"patrols": 1, "note": "autumn: open, calm"})", "application/json");
   ASSERT_TRUE(posted);
   ASSERT_EQ(posted->status, 202) << posted->body;
   const std::int64_t declaration =
       nlohmann::json::parse(posted->body).at("declaration").at("id").get<std::int64_t>();
 
   auto measurer = MakeStationMeasurer(cfg_, &store);
-  const std::int64_t first = StorePatrol(
-      &store, cfg_, measurer->Measure({Station(0, 0.01, -0.01)}, cfg_),
-      store.BeginPatrolRun("autumn", "api", Clock::now()));
+  const std::int64_t first =
+      StorePatrol(&store, cfg_, measurer->Measure({Station(0, 0.01, -0.01)}, cfg_),
+                  store.BeginPatrolRun("autumn", "api", Clock::now()));
   const nlohmann::json latest = GetJson(&http, "/api/v1/ice/latest");
   EXPECT_EQ(latest.at("id").get<std::int64_t>(), first);
   EXPECT_EQ(latest.at("area_m2").get<double>(), 0.0) << latest.dump();
@@ -465,8 +464,7 @@ TEST_F(DaemonReferenceSimTest, ADeclaredPatrolIsServedAsOpenWaterWithItsProvenan
   EXPECT_EQ(provenance.at("patrol").get<int>(), 1);
   EXPECT_EQ(provenance.at("patrols").get<int>(), 1);
   EXPECT_TRUE(provenance.at("declared").is_string());
-  const nlohmann::json boundary =
-      GetJson(&http, latest.at("boundary_url").get<std::string>());
+  const nlohmann::json boundary = GetJson(&http, latest.at("boundary_url").get<std::string>());
   EXPECT_TRUE(boundary.at("features").empty()) << "no ice polygons";
   const nlohmann::json& props = boundary.at("properties");
   EXPECT_EQ(props.at("open_water_declaration").at("id").get<std::int64_t>(), declaration);
@@ -478,7 +476,8 @@ TEST_F(DaemonReferenceSimTest, ADeclaredPatrolIsServedAsOpenWaterWithItsProvenan
   EXPECT_FALSE(store.ActiveOpenWater(Clock::now()).has_value());
 
   // The next patrol is measured: its one-class frames judged with the references.
-  Restyle(0, [](sim::Appearance&) {}, 9);  // another patrol's noise
+  Restyle(
+      0, [](sim::Appearance&) {}, 9);  // another patrol's noise
   const IceMeasurement next = measurer->Measure({Station(0, -0.02, 0.01)}, cfg_);
   for (const auto& c : cfg_.cameras) {
     EXPECT_TRUE(Stats(next, c.id).at("open_water_reference").get<bool>()) << c.id;

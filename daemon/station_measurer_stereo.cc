@@ -293,9 +293,13 @@ class PipelinePatrol : public PatrolMeasurement {
         if (p[c] != measure::kCellOutside) p[c] = measure::kCellWater;
       }
     }
-    spdlog::info("open water declared ({}): patrol {} served as open water (the pipeline measured "
-                 "{} m2 of ice)",
-                 declaration_id, patrol, m->uncertainty["measured_area_m2"].dump());
+    spdlog::info(
+        "open water declared ({}): patrol {} served as open water (the pipeline measured {} of "
+        "ice)",
+        declaration_id, patrol,
+        m->uncertainty["measured_area_m2"].is_number()
+            ? fmt::format("{:.0f} m2", m->uncertainty["measured_area_m2"].get<double>())
+            : std::string("nothing"));
   }
 
   // While the operator's open-water declaration is active: every station's surface of this

@@ -43,9 +43,9 @@ struct MeasurementRecord {
   // patrols (1-based). Read back with the declaration's note, time and patrol count.
   std::optional<std::int64_t> open_water_declaration_id;
   int open_water_patrol = 0;
-  std::string open_water_note;                       // read only
+  std::string open_water_note;                           // read only
   std::optional<Clock::time_point> open_water_declared;  // read only
-  int open_water_patrols = 0;                        // read only
+  int open_water_patrols = 0;                            // read only
 };
 
 struct ObservationRecord {

@@ -352,9 +352,8 @@ TEST(IceMap, DisagreeingViewsInsideASheetCountByTheirClassNotTheRamp) {
   const auto patch = [](const Eigen::Vector2d& g) {
     return (g - Eigen::Vector2d(0, 125)).norm() < 30.0;
   };
-  const std::vector<IceObservation> obs = {Observe(TopDownView(), water),
-                                           Observe(TopDownView(), water),
-                                           Observe(TopDownView(), patch)};
+  const std::vector<IceObservation> obs = {
+      Observe(TopDownView(), water), Observe(TopDownView(), water), Observe(TopDownView(), patch)};
   const IceMap map = BuildIceMap(kReservoir, 0.0, obs, {});
   EXPECT_LT(map.ice_area_m2, 1.0);
   EXPECT_EQ(cv::countNonZero(map.raster == kCellIce), 0);
