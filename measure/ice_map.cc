@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -38,6 +39,10 @@ void IceMapOptions::Check() const {
     throw std::invalid_argument("IceMapOptions.area_ramp: must be in (0, 1], got " +
                                 std::to_string(area_ramp));
   }
+  if (area_ramp_cells < -1 || area_ramp_cells > 64) {
+    throw std::invalid_argument("IceMapOptions.area_ramp_cells: must be in -1..64, got " +
+                                std::to_string(area_ramp_cells));
+  }
   if (shoreline_supersample < 1 || shoreline_supersample > 16) {
     throw std::invalid_argument("IceMapOptions.shoreline_supersample: must be in 1..16, got " +
                                 std::to_string(shoreline_supersample));
@@ -50,6 +55,56 @@ void IceMapOptions::Check() const {
   if (!(min_polygon_area_m2 >= 0.0)) {
     throw std::invalid_argument("IceMapOptions.min_polygon_area_m2: must be >= 0");
   }
+}
+
+RunLengthMask::RunLengthMask(const cv::Mat1b& mask) {
+  if (mask.cols > 65535) {
+    throw std::invalid_argument("RunLengthMask: mask of " + std::to_string(mask.cols) +
+                                " columns is wider than 65535");
+  }
+  rows_ = mask.rows;
+  cols_ = mask.cols;
+  row_begin_.reserve(static_cast<std::size_t>(rows_) + 1);
+  for (int r = 0; r < rows_; ++r) {
+    row_begin_.push_back(static_cast<std::uint32_t>(run_end_.size()));
+    const unsigned char* p = mask.ptr(r);
+    for (int c = 0; c < cols_;) {
+      const unsigned char v = p[c];
+      int e = c + 1;
+      while (e < cols_ && p[e] == v) ++e;
+      run_end_.push_back(static_cast<std::uint16_t>(e));
+      run_value_.push_back(v);
+      c = e;
+    }
+  }
+  row_begin_.push_back(static_cast<std::uint32_t>(run_end_.size()));
+  run_end_.shrink_to_fit();
+  run_value_.shrink_to_fit();
+}
+
+unsigned char RunLengthMask::At(int row, int col) const {
+  const auto b = run_end_.begin() + row_begin_[static_cast<std::size_t>(row)];
+  const auto e = run_end_.begin() + row_begin_[static_cast<std::size_t>(row) + 1];
+  const auto it = std::upper_bound(b, e, static_cast<std::uint16_t>(col));
+  return run_value_[static_cast<std::size_t>(it - run_end_.begin())];
+}
+
+cv::Mat1b RunLengthMask::Decode() const {
+  cv::Mat1b out(rows_, cols_);
+  for (int r = 0; r < rows_; ++r) {
+    unsigned char* p = out.ptr(r);
+    int c = 0;
+    for (std::uint32_t i = row_begin_[r]; i < row_begin_[r + 1]; ++i) {
+      std::memset(p + c, run_value_[i], static_cast<std::size_t>(run_end_[i] - c));
+      c = run_end_[i];
+    }
+  }
+  return out;
+}
+
+std::size_t RunLengthMask::bytes() const {
+  return row_begin_.capacity() * sizeof(std::uint32_t) +
+         run_end_.capacity() * sizeof(std::uint16_t) + run_value_.capacity();
 }
 
 Eigen::Vector2d IceMap::CellCentre(int row, int col) const {
@@ -264,17 +319,19 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   for (size_t k = 0; k < observations.size(); ++k) {
     const IceObservation& obs = observations[k];
     const Intrinsics& in = obs.view.intrinsics;
-    if (obs.mask.empty()) continue;
-    if (obs.mask.cols != in.width || obs.mask.rows != in.height) {
+    if (!obs.HasMask()) continue;
+    if (obs.MaskCols() != in.width || obs.MaskRows() != in.height) {
       throw std::invalid_argument("BuildIceMap: observation " + std::to_string(k) + " mask is " +
-                                  std::to_string(obs.mask.cols) + "x" +
-                                  std::to_string(obs.mask.rows) + ", its image is " +
+                                  std::to_string(obs.MaskCols()) + "x" +
+                                  std::to_string(obs.MaskRows()) + ", its image is " +
                                   std::to_string(in.width) + "x" + std::to_string(in.height));
     }
     obs.error.Check();
     const double height = obs.view.center_in_enu.z() - surface_up_m;
     if (!(height > 0.0)) continue;
-    const SoftMask soft = MakeSoftMask(obs.mask, options.mask_sigma_px);
+    // A packed mask is decoded for this view only (one frame's worth at a time).
+    const SoftMask soft = MakeSoftMask(obs.mask.empty() ? obs.packed_mask->Decode() : obs.mask,
+                                       options.mask_sigma_px);
     ViewAngles angles = obs.view.angles;
     angles.depression_rad += obs.depression_correction_rad;
     const Eigen::Matrix3d cam_from_enu = EnuFromCam(angles).transpose();
@@ -434,9 +491,7 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
   double inside_area = 0.0, observed = 0.0, ice = 0.0;
   for (int r = 0; r < rows; ++r) {
     for (int col = 0; col < cols; ++col) {
-      const double f = inside(r, col);
-      if (f <= 0.0) continue;
-      inside_area += f * cell_area;
+      if (inside(r, col) <= 0.0f) continue;
       if (sum_w(r, col) <= 0.0f) {
         map.raster(r, col) = kCellUnobserved;
         continue;
@@ -444,8 +499,32 @@ IceMap BuildIceMap(const Ring2& reservoir, double surface_up_m,
       const double p = std::clamp(sum_ice(r, col) / sum_w(r, col), 0.0f, 1.0f);
       map.ice_probability(r, col) = static_cast<float>(p);
       map.raster(r, col) = p >= 0.5 ? kCellIce : kCellWater;
+    }
+  }
+  // The cells across the map's ice/water boundary (within area_ramp_cells of both classes):
+  // only there is a fused share between the classes an edge's sub-cell position.
+  cv::Mat1b across_edge;
+  if (options.area_ramp_cells >= 0) {
+    const cv::Mat kernel = cv::getStructuringElement(
+        cv::MORPH_RECT, cv::Size(2 * options.area_ramp_cells + 1, 2 * options.area_ramp_cells + 1));
+    cv::Mat1b near_ice, near_water;
+    cv::dilate(map.raster == kCellIce, near_ice, kernel);
+    cv::dilate(map.raster == kCellWater, near_water, kernel);
+    across_edge = near_ice & near_water;
+  }
+  for (int r = 0; r < rows; ++r) {
+    for (int col = 0; col < cols; ++col) {
+      const double f = inside(r, col);
+      if (f <= 0.0) continue;
+      inside_area += f * cell_area;
+      const unsigned char code = map.raster(r, col);
+      if (code != kCellIce && code != kCellWater) continue;
       observed += f * cell_area;
-      ice += f * std::clamp((p - 0.5) / options.area_ramp + 0.5, 0.0, 1.0) * cell_area;
+      const double p = map.ice_probability(r, col);
+      const bool ramp = across_edge.empty() || across_edge(r, col) != 0;
+      const double share = ramp ? std::clamp((p - 0.5) / options.area_ramp + 0.5, 0.0, 1.0)
+                                : (code == kCellIce ? 1.0 : 0.0);
+      ice += f * share * cell_area;
     }
   }
   // The supersampled fill and the shoelace differ by the fill's edge rule; scale to the

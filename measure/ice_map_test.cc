@@ -299,6 +299,79 @@ TEST(IceMap, EdgeAreaSigmaOfAStraightEdge) {
   EXPECT_NEAR(EdgeAreaSigma({e}), expected, 1e-12);
 }
 
+// Run-length packing is lossless: every pixel reads back, the decoded mask is the mask, and the
+// map fused from packed masks is the map fused from full ones, cell for cell.
+TEST(IceMap, APackedMaskIsTheMaskExactlyAndFusesTheSame) {
+  cv::Mat1b speckled(37, 301);
+  cv::RNG rng(7);
+  for (int r = 0; r < speckled.rows; ++r) {
+    for (int c = 0; c < speckled.cols; ++c) {
+      // Long runs on some rows, a label change every pixel on others, the row ends included.
+      speckled(r, c) = static_cast<unsigned char>(r % 3 == 0 ? rng.uniform(0, 3) : (c / 50) % 3);
+    }
+  }
+  const RunLengthMask packed(speckled);
+  ASSERT_EQ(packed.rows(), speckled.rows);
+  ASSERT_EQ(packed.cols(), speckled.cols);
+  for (int r = 0; r < speckled.rows; ++r) {
+    for (int c = 0; c < speckled.cols; ++c) {
+      ASSERT_EQ(packed.At(r, c), speckled(r, c)) << r << ", " << c;
+    }
+  }
+  EXPECT_EQ(cv::countNonZero(packed.Decode() != speckled), 0);
+  EXPECT_TRUE(RunLengthMask().empty());
+  EXPECT_THROW(RunLengthMask(cv::Mat1b(1, 70000, static_cast<unsigned char>(1))),
+               std::invalid_argument);
+
+  const IceObservation full = Observe(TopDownView(), DiscAndBand);
+  IceObservation compact = full;
+  compact.packed_mask = std::make_shared<const RunLengthMask>(full.mask);
+  compact.mask.release();
+  EXPECT_LT(compact.packed_mask->bytes(), full.mask.total() / 20)
+      << "a mask of a few regions packs to a few percent of its pixels";
+  const IceMap a = BuildIceMap(kReservoir, 0.0, {full}, {});
+  const IceMap b = BuildIceMap(kReservoir, 0.0, {compact}, {});
+  EXPECT_EQ(a.ice_area_m2, b.ice_area_m2);
+  EXPECT_EQ(a.coverage, b.coverage);
+  ASSERT_EQ(a.raster.size(), b.raster.size());
+  EXPECT_EQ(cv::countNonZero(a.raster != b.raster), 0);
+  EXPECT_EQ(cv::countNonZero(a.ice_probability != b.ice_probability), 0);
+  // A packed mask of the wrong size is refused as a full one is.
+  IceObservation small;
+  small.view = TopDownView();
+  small.packed_mask =
+      std::make_shared<const RunLengthMask>(cv::Mat1b(10, 10, static_cast<unsigned char>(1)));
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {small}, {}), std::invalid_argument);
+}
+
+// Inside a sheet of water, one view's ice outvoted by two others (p = 1/3 there) is water: the
+// ramp's sub-cell share applies across the map's edge only (area_ramp_cells), not to a plateau
+// of disagreeing votes, which the whole-map ramp (-1) counted as a sixth of the patch.
+TEST(IceMap, DisagreeingViewsInsideASheetCountByTheirClassNotTheRamp) {
+  const auto water = [](const Eigen::Vector2d&) { return false; };
+  const auto patch = [](const Eigen::Vector2d& g) {
+    return (g - Eigen::Vector2d(0, 125)).norm() < 30.0;
+  };
+  const std::vector<IceObservation> obs = {
+      Observe(TopDownView(), water), Observe(TopDownView(), water), Observe(TopDownView(), patch)};
+  const IceMap map = BuildIceMap(kReservoir, 0.0, obs, {});
+  EXPECT_LT(map.ice_area_m2, 1.0);
+  EXPECT_EQ(cv::countNonZero(map.raster == kCellIce), 0);
+  IceMapOptions everywhere;
+  everywhere.area_ramp_cells = -1;
+  const IceMap old = BuildIceMap(kReservoir, 0.0, obs, {}, everywhere);
+  const double patch_area = M_PI * 30.0 * 30.0;
+  EXPECT_NEAR(old.ice_area_m2, patch_area / 6.0, 0.03 * patch_area / 6.0);
+  // Across a real edge the ramp still places it: one view of the floe, with and without.
+  const IceMap edge = BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {});
+  const IceMap edge_all =
+      BuildIceMap(kReservoir, 0.0, {Observe(TopDownView(), DiscAndBand)}, {}, everywhere);
+  EXPECT_NEAR(edge.ice_area_m2, edge_all.ice_area_m2, 1e-6 * kDiscAndBandArea);
+  IceMapOptions bad;
+  bad.area_ramp_cells = -2;
+  EXPECT_THROW(BuildIceMap(kReservoir, 0.0, {}, {}, bad), std::invalid_argument);
+}
+
 TEST(IceMap, BadInputs) {
   EXPECT_THROW(BuildIceMap({{0, 0}, {1, 1}}, 0.0, {}, {}), std::invalid_argument);
   IceObservation o;
