@@ -11,9 +11,13 @@
 // without ice, rendered under another random open-water look than the judged epochs'; every
 // judged frame is then segmented without and with its station's reference, and both tables are
 // printed.
+// With --model F.onnx (repeatable; issue 18, the learned path), every judged frame of the
+// appearance seeds is also segmented by each model through measure::RunSegModel in place of
+// SegmentIce (same ROI, same edge refinement and scoring), and a table per model follows the
+// classical ones, then one comparing the class medians side by side.
 // usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] [--no-refine]
 //                             [--appearance-seeds LIST] [--references] [--jobs N]
-//                             [--cache DIR] [--skip-scenario]
+//                             [--cache DIR] [--skip-scenario] [--model F.onnx ...]
 //   LIST: "1-20", "3,5,8" or "1-5,9". --jobs: seeds run on N threads. --cache DIR: rendered
 //   frames are kept there as PNG and read back on the next run (iterating on the segmentation
 //   without rendering again). --skip-scenario: only the appearance seeds. --view-stride N:
@@ -43,6 +47,7 @@
 #include "measure/ice_edge.h"
 #include "measure/mask_edge_refine.h"
 #include "measure/registration.h"
+#include "measure/seg_model.h"
 #include "measure/segmentation.h"
 #include "sim/appearance_random.h"
 #include "sim/renderer.h"
@@ -221,6 +226,9 @@ struct EvalSetup {
   int view_stride = 1;
   // Epochs judged (empty: all).
   std::set<size_t> epochs;
+  // When not null, every frame is also segmented by each of these networks (RunSegModel) and the
+  // results go to sink_model(k, result) for network k. Not shared between threads.
+  std::vector<cv::dnn::Net>* models = nullptr;
 };
 
 // Every (camera, target, zoom) view whose reservoir surface covers at least 5 % of the frame.
@@ -245,10 +253,10 @@ std::string CacheName(const std::string& label, size_t ei, const ViewKey& v) {
 // Renders every ice epoch of the scenario from both cameras at every target and two zooms,
 // segments each frame and hands the scores to sink (and, with setup.references, the scores with
 // the station's reference to sink_ref).
-template <typename Sink, typename SinkRef>
+template <typename Sink, typename SinkRef, typename SinkModel>
 void EvaluateEpochs(const sim::Scenario& scenario, const sim::Renderer& renderer,
                     const std::vector<Eigen::Vector2d>& targets, const EvalSetup& setup,
-                    Sink&& sink, SinkRef&& sink_ref) {
+                    Sink&& sink, SinkRef&& sink_ref, SinkModel&& sink_model) {
   for (size_t ei = 0; ei < scenario.ice.size(); ++ei) {
     if (!setup.epochs.empty() && setup.epochs.count(ei) == 0) continue;
     const sim::IceEpoch& epoch = scenario.ice[ei];
@@ -275,6 +283,21 @@ void EvaluateEpochs(const sim::Scenario& scenario, const sim::Renderer& renderer
       annotate(r);
       sink(r);
       if (!setup.dump_dir.empty()) DumpFrame(setup.dump_dir + "/" + name, f, plain_mask);
+      if (setup.models != nullptr) {
+        for (size_t k = 0; k < setup.models->size(); ++k) {
+          c0 = ThreadCpuMs();
+          auto seg_model = measure::RunSegModel((*setup.models)[k], f.image, roi);
+          const cv::Mat1b model_mask = seg_model.mask.clone();
+          FrameResult rm =
+              Score(f, roi, std::move(seg_model), setup.refine, setup.refine_options, c0);
+          annotate(rm);
+          rm.json["model"] = k;
+          sink_model(k, rm);
+          if (!setup.dump_dir.empty()) {
+            DumpFrame(setup.dump_dir + "/" + name + "_model" + std::to_string(k), f, model_mask);
+          }
+        }
+      }
       if (setup.references != nullptr) {
         const measure::AppearanceReference* ref =
             setup.references->Find(v.Station(), v.cam->id);
@@ -362,12 +385,19 @@ struct SeedRun {
   std::vector<std::string> classes;  // per epoch
   std::vector<std::string> land;     // per epoch: "land snowy" | "land bare"
   std::vector<FrameResult> plain, with_ref;
+  std::vector<std::vector<FrameResult>> model;  // per --model
   std::string reference_look;  // the open-water look's class (references mode)
 };
 
 SeedRun RunSeed(const sim::Scenario& base, unsigned seed,
-                const std::vector<Eigen::Vector2d>& targets, EvalSetup setup, bool references) {
+                const std::vector<Eigen::Vector2d>& targets, EvalSetup setup, bool references,
+                const std::vector<std::string>& model_paths) {
   SeedRun run;
+  // One copy of every network per seed run: a cv::dnn::Net must not run on two threads at once.
+  std::vector<cv::dnn::Net> nets;
+  for (const auto& mp : model_paths) nets.push_back(measure::LoadSegModel(mp));
+  run.model.resize(nets.size());
+  if (!nets.empty()) setup.models = &nets;
   sim::Scenario sc = base;
   for (auto& epoch : sc.ice) {
     const bool ice = !epoch.polygons.empty();
@@ -391,7 +421,8 @@ SeedRun RunSeed(const sim::Scenario& base, unsigned seed,
   const sim::Renderer renderer(sc, sim::RenderOptions{});
   EvaluateEpochs(
       sc, renderer, targets, setup, [&](const FrameResult& r) { run.plain.push_back(r); },
-      [&](const FrameResult& r) { run.with_ref.push_back(r); });
+      [&](const FrameResult& r) { run.with_ref.push_back(r); },
+      [&](size_t k, const FrameResult& r) { run.model[k].push_back(r); });
   return run;
 }
 
@@ -404,6 +435,7 @@ nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
                                        const std::vector<unsigned>& seeds,
                                        const std::vector<Eigen::Vector2d>& targets,
                                        const EvalSetup& setup, bool references, int jobs,
+                                       const std::vector<std::string>& model_paths,
                                        nlohmann::json* frames) {
   struct Group {
     std::vector<double> iou, false_ice, undecided;
@@ -423,13 +455,15 @@ nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
     pool.emplace_back([&] {
       cv::setNumThreads(1);
       for (size_t i = next++; i < seeds.size(); i = next++) {
-        runs[i] = RunSeed(base, seeds[i], targets, setup, references);
+        runs[i] = RunSeed(base, seeds[i], targets, setup, references, model_paths);
       }
     });
   }
   for (auto& t : pool) t.join();
 
   std::map<std::string, Group> by_class, by_part, by_class_ref, by_part_ref;
+  std::vector<std::map<std::string, Group>> by_class_model(model_paths.size()),
+      by_part_model(model_paths.size());
   const auto add = [](Group& g, const FrameResult& r, unsigned seed) {
     g.iou.push_back(r.iou);
     g.false_ice.push_back(r.json["false_ice_share_of_water"].get<double>());
@@ -464,6 +498,9 @@ nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
     for (const auto& r : run.with_ref) {
       file(by_class_ref, by_part_ref, run, r, seeds[i], true);
       seed_iou_ref.push_back(r.iou);
+    }
+    for (size_t k = 0; k < run.model.size(); ++k) {
+      for (const auto& r : run.model[k]) file(by_class_model[k], by_part_model[k], run, r, seeds[i], false);
     }
     std::printf("  seed %u: %zu frames, ice IoU median %.3f min %.3f", seeds[i], seed_iou.size(),
                 Percentile(seed_iou, 0.5),
@@ -521,6 +558,38 @@ nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
     out["classes_with_references"] =
         table("appearance class, with references", by_class_ref, "class");
   }
+  if (model_paths.empty()) return out;
+  out["models"] = nlohmann::json::array();
+  for (size_t k = 0; k < model_paths.size(); ++k) {
+    const std::string tag = "model " + std::to_string(k) + " (" + model_paths[k] + ")";
+    nlohmann::json m{{"model", model_paths[k]}};
+    m["parts"] = table("class part, " + tag, by_part_model[k], "part");
+    m["classes"] = table("appearance class, " + tag, by_class_model[k], "class");
+    out["models"].push_back(m);
+  }
+  // Side by side: the median ice IoU of the classical path and of each model, per class part and
+  // per appearance class.
+  const auto compare = [&](const std::string& title, const std::map<std::string, Group>& classical,
+                           const std::vector<std::map<std::string, Group>>& models) {
+    std::printf("\nice IoU median per %s over seeds %s: classical vs each model", title.c_str(),
+                seed_text.c_str());
+    for (size_t k = 0; k < model_paths.size(); ++k) {
+      std::printf("; model %zu = %s", k, model_paths[k].c_str());
+    }
+    std::printf("\n%-62s %6s %9s", title.c_str(), "frames", "classical");
+    for (size_t k = 0; k < model_paths.size(); ++k) std::printf("  model %zu", k);
+    std::printf("\n");
+    for (const auto& [name, g] : classical) {
+      std::printf("%-62s %6zu %9.3f", name.c_str(), g.iou.size(), Percentile(g.iou, 0.5));
+      for (const auto& m : models) {
+        const auto it = m.find(name);
+        std::printf(" %8.3f", it == m.end() ? NAN : Percentile(it->second.iou, 0.5));
+      }
+      std::printf("\n");
+    }
+  };
+  compare("class part", by_part, by_part_model);
+  compare("appearance class", by_class, by_class_model);
   return out;
 }
 
@@ -534,6 +603,7 @@ int main(int argc, char** argv) {
   std::set<size_t> epochs;
   measure::MaskEdgeRefineOptions refine_options;
   std::vector<unsigned> appearance_seeds;
+  std::vector<std::string> model_paths;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--json" && i + 1 < argc) {
@@ -569,6 +639,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "segmentation_quality: --epochs: %s\n", e.what());
         return 2;
       }
+    } else if (a == "--model" && i + 1 < argc) {
+      model_paths.push_back(argv[++i]);
     } else if (a == "--skip-scenario") {
       skip_scenario = true;
     } else if (a == "--cache" && i + 1 < argc) {
@@ -585,7 +657,20 @@ int main(int argc, char** argv) {
       std::fprintf(stderr,
                    "usage: segmentation_quality [scenario.json] [--json OUT] [--dump DIR] "
                    "[--no-refine] [--appearance-seeds 1-20] [--references] [--jobs N] "
-                   "[--cache DIR] [--skip-scenario] [--view-stride N] [--epochs LIST]\n");
+                   "[--cache DIR] [--skip-scenario] [--view-stride N] [--epochs LIST] "
+                   "[--model F.onnx ...]\n");
+      return 2;
+    }
+  }
+  if (!model_paths.empty() && appearance_seeds.empty()) {
+    std::fprintf(stderr, "segmentation_quality: --model needs --appearance-seeds\n");
+    return 2;
+  }
+  for (const auto& mp : model_paths) {
+    try {
+      measure::LoadSegModel(mp);  // fail before rendering anything
+    } catch (const std::runtime_error& e) {
+      std::fprintf(stderr, "segmentation_quality: --model %s: %s\n", mp.c_str(), e.what());
       return 2;
     }
   }
@@ -622,7 +707,8 @@ int main(int argc, char** argv) {
   setup.view_stride = view_stride;
   setup.epochs = epochs;
   if (!skip_scenario) {
-    EvaluateEpochs(scenario, renderer, targets, setup, add, [](const FrameResult&) {});
+    EvaluateEpochs(scenario, renderer, targets, setup, add, [](const FrameResult&) {},
+                   [](size_t, const FrameResult&) {});
   }
   std::printf("segmentation_quality: %s (%s), ROI = truth reservoir surface, 1 thread\n",
               scenario.name.c_str(), path.c_str());
@@ -651,7 +737,7 @@ int main(int argc, char** argv) {
   nlohmann::json appearance_json;
   if (!appearance_seeds.empty()) {
     appearance_json = EvaluateAppearanceSeeds(scenario, appearance_seeds, targets, setup,
-                                              references, jobs, &frames);
+                                              references, jobs, model_paths, &frames);
   }
   // Registration cost for one 1080p frame pair on the land (ECC, the default options).
   {

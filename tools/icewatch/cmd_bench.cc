@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <set>
@@ -20,6 +21,7 @@
 #include "bench/accuracy_seeds.h"
 #include "bench/real_images.h"
 #include "bench/speed.h"
+#include "measure/seg_model.h"
 #include "tools/common/args.h"
 #include "tools/icewatch/commands.h"
 
@@ -52,7 +54,7 @@ constexpr const char* kUsage =
     "    and the run goes on. --jobs: sites at once. --quiet: no progress on stderr.\n"
     "       icewatch bench speed [--scenario FILE] [--repeats N] [--json OUT]\n"
     "       icewatch bench real-images --manifest FILE [--json OUT] [--overlays DIR]\n"
-    "                               [--overlay-width N]\n"
+    "                               [--overlay-width N] [--model F.onnx]\n"
     "       icewatch bench daemon --scenario FILE [--epochs all|N|I-J|I,J] [--json OUT] ...\n"
     "                               (icewatch bench daemon --help for every option)\n"
     "  accuracy: calibration from the GCPs, a patrol planned from the shoreline, every ice epoch\n"
@@ -61,6 +63,8 @@ constexpr const char* kUsage =
     "  real-images: the segmentation on real frames listed in a manifest (bench/real_images.h\n"
     "  gives the format; bench/real_images/ice-images.json lists ../shared/ice-images): per\n"
     "  frame the ice share of the ROI, the ice IoU against a label, and the target met or not.\n"
+    "  --model: the learned segmentation (measure/seg_model.h, models/README.md) in place of\n"
+    "  the classical one.\n"
     "  daemon: icewatchd against icewatch-camsim (ONVIF + RTSP), one patrol per epoch: served\n"
     "  area, truth, error, sigma, coverage, patrol time, RSS, and a summary against the targets.\n";
 
@@ -310,7 +314,7 @@ int RunSpeedCmd(const tools::Args& args) {
 }
 
 int RunRealImagesCmd(const tools::Args& args) {
-  args.RejectUnknown({"help", "manifest", "json", "overlays", "overlay-width"});
+  args.RejectUnknown({"help", "manifest", "json", "overlays", "overlay-width", "model"});
   std::vector<bench::RealFrame> frames;
   try {
     frames = bench::LoadRealImageManifest(args.Str("manifest"));
@@ -321,10 +325,19 @@ int RunRealImagesCmd(const tools::Args& args) {
   if (width < 0) throw tools::UsageError("--overlay-width must be >= 0");
   const auto overlays = args.OptStr("overlays");
   if (overlays) std::filesystem::create_directories(*overlays);
+  std::optional<cv::dnn::Net> net;
+  if (auto model = args.OptStr("model")) {
+    try {
+      net = measure::LoadSegModel(*model);
+    } catch (const std::runtime_error& e) {
+      throw tools::UsageError(std::string("--model: ") + e.what());
+    }
+  }
   cv::setNumThreads(1);
-  const bench::RealImagesReport report = bench::RunRealImages(
-      frames,
-      [](const cv::Mat& frame, const cv::Mat1b& roi) { return measure::SegmentIce(frame, roi); });
+  const bench::RealImagesReport report =
+      bench::RunRealImages(frames, [&net](const cv::Mat& frame, const cv::Mat1b& roi) {
+        return net ? measure::RunSegModel(*net, frame, roi) : measure::SegmentIce(frame, roi);
+      });
   std::fputs(bench::RealImagesTable(report).c_str(), stdout);
   if (overlays) {
     for (const bench::RealFrameResult& r : report.frames) {

@@ -291,6 +291,20 @@ def real_figures(model, work_width):
     return out
 
 
+def class_balance_weights(t, v, cap):
+    """Per-pixel loss weights (Bx1xHxW) for the labelled pixels v of targets t: in each crop with
+    both classes, ice and water each carry half of the crop's labelled weight, no pixel weighing
+    more than cap times a uniform pixel; a one-class crop keeps uniform weights."""
+    n = v.sum((1, 2, 3), keepdim=True).clamp(min=1)
+    n_ice = (t * v).sum((1, 2, 3), keepdim=True)
+    n_water = n - n_ice
+    both = (n_ice > 0) & (n_water > 0)
+    w_ice = torch.where(both, (0.5 * n / n_ice.clamp(min=1)).clamp(max=cap), torch.ones_like(n))
+    w_water = torch.where(both, (0.5 * n / n_water.clamp(min=1)).clamp(max=cap),
+                          torch.ones_like(n))
+    return v * (t * w_ice + (1 - t) * w_water)
+
+
 def inline_identities(path):
     """OpenCV 4.6's importer rejects Identity nodes; torch's exporter emits them when constant
     folding finds two equal folded tensors. Each becomes its own copy of the initializer."""
@@ -326,10 +340,20 @@ def main():
                     help="share of the crops drawn from the real frames")
     ap.add_argument("--cpu-minutes", type=float, default=6.0,
                     help="training budget in CPU minutes of this process (the machine is shared)")
+    ap.add_argument("--wall-minutes", type=float, default=0.0,
+                    help="also stop after this many wall-clock minutes (0: no limit); the "
+                         "learning rate follows whichever budget is nearer its end")
     ap.add_argument("--max-steps", type=int, default=100000)
     ap.add_argument("--aug", choices=sorted(AUG), default="strong", help="augmentation strength")
     ap.add_argument("--hard-weight", type=float, default=1.0,
                     help="sampling weight of two-class and grey / clear ice frames (uniform: 1)")
+    ap.add_argument("--balance", type=float, default=0.0,
+                    help="class-balanced BCE: within each crop, ice and water pixels are weighted "
+                         "so that each class carries half of the crop's weight, each weight capped "
+                         "at this multiple of uniform (0: uniform weights). Many views hold only "
+                         "2-14 %% ice, which a uniform loss lets the network call water.")
+    ap.add_argument("--checkpoint", default=None,
+                    help="state dict written at every --eval-every (to export an interrupted run)")
     ap.add_argument("--batch", type=int, default=16)
     ap.add_argument("--crop", type=int, default=96)
     ap.add_argument("--lr", type=float, default=3e-3)
@@ -376,13 +400,16 @@ def main():
     cpu_start = time.process_time()
     step = 0
     loss_avg = None
+    wall_budget_s = 60.0 * args.wall_minutes
     while step < args.max_steps:
-        elapsed = time.process_time() - cpu_start
-        if elapsed > budget_s:
+        done = (time.process_time() - cpu_start) / budget_s
+        if wall_budget_s > 0:
+            done = max(done, (time.time() - t_start) / wall_budget_s)
+        if done > 1.0:
             break
         # Cosine learning rate over the time budget.
         for g in opt.param_groups:
-            g["lr"] = args.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, elapsed / budget_s)))
+            g["lr"] = args.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, done)))
         xs, ts, vs = [], [], []
         for _ in range(args.batch):
             src = real if real and rng.random() < args.real_share else train
@@ -397,7 +424,8 @@ def main():
         p = torch.sigmoid(logit)
         inter = (p * t * v).sum()
         dice = 1 - (2 * inter + 1) / ((p * v).sum() + (t * v).sum() + 1)
-        loss = (bce * v).sum() / v.sum().clamp(min=1) + 0.5 * dice
+        w = class_balance_weights(t, v, args.balance) if args.balance > 0 else v
+        loss = (bce * w).sum() / w.sum().clamp(min=1) + 0.5 * dice
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -407,6 +435,8 @@ def main():
             print("step %d  %.0f s wall  %.0f s CPU  loss %.4f" % (
                 step, time.time() - t_start, time.process_time() - cpu_start, loss_avg), flush=True)
         if args.eval_every and step % args.eval_every == 0:
+            if args.checkpoint:
+                torch.save(model.state_dict(), args.checkpoint)
             r = real_figures(model, args.work_width)
             print("  real: " + "  ".join("%s %s" % (k.split("-")[-1], " ".join(
                 "%s=%.3f" % (a, b) for a, b in v.items())) for k, v in r.items()), flush=True)
