@@ -1,7 +1,9 @@
 // The learned segmentation (measure/seg_model.h) against the classical one (SegmentIce) on random
 // rendered frames (bench/seg_frames.h) drawn with a seed the model's training data did not use.
 // The ROI is the truth reservoir surface. Prints per frame class the median and minimum ice IoU
-// of both (frames with ice) or their mean ice share (open water), and the model's undecided share.
+// of both (frames with ice) or their mean ice share (open water), and the model's undecided share,
+// first per appearance class, then per ice look (the class's first part: "snow dull", "grey ice
+// wet", "open water", ...), which pools the classes of a small run.
 // usage: seg_model_quality --model F.onnx [--frames-per-epoch N] [--seed S] [--json OUT]
 //                          [scenario.json ...]
 #include <algorithm>
@@ -84,7 +86,7 @@ int main(int argc, char** argv) {
     icewatch::bench::ForEachSegFrame(path, fo, [&](const icewatch::bench::SegFrame& sf) {
       const cv::Mat1b truth = sf.frame->truth_mask;
       const cv::Mat1b roi = (truth == sim::kMaskWater) | (truth == sim::kMaskIce);
-      const std::string cls = sf.meta["class"];
+      const std::string full = sf.meta["class"];
       nlohmann::json j = sf.meta;
       for (int which = 0; which < 2; ++which) {
         const double c0 = ThreadCpuMs();
@@ -93,10 +95,12 @@ int main(int argc, char** argv) {
                        : measure::SegmentIce(sf.frame->image, roi);
         const double ms = ThreadCpuMs() - c0;
         const double iou = measure::LabelIoU(seg.mask, truth, measure::kSegIce, sim::kMaskIce, roi);
-        Scores& s = (which == 0 ? model : classical)[cls];
-        s.iou.push_back(iou);
-        s.ice_share.push_back(seg.stats.ice_fraction);
-        s.ms.push_back(ms);
+        for (const std::string& cls : {full, "* " + full.substr(0, full.find(','))}) {
+          Scores& s = (which == 0 ? model : classical)[cls];
+          s.iou.push_back(iou);
+          s.ice_share.push_back(seg.stats.ice_fraction);
+          s.ms.push_back(ms);
+        }
         const char* key = which == 0 ? "model" : "classical";
         j[key] = {{"ice_iou", iou},
                   {"ice_fraction", seg.stats.ice_fraction},
@@ -105,8 +109,10 @@ int main(int argc, char** argv) {
                   {"decision", seg.stats.decision},
                   {"cpu_ms", ms}};
         if (which == 0) {
-          undecided[cls].push_back(static_cast<double>(seg.stats.undecided_pixels) /
-                                   std::max(1L, seg.stats.roi_pixels));
+          for (const std::string& cls : {full, "* " + full.substr(0, full.find(','))}) {
+            undecided[cls].push_back(static_cast<double>(seg.stats.undecided_pixels) /
+                                     std::max(1L, seg.stats.roi_pixels));
+          }
         }
       }
       frames.push_back(j);
@@ -116,13 +122,14 @@ int main(int argc, char** argv) {
       "seg_model_quality: %s vs SegmentIce, seed %u, %d frames per epoch drawn, ROI = "
       "truth reservoir surface, 1 thread\n",
       model_path.c_str(), fo.seed, fo.frames_per_epoch);
+  std::printf("(rows starting with '*' pool the classes of one ice look)\n");
   std::printf("%-22s %6s | %-26s | %-26s | %9s | %8s %8s\n", "class", "frames",
               "model IoU median / min", "classical IoU median / min", "undecided", "model ms",
               "class ms");
   nlohmann::json summary = nlohmann::json::array();
   for (const auto& [cls, m] : model) {
     const Scores& c = classical[cls];
-    const bool open = cls == "open water";
+    const bool open = cls.find("open water") != std::string::npos;
     char mcol[64], ccol[64];
     if (open) {  // IoU is 0 or 1 there: the mean ice share says more
       std::snprintf(mcol, sizeof(mcol), "ice share mean %.4f", Mean(m.ice_share));
