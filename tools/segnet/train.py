@@ -58,15 +58,25 @@ def block(cin, cout, dilation=1):
 
 
 class SmallUNet(nn.Module):
-    """Encoder c0 (1/1), c1 (1/2), c2 (1/4), bottleneck c3 (1/8, dilated for context)."""
+    """Encoder c0 (1/1), c1 (1/2), c2 (1/4), bottleneck c3 (1/8, dilated for context).
 
-    def __init__(self, channels=(8, 16, 24, 32)):
+    context=True adds a third bottleneck block at dilation 4 (receptive field ~250 instead of
+    ~125 work pixels) and a frame-level branch: the bottleneck's mean over the whole frame, through
+    a 1x1 convolution, added back at every position, so that a pixel is judged against the frame's
+    own light (a mid-grey surface is snow under one sky and water under another)."""
+
+    def __init__(self, channels=(8, 16, 24, 32), context=False):
         super().__init__()
         c0, c1, c2, c3 = channels
         self.enc0 = block(4, c0)
         self.enc1 = block(c0, c1)
         self.enc2 = block(c1, c2)
-        self.bott = nn.Sequential(block(c2, c3, dilation=1), block(c3, c3, dilation=2))
+        bott = [block(c2, c3, dilation=1), block(c3, c3, dilation=2)]
+        if context:
+            bott.append(block(c3, c3, dilation=4))
+        self.bott = nn.Sequential(*bott)
+        self.context = (nn.Sequential(nn.Conv2d(c3, c3, 1), nn.ReLU(inplace=True))
+                        if context else None)
         self.up2 = nn.ConvTranspose2d(c3, c2, 2, stride=2)
         self.dec2 = block(2 * c2, c2)
         self.up1 = nn.ConvTranspose2d(c2, c1, 2, stride=2)
@@ -80,6 +90,8 @@ class SmallUNet(nn.Module):
         e1 = self.enc1(F.max_pool2d(e0, 2))
         e2 = self.enc2(F.max_pool2d(e1, 2))
         b = self.bott(F.max_pool2d(e2, 2))
+        if self.context is not None:
+            b = b + self.context(F.adaptive_avg_pool2d(b, 1))
         d2 = self.dec2(torch.cat([self.up2(b), e2], 1))
         d1 = self.dec1(torch.cat([self.up1(d2), e1], 1))
         d0 = self.dec0(torch.cat([self.up0(d1), e0], 1))
@@ -358,6 +370,8 @@ def main():
     ap.add_argument("--crop", type=int, default=96)
     ap.add_argument("--lr", type=float, default=3e-3)
     ap.add_argument("--channels", default="8,16,24,32")
+    ap.add_argument("--context", action="store_true",
+                    help="dilation-4 bottleneck block and a frame-level mean branch (SmallUNet)")
     ap.add_argument("--val-share", type=float, default=0.1)
     ap.add_argument("--work-width", type=int, default=480, help="real frames' evaluation width")
     ap.add_argument("--eval-every", type=int, default=300, help="steps between real-frame figures")
@@ -393,7 +407,7 @@ def main():
           % (len(train), len(val), ", ".join(f.name for f in real) or "none"), flush=True)
 
     channels = tuple(int(c) for c in args.channels.split(","))
-    model = SmallUNet(channels)
+    model = SmallUNet(channels, args.context)
     n_params = sum(p.numel() for p in model.parameters())
     opt = torch.optim.AdamW(model.parameters(), lr=args.lr, weight_decay=1e-4)
     budget_s = 60.0 * args.cpu_minutes
