@@ -1,7 +1,9 @@
 #include "bench/real_images.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -143,6 +145,60 @@ TEST(RealImagesManifest, TheProjectsManifestListsTheSharedFrames) {
   const auto frames = LoadRealImageManifest(std::string(ICEWATCH_SOURCE_DIR) +
                                             "/bench/real_images/ice-images.json");
   EXPECT_EQ(frames.size(), 3u);
+}
+
+// `icewatch bench real-images --model F` segments with the learned model: every frame's decision
+// column reads "model" (the classical path's decisions are sentences); a model that cannot be
+// loaded exits 2 naming --model and the path.
+struct CliResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr
+};
+
+CliResult RunRealImagesCli(const std::string& args) {
+  const std::string cmd = std::string(ICEWATCH_BIN_DIR) +
+                          "/icewatch bench real-images --manifest " + ICEWATCH_SOURCE_DIR +
+                          "/bench/real_images/ice-images.json " + args + " 2>&1";
+  CliResult r;
+  FILE* p = popen(cmd.c_str(), "r");
+  if (p == nullptr) return r;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p) != nullptr) r.output += buf;
+  const int status = pclose(p);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+int CountLinesEndingWith(const std::string& text, const std::string& tail) {
+  int n = 0;
+  size_t start = 0;
+  while (start < text.size()) {
+    size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(start, end - start);
+    if (line.size() >= tail.size() &&
+        line.compare(line.size() - tail.size(), tail.size(), tail) == 0)
+      ++n;
+    start = end + 1;
+  }
+  return n;
+}
+
+TEST(RealImagesCli, ModelOptionRunsTheLearnedSegmentation) {
+  const CliResult classical = RunRealImagesCli("");
+  ASSERT_EQ(classical.exit_code, 0) << classical.output;
+  EXPECT_EQ(CountLinesEndingWith(classical.output, "  model"), 0) << classical.output;
+  const CliResult model = RunRealImagesCli(std::string("--model ") + ICEWATCH_SOURCE_DIR +
+                                           "/models/ice_seg_small.onnx");
+  ASSERT_EQ(model.exit_code, 0) << model.output;
+  EXPECT_EQ(CountLinesEndingWith(model.output, "  model"), 3) << model.output;
+}
+
+TEST(RealImagesCli, AModelThatCannotBeLoadedNamesTheOptionAndPath) {
+  const CliResult r = RunRealImagesCli("--model /nonexistent/seg.onnx");
+  EXPECT_EQ(r.exit_code, 2) << r.output;
+  EXPECT_NE(r.output.find("--model"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/nonexistent/seg.onnx"), std::string::npos) << r.output;
 }
 
 }  // namespace

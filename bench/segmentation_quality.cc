@@ -500,7 +500,9 @@ nlohmann::json EvaluateAppearanceSeeds(const sim::Scenario& base,
       seed_iou_ref.push_back(r.iou);
     }
     for (size_t k = 0; k < run.model.size(); ++k) {
-      for (const auto& r : run.model[k]) file(by_class_model[k], by_part_model[k], run, r, seeds[i], false);
+      for (const auto& r : run.model[k]) {
+        file(by_class_model[k], by_part_model[k], run, r, seeds[i], false);
+      }
     }
     std::printf("  seed %u: %zu frames, ice IoU median %.3f min %.3f", seeds[i], seed_iou.size(),
                 Percentile(seed_iou, 0.5),
