@@ -826,6 +826,13 @@ SegmentationResult SegmentIce(const cv::Mat& frame_bgr, const cv::Mat& roi_in,
       }
       if (!brightness) return "";
       const SurfaceStats dark_side = StatsOf(f, pts, step, lab_w, is_water);
+      // A sheet ends at an edge; open water brightening towards grazing is a ramp.
+      const double sharpness =
+          SplitBoundarySharpness(f.l, roi_w, lab_w == kSegIce, ice_side.l - dark_side.l);
+      if (sharpness < options.cues.edge_split_min_sharpness) {
+        return "the sides meet in a brightness ramp, not at an edge (sharpness " +
+               FixedL(sharpness, 2) + "/px): sky reflection on water";
+      }
       if (ice_side.texture > 2.0 * dark_side.texture + 1.0) {
         return "the brighter side sparkles: glint";
       }

@@ -240,6 +240,36 @@ BrightnessEdgeSplit FindBrightnessEdgeSplit(const cv::Mat1f& l, const cv::Mat1b&
   return detrended;
 }
 
+double SplitBoundarySharpness(const cv::Mat1f& l, const cv::Mat1b& roi, const cv::Mat1b& ice,
+                              double contrast) {
+  if (!(contrast > 0.0) || l.empty() || l.size() != roi.size() || l.size() != ice.size()) {
+    return 0.0;
+  }
+  cv::Mat1f smooth, gx, gy, grad;
+  cv::GaussianBlur(l, smooth, cv::Size(5, 5), 1.0);
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::magnitude(gx, gy, grad);
+  cv::Mat1b interior, side;
+  cv::erode(roi, interior, cv::Mat(), cv::Point(-1, -1), 3);
+  cv::Mat1b inside = ice.clone();
+  inside.setTo(0, roi == 0);
+  inside.setTo(255, inside != 0);
+  cv::medianBlur(inside, side, 5);
+  std::vector<float> g;
+  for (int r = 1; r + 1 < l.rows; ++r) {
+    for (int c = 1; c + 1 < l.cols; ++c) {
+      if (!interior(r, c)) continue;
+      const unsigned char k = side(r, c);
+      if (side(r - 1, c) != k || side(r + 1, c) != k || side(r, c - 1) != k ||
+          side(r, c + 1) != k) {
+        g.push_back(grad(r, c));
+      }
+    }
+  }
+  return g.empty() ? 0.0 : Quantile(g, 0.5) / contrast;
+}
+
 double MirrorShare(const cv::Mat1f& l, const cv::Mat1b& roi, const cv::Mat1b& dark,
                    double dark_above_l, const SegmentationCueOptions& o) {
   long dark_px = 0, mirrored = 0;

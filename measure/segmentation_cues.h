@@ -143,6 +143,15 @@ struct BrightnessEdgeSplit {
 BrightnessEdgeSplit FindBrightnessEdgeSplit(const cv::Mat1f& l, const cv::Mat1b& roi,
                                             double min_share, const SegmentationCueOptions& o);
 
+// Sharpness of the boundary between the two sides of a split (ice: nonzero where the brighter
+// side is, inside roi): the median L* gradient magnitude (per pixel, after a 5x5 Gaussian) on
+// the boundary, over contrast (L*, > 0); the labels are first cleaned of specks by a 5x5 median
+// so that isolated misclassified pixels do not count as boundary. 0 when there is no boundary.
+// A sheet ends at an edge (edge_split_min_sharpness and above); the brightening of open water
+// towards grazing (sky reflection, Fresnel) and haze over one sheet are ramps (~0.01-0.15).
+double SplitBoundarySharpness(const cv::Mat1f& l, const cv::Mat1b& roi, const cv::Mat1b& ice,
+                              double contrast);
+
 // Share of the darker side's pixels (dark: nonzero inside roi) that mirror the shore above the
 // ROI's upper border (SegmentationCueOptions.mirror_*). l: L* of the whole image (CV_32F),
 // the rows above the ROI included; dark_above_l: pixels above the border darker than this count
