@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 
 #include "measure/segmentation.h"
@@ -347,6 +349,48 @@ TEST(BrightnessEdgeSplit, ARampIsNoEdgeButASheetOnItIs) {
   SegmentationOptions blunt;
   blunt.cues.edge_split_min_sharpness = 1.0;
   EXPECT_FALSE(SegmentIce(s.frame, s.roi, blunt).stats.split);
+}
+
+// Open water under an overcast sky seen at grazing (generated site 203's first epoch): the sky's
+// reflection brightens it from L* 34 near the camera to L* 60 at the far shore, a contrast the
+// brightness clustering splits. The two halves meet in a ramp, not at an edge: water.
+TEST(SegmentIceCues, OpenWaterBrighteningTowardsTheFarShoreIsNoSheet) {
+  Scene s = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(40.0));
+  for (int r = 40; r < 200; ++r) {
+    const double t = (r - 40) / 159.0;
+    s.frame.row(r).setTo(GreyOfL(60.0 - 26.0 * std::sqrt(t)));
+  }
+  AddNoise(&s.frame, 1.5);
+  const SegmentationResult r = SegmentIce(s.frame, s.roi);
+  EXPECT_FALSE(r.stats.split) << r.stats.decision;
+  EXPECT_NE(r.stats.decision.find("ramp"), std::string::npos) << r.stats.decision;
+  EXPECT_LT(IceShare(r, s.roi), 0.01) << r.stats.decision;
+  // The cue decides it: with a sharpness every boundary reaches, the far half is called ice.
+  SegmentationOptions lax;
+  lax.cues.edge_split_min_sharpness = 1e-4;
+  const SegmentationResult split = SegmentIce(s.frame, s.roi, lax);
+  EXPECT_TRUE(split.stats.split) << split.stats.decision;
+  EXPECT_GT(IceShare(split, s.roi), 0.2) << split.stats.decision;
+  // A sheet with the same contrast ending at an edge is still split.
+  Scene sheet = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(34.0));
+  sheet.frame(cv::Rect(0, 40, 320, 70)).setTo(GreyOfL(60.0));
+  AddNoise(&sheet.frame, 1.5);
+  const SegmentationResult edge = SegmentIce(sheet.frame, sheet.roi);
+  EXPECT_TRUE(edge.stats.split) << edge.stats.decision;
+  EXPECT_NEAR(IceShare(edge, sheet.roi), 70.0 / 160.0, 0.03) << edge.stats.decision;
+}
+
+TEST(SegmentationCues, SplitBoundarySharpnessTellsAnEdgeFromARamp) {
+  const Scene ramp = RampScene();
+  const cv::Mat1f l = LStar(ramp.frame);
+  cv::Mat1b far(l.size(), static_cast<unsigned char>(0));
+  far(cv::Rect(0, 40, 320, 80)).setTo(255);
+  EXPECT_LT(SplitBoundarySharpness(l, ramp.roi, far, 7.0), 0.1);
+  Scene step = MakeScene(cv::Scalar(60, 120, 70), GreyOfL(36.0));
+  step.frame(cv::Rect(0, 40, 320, 80)).setTo(GreyOfL(50.0));
+  AddNoise(&step.frame, 1.5);
+  EXPECT_GT(SplitBoundarySharpness(LStar(step.frame), step.roi, far, 14.0), 0.25);
+  EXPECT_EQ(SplitBoundarySharpness(l, ramp.roi, far, 0.0), 0.0);  // no contrast
 }
 
 TEST(SegmentIceCues, TheShoresMirrorImageOnCalmWaterIsNoSheet) {
