@@ -60,6 +60,17 @@ CameraView TrueView(const sim::ScenarioCamera& c, const Case& k, double surface_
   return view;
 }
 
+// The frame the camera sees at the true pointing, 6 h into the epoch (noise on, no truth mask).
+cv::Mat RenderTrueFrame(const Fixture& fx, const sim::ScenarioCamera& cam,
+                        const sim::TruePointing& truth, int epoch) {
+  sim::RenderOptions ro;
+  ro.noise_seed = 11;
+  ro.truth_mask = false;
+  const sim::Renderer renderer(fx.scenario, ro);
+  const auto t = fx.scenario.ice.at(static_cast<std::size_t>(epoch)).from + std::chrono::hours(6);
+  return renderer.Render(cam, truth, t).image;
+}
+
 class ShorelineFitSim : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ShorelineFitSim, RecoversTrueDepressionAndRoll) {
@@ -68,19 +79,14 @@ TEST_P(ShorelineFitSim, RecoversTrueDepressionAndRoll) {
   const auto& cam = fx.scenario.cameras.at(static_cast<std::size_t>(k.camera));
   sim::TruePointing truth;
   const CameraView true_view = TrueView(cam, k, fx.scenario.surface_up_m, &truth);
-  sim::RenderOptions ro;
-  ro.noise_seed = 11;
-  ro.truth_mask = false;
-  const sim::Renderer renderer(fx.scenario, ro);
-  const auto t = fx.scenario.ice.at(static_cast<std::size_t>(k.epoch)).from + std::chrono::hours(6);
-  const sim::RenderedFrame frame = renderer.Render(cam, truth, t);
+  const cv::Mat image = RenderTrueFrame(fx, cam, truth, k.epoch);
 
   CameraView start = true_view;
   start.angles.azimuth_rad += DegToRad(k.daz);
   start.angles.depression_rad += DegToRad(k.ddep);
   start.angles.roll_rad += DegToRad(k.droll);
   const ShorelineFitResult fit =
-      FitViewToShoreline(frame.image, start, fx.shoreline, fx.scenario.surface_up_m);
+      FitViewToShoreline(image, start, fx.shoreline, fx.scenario.surface_up_m);
   ASSERT_TRUE(fit.accepted) << fit.reason;
   const double dep_err = RadToDeg(fit.angles.depression_rad - true_view.angles.depression_rad);
   const double roll_err = RadToDeg(fit.angles.roll_rad - true_view.angles.roll_rad);
@@ -129,12 +135,7 @@ TEST(ShorelineFit, FalseStepsOnTheWaterSideDoNotCarryTheFit) {
   const auto& cam = fx.scenario.cameras.at(0);
   sim::TruePointing truth;
   const CameraView true_view = TrueView(cam, k, fx.scenario.surface_up_m, &truth);
-  sim::RenderOptions ro;
-  ro.noise_seed = 11;
-  ro.truth_mask = false;
-  const sim::Renderer renderer(fx.scenario, ro);
-  cv::Mat image = renderer.Render(cam, truth, fx.scenario.ice.at(0).from + std::chrono::hours(6))
-                      .image.clone();
+  cv::Mat image = RenderTrueFrame(fx, cam, truth, k.epoch).clone();
   // A dark streak below the true shore in every fourth 24-px block of columns.
   int streaked = 0;
   for (int x0 = 0; x0 + 24 <= image.cols; x0 += 96) {
