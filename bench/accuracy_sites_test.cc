@@ -1,34 +1,23 @@
 #include "bench/accuracy_sites.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
+
+#include "tests/command_testing.h"
 
 namespace icewatch::bench {
 namespace {
 
 // --- the CLI's options ---
 
-struct CliResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using CliResult = icewatch::testing::CommandResult;
 
 CliResult RunIcewatch(const std::string& args) {
-  const std::string cmd =
-      std::string(ICEWATCH_BIN_DIR) + "/icewatch bench accuracy " + args + " 2>&1";
-  CliResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) r.output += buf;
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return icewatch::testing::RunCommand(std::string(ICEWATCH_BIN_DIR) +
+                                       "/icewatch bench accuracy " + args + " 2>&1");
 }
 
 TEST(AccuracySitesCliTest, BadOptionsExitTwoNamingTheOption) {

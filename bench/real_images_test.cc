@@ -1,13 +1,13 @@
 #include "bench/real_images.h"
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "tests/command_testing.h"
 
 namespace icewatch::bench {
 namespace {
@@ -150,23 +150,12 @@ TEST(RealImagesManifest, TheProjectsManifestListsTheSharedFrames) {
 // `icewatch bench real-images --model F` segments with the learned model: every frame's decision
 // column reads "model" (the classical path's decisions are sentences); a model that cannot be
 // loaded exits 2 naming --model and the path.
-struct CliResult {
-  int exit_code = -1;
-  std::string output;  // stdout and stderr
-};
+using CliResult = icewatch::testing::CommandResult;
 
 CliResult RunRealImagesCli(const std::string& args) {
-  const std::string cmd = std::string(ICEWATCH_BIN_DIR) +
-                          "/icewatch bench real-images --manifest " + ICEWATCH_SOURCE_DIR +
-                          "/bench/real_images/ice-images.json " + args + " 2>&1";
-  CliResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) r.output += buf;
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return icewatch::testing::RunCommand(std::string(ICEWATCH_BIN_DIR) +
+                             "/icewatch bench real-images --manifest " + ICEWATCH_SOURCE_DIR +
+                             "/bench/real_images/ice-images.json " + args + " 2>&1");
 }
 
 int CountLinesEndingWith(const std::string& text, const std::string& tail) {

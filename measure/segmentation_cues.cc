@@ -154,6 +154,35 @@ double TwoMeansThreshold(const std::vector<float>& v) {
   return t;
 }
 
+// |grad L*| per pixel after a 5x5 Gaussian (sigma 1), and the ROI eroded by 3 px (where the
+// gradient does not see the ROI's own border).
+void GradientAndInterior(const cv::Mat1f& l, const cv::Mat1b& roi, cv::Mat1f* grad,
+                         cv::Mat1b* interior) {
+  cv::Mat1f smooth, gx, gy;
+  cv::GaussianBlur(l, smooth, cv::Size(5, 5), 1.0);
+  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
+  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
+  cv::magnitude(gx, gy, *grad);
+  cv::erode(roi, *interior, cv::Mat(), cv::Point(-1, -1), 3);
+}
+
+// The gradient on the boundary of side: interior pixels whose 4-neighbours are on both sides.
+std::vector<float> BoundaryGradients(const cv::Mat1f& grad, const cv::Mat1b& interior,
+                                     const cv::Mat1b& side) {
+  std::vector<float> g;
+  for (int r = 1; r + 1 < side.rows; ++r) {
+    for (int c = 1; c + 1 < side.cols; ++c) {
+      if (!interior(r, c)) continue;
+      const unsigned char k = side(r, c);
+      if (side(r - 1, c) != k || side(r + 1, c) != k || side(r, c - 1) != k ||
+          side(r, c + 1) != k) {
+        g.push_back(grad(r, c));
+      }
+    }
+  }
+  return g;
+}
+
 // One try of the edge split on value v (l or its residual), judged with the gradient of l.
 BrightnessEdgeSplit TryEdgeSplit(const cv::Mat1f& v, const cv::Mat1f& grad, const cv::Mat1b& roi,
                                  const cv::Mat1b& interior, double min_share,
@@ -187,18 +216,7 @@ BrightnessEdgeSplit TryEdgeSplit(const cv::Mat1f& v, const cv::Mat1f& grad, cons
       if (roi(r, c) && v(r, c) >= s.threshold) s.ice(r, c) = 255;
     }
   }
-  // The boundary: interior pixels whose 4-neighbours are on both sides.
-  std::vector<float> g;
-  for (int r = 1; r + 1 < v.rows; ++r) {
-    for (int c = 1; c + 1 < v.cols; ++c) {
-      if (!interior(r, c)) continue;
-      const unsigned char k = s.ice(r, c);
-      if (s.ice(r - 1, c) != k || s.ice(r + 1, c) != k || s.ice(r, c - 1) != k ||
-          s.ice(r, c + 1) != k) {
-        g.push_back(grad(r, c));
-      }
-    }
-  }
+  const std::vector<float> g = BoundaryGradients(grad, interior, s.ice);
   s.sharpness = g.empty() || s.contrast <= 0 ? 0.0 : Quantile(g, 0.5) / s.contrast;
   if (s.contrast < o.edge_split_min_dl) {
     s.why = "no brightness contrast (" + Fixed(s.contrast) + " L*)";
@@ -217,13 +235,9 @@ BrightnessEdgeSplit TryEdgeSplit(const cv::Mat1f& v, const cv::Mat1f& grad, cons
 
 BrightnessEdgeSplit FindBrightnessEdgeSplit(const cv::Mat1f& l, const cv::Mat1b& roi,
                                             double min_share, const SegmentationCueOptions& o) {
-  cv::Mat1f smooth, gx, gy, grad;
-  cv::GaussianBlur(l, smooth, cv::Size(5, 5), 1.0);
-  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
-  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
-  cv::magnitude(gx, gy, grad);
+  cv::Mat1f grad;
   cv::Mat1b interior;
-  cv::erode(roi, interior, cv::Mat(), cv::Point(-1, -1), 3);
+  GradientAndInterior(l, roi, &grad, &interior);
   BrightnessEdgeSplit plain = TryEdgeSplit(l, grad, roi, interior, min_share, o);
   if (plain.ok) return plain;
   const int half = std::max(1, static_cast<int>(std::lround(o.edge_split_detrend_rows * l.rows)));
@@ -245,28 +259,14 @@ double SplitBoundarySharpness(const cv::Mat1f& l, const cv::Mat1b& roi, const cv
   if (!(contrast > 0.0) || l.empty() || l.size() != roi.size() || l.size() != ice.size()) {
     return 0.0;
   }
-  cv::Mat1f smooth, gx, gy, grad;
-  cv::GaussianBlur(l, smooth, cv::Size(5, 5), 1.0);
-  cv::Sobel(smooth, gx, CV_32F, 1, 0, 3, 1.0 / 8.0);
-  cv::Sobel(smooth, gy, CV_32F, 0, 1, 3, 1.0 / 8.0);
-  cv::magnitude(gx, gy, grad);
+  cv::Mat1f grad;
   cv::Mat1b interior, side;
-  cv::erode(roi, interior, cv::Mat(), cv::Point(-1, -1), 3);
+  GradientAndInterior(l, roi, &grad, &interior);
   cv::Mat1b inside = ice.clone();
   inside.setTo(0, roi == 0);
   inside.setTo(255, inside != 0);
   cv::medianBlur(inside, side, 5);
-  std::vector<float> g;
-  for (int r = 1; r + 1 < l.rows; ++r) {
-    for (int c = 1; c + 1 < l.cols; ++c) {
-      if (!interior(r, c)) continue;
-      const unsigned char k = side(r, c);
-      if (side(r - 1, c) != k || side(r + 1, c) != k || side(r, c - 1) != k ||
-          side(r, c + 1) != k) {
-        g.push_back(grad(r, c));
-      }
-    }
-  }
+  const std::vector<float> g = BoundaryGradients(grad, interior, side);
   return g.empty() ? 0.0 : Quantile(g, 0.5) / contrast;
 }
 
